@@ -1,0 +1,12 @@
+"""Subcommands of the ``falsify`` command line, one module each.
+
+Each module defines ``NAME``, ``HELP``, ``add_arguments(parser)`` and
+``run(args) -> int`` (the exit code: 0 nothing violated, 1 violations or
+divergences found, 2 bad usage or bad input).
+"""
+
+from . import scenarios, simulate
+
+COMMANDS = (scenarios, simulate)
+
+__all__ = ["COMMANDS"]

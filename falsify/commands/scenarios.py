@@ -1,0 +1,26 @@
+"""``falsify scenarios``: list the built-in scenarios or print one as JSON."""
+
+from __future__ import annotations
+
+import argparse
+
+import reference
+
+NAME = "scenarios"
+HELP = "list the built-in scenarios, or print one in the scenario/1 JSON format"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--show", metavar="NAME", help="print the scenario NAME as scenario/1 JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.show:
+        print(reference.builtin_scenario(args.show).dumps())
+        return 0
+    print(f"{'name':<12} {'agents':>6} {'groups':>6} {'obstacles':>9}  description")
+    for name in reference.builtin_names():
+        s = reference.builtin_scenario(name)
+        doc = (reference.BUILTIN_SCENARIOS[name].__doc__ or "").strip().splitlines()[0]
+        print(f"{name:<12} {s.n_agents:>6} {len(s.group_ids):>6} {len(s.obstacles):>9}  {doc}")
+    return 0

@@ -1,0 +1,128 @@
+"""Simulation and controller parameters of a scenario (the ``params`` object).
+
+Values the paper states (Sec. IV): sensing radius ``R = 1.7``, safety
+distance ``r = d_m = 0.1`` and ``dt = 0.1``.  Every other value is an
+assumption documented in ``docs/formalization.md``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+from .errors import ScenarioError
+
+__all__ = ["Params"]
+
+
+@dataclass(frozen=True)
+class Params:
+    """Parameters shared by the simulator, the controllers and the properties.
+
+    Attributes
+    ----------
+    dt : float
+        Sampling period in s; the input is held constant over each period.
+    sensing_radius : float
+        R_s in m: agents and obstacles within it are sensed, agents within it
+        are neighbours (Sec. II).
+    safety_distance : float
+        d_m in m: agents keep ``2 d_m`` from each other and ``d_m`` from
+        obstacles (Problem 1.1).
+    v_max, omega_max : float
+        Input bounds ``|v| <= v_max`` (m/s) and ``|omega| <= omega_max``
+        (rad/s), the set ``A_u u <= b_u`` of (3j).
+    u_min : float
+        Average-speed threshold in m/s that triggers Algorithm 1.
+    d_min : float
+        Agents at least this far (m) from their goals get temporary goals.
+    goal_tolerance : float
+        An agent within this distance (m) of its goal has reached it.
+    max_steps : int
+        Default simulation length in steps.
+    gains : Mapping[str, float]
+        Controller gains by name (see ``docs/formalization.md``); unknown
+        names are kept so that other implementations can carry their own.
+    """
+
+    dt: float = 0.1
+    sensing_radius: float = 1.7
+    safety_distance: float = 0.1
+    v_max: float = 0.3
+    omega_max: float = 2.0
+    u_min: float = 0.02
+    d_min: float = 0.3
+    goal_tolerance: float = 0.05
+    max_steps: int = 1500
+    gains: Mapping[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            if f.name == "gains":
+                continue
+            value = getattr(self, f.name)
+            if f.name == "max_steps":
+                if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                    raise ScenarioError(f"params.max_steps: expected a positive integer, got {value!r}")
+                continue
+            _check_positive(f"params.{f.name}", value)
+        if not isinstance(self.gains, Mapping):
+            raise ScenarioError(f"params.gains: expected an object, got {type(self.gains).__name__}")
+        clean = {}
+        for name, value in self.gains.items():
+            if not isinstance(name, str):
+                raise ScenarioError(f"params.gains: key {name!r} is not a string")
+            clean[name] = _check_finite(f"params.gains.{name}", value)
+        object.__setattr__(self, "gains", dict(sorted(clean.items())))
+
+    def gain(self, name: str, default: float) -> float:
+        """The gain ``name``, or ``default`` when the scenario does not set it."""
+        return float(self.gains.get(name, default))
+
+    def replace(self, **changes: Any) -> "Params":
+        """A copy with ``changes`` applied (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``params`` object of the ``scenario/1`` format."""
+        out: dict[str, Any] = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        out["gains"] = dict(self.gains)
+        return out
+
+    @classmethod
+    def from_json(cls, data: Any, where: str = "params") -> "Params":
+        """Parse and validate a ``params`` object; missing fields take defaults."""
+        if not isinstance(data, Mapping):
+            raise ScenarioError(f"{where}: expected an object, got {type(data).__name__}")
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ScenarioError(f"{where}.{unknown[0]}: unknown parameter (known: {', '.join(sorted(known))})")
+        kwargs: dict[str, Any] = {}
+        for name, value in data.items():
+            if name == "max_steps":
+                if isinstance(value, float) and value.is_integer():
+                    value = int(value)
+                kwargs[name] = value
+            elif name == "gains":
+                kwargs[name] = value
+            else:
+                kwargs[name] = _check_finite(f"{where}.{name}", value)
+        return cls(**kwargs)
+
+
+def _check_finite(where: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ScenarioError(f"{where}: expected a number, got {value!r}")
+    if not math.isfinite(value):
+        raise ScenarioError(f"{where}: expected a finite number, got {value!r}")
+    return float(value)
+
+
+def _check_positive(where: str, value: Any) -> float:
+    value = _check_finite(where, value)
+    if value <= 0:
+        raise ScenarioError(f"{where}: expected a positive number, got {value!r}")
+    return value

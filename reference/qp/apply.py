@@ -1,0 +1,76 @@
+"""Apply a local-QP solver to every agent of one step, with the documented
+fallback for failed solves (A13) and one ``qp.csv`` record per solve."""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+
+from .problem import LocalProblem, LocalQPSolver, LocalSolution
+
+__all__ = ["FALLBACKS", "solve_all", "qp_record"]
+
+FALLBACKS = ("stop", "previous")
+
+
+def qp_record(problem: LocalProblem, solution: LocalSolution, applied: np.ndarray, fallback: bool) -> dict[str, Any]:
+    """The ``qp.csv`` row of one solve (without the step)."""
+    layout = problem.layout
+    alphas = solution.z[layout.alphas] if solution.z is not None and layout.alphas.stop > layout.alphas.start else np.empty(0)
+    delta = solution.block(layout, "delta")
+    return {
+        "agent": problem.agent,
+        "status": solution.status.value,
+        "objective": float(solution.objective),
+        "solve_time": float(solution.solve_time),
+        "fallback": int(fallback),
+        "v": float(applied[0]),
+        "omega": float(applied[1]),
+        "n_neighbours": problem.n_neighbours,
+        "n_connected": problem.n_connected,
+        "n_obstacles": problem.n_obstacles,
+        "delta_p": float(delta[0]),
+        "delta_theta": float(delta[1]),
+        "alpha_min": float(alphas.min()) if alphas.size else float("nan"),
+        "alpha_max": float(alphas.max()) if alphas.size else float("nan"),
+    }
+
+
+def solve_all(
+    solver: LocalQPSolver, problems: Sequence[LocalProblem], *, fallback: str = "stop"
+) -> tuple[np.ndarray, list[LocalSolution], tuple[dict[str, Any], ...]]:
+    """Solve every agent's QP; failed solves get the fallback input (A13).
+
+    Parameters
+    ----------
+    solver : LocalQPSolver
+        Its ``solve_many(problems)`` is used when it has one (vectorized
+        builds), else ``solve`` per problem.
+    problems : sequence of LocalProblem
+        One per agent, in agent order.
+    fallback : {"stop", "previous"}
+        Input of an agent whose solve is not certified OPTIMAL: (0, 0), or
+        its previous input ``u_prev``.
+
+    Returns
+    -------
+    controls : ndarray, shape (N, 2)
+    solutions : list of LocalSolution
+    records : tuple of dict
+        One ``qp.csv`` row per agent.
+    """
+    if fallback not in FALLBACKS:
+        raise ValueError(f"fallback must be one of {FALLBACKS}, got {fallback!r}")
+    many = getattr(solver, "solve_many", None)
+    solutions = list(many(problems)) if callable(many) else [solver.solve(p) for p in problems]
+    controls = np.zeros((len(problems), 2))
+    records = []
+    for k, (problem, solution) in enumerate(zip(problems, solutions)):
+        failed = not solution.status.ok
+        if not failed:
+            controls[k] = solution.u
+        elif fallback == "previous":
+            controls[k] = problem.u_prev
+        records.append(qp_record(problem, solution, controls[k], failed))
+    return controls, solutions, tuple(records)

@@ -1,0 +1,134 @@
+"""Local QP instances from the closed-loop state: who is in range, and the
+obstacle geometry each agent sees.
+
+This is problem *description* (sensing), shared by every QP implementation;
+constraint rows are not built here.  Neighbour search uses a k-d tree, so a
+step costs O(N log N), not O(N^2) (DESIGN.md §5).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..scenario import Scenario
+from .problem import LocalProblem, QPParams
+
+__all__ = ["NEIGHBOUR_VELOCITIES", "neighbour_sets", "obstacle_features", "local_problems"]
+
+NEIGHBOUR_VELOCITIES = ("previous", "zero")
+
+
+def neighbour_sets(poses: np.ndarray, radius: float) -> list[np.ndarray]:
+    """For each agent, the sorted indices of the other agents within ``radius``.
+
+    Parameters
+    ----------
+    poses : ndarray, shape (N, 3) or (N, 2)
+    radius : float
+        R_s (m); ``||p_i - p_j|| <= R_s`` makes j a neighbour (Sec. II).
+    """
+    points = np.asarray(poses, dtype=float)[:, :2]
+    tree = cKDTree(points)
+    out = []
+    for i, nbrs in enumerate(tree.query_ball_point(points, r=radius)):
+        nbrs = np.asarray(sorted(nbrs), dtype=int)
+        out.append(nbrs[nbrs != i])
+    return out
+
+
+def obstacle_features(scenario: Scenario, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Closest points, curvature distances and distances of every obstacle.
+
+    Returns
+    -------
+    points : ndarray, shape (M, N, 2)
+    curvature : ndarray, shape (M, N)
+    dist : ndarray, shape (M, N)
+    """
+    p = np.asarray(poses, dtype=float)[:, :2]
+    m, n = len(scenario.obstacles), len(p)
+    points, curvature = np.empty((m, n, 2)), np.empty((m, n))
+    for k, obstacle in enumerate(scenario.obstacles):
+        points[k], curvature[k] = obstacle.closest_feature(p)
+    dist = np.linalg.norm(points - p[None], axis=-1)
+    return points, curvature, dist
+
+
+def local_problems(
+    scenario: Scenario,
+    poses: np.ndarray,
+    neighbour_controls: np.ndarray,
+    u_prev: np.ndarray,
+    goals: np.ndarray,
+    *,
+    connected_edges: np.ndarray | None = None,
+    qp_params: QPParams | None = None,
+    neighbour_velocity: str = "previous",
+) -> list[LocalProblem]:
+    """The QP (3) instance of every agent at one step.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    poses : ndarray, shape (N, 3)
+    neighbour_controls : ndarray, shape (N, 2)
+        Controls the neighbours are assumed to apply (A11: the last applied).
+    u_prev : ndarray, shape (N, 2)
+        Each agent's last computed input (enters F of (3a)).
+    goals : ndarray, shape (N, 2)
+        The goal each agent's CLFs drive to (terminal or temporary).
+    connected_edges : ndarray, shape (E, 2), optional
+        Pairs under connectivity constraints (the maintained graph); by
+        default every same-group pair within R_s (the CBF-QP baseline).
+        A pair farther apart than R_s cannot communicate and is left out (A12).
+    qp_params : QPParams, optional
+        Defaults to ``QPParams.from_params(scenario.params)``.
+    neighbour_velocity : {"previous", "zero"}
+        A11: neighbours' controls for dB/dx_j x_j' -- their last applied
+        controls, or zero (neighbours treated as standing still).
+
+    Returns
+    -------
+    list of LocalProblem, length N
+    """
+    if neighbour_velocity not in NEIGHBOUR_VELOCITIES:
+        raise ValueError(f"neighbour_velocity must be one of {NEIGHBOUR_VELOCITIES}, got {neighbour_velocity!r}")
+    qp = qp_params or QPParams.from_params(scenario.params)
+    poses = np.asarray(poses, dtype=float)
+    n = len(poses)
+    radius = scenario.params.sensing_radius
+    sets = neighbour_sets(poses, radius)
+    groups = scenario.groups
+    if connected_edges is None:
+        partners = [set(nb[groups[nb] == groups[i]].tolist()) for i, nb in enumerate(sets)]
+    else:
+        partners = [set() for _ in range(n)]
+        for i, j in np.asarray(connected_edges, dtype=int).reshape(-1, 2):
+            partners[i].add(int(j))
+            partners[j].add(int(i))
+    ob_points, ob_curv, ob_dist = obstacle_features(scenario, poses)
+    velocities = np.zeros_like(neighbour_controls) if neighbour_velocity == "zero" else np.asarray(neighbour_controls, float)
+    problems = []
+    for i in range(n):
+        nb = sets[i]
+        is_conn = np.array([j in partners[i] for j in nb], dtype=bool)
+        ordered = np.r_[nb[is_conn], nb[~is_conn]].astype(int)
+        obs = np.flatnonzero(ob_dist[:, i] <= radius) if len(scenario.obstacles) else np.empty(0, int)
+        problems.append(
+            LocalProblem(
+                agent=i,
+                pose=poses[i].copy(),
+                goal=np.asarray(goals[i], dtype=float).copy(),
+                u_prev=np.asarray(u_prev[i], dtype=float).copy(),
+                neighbour_ids=ordered,
+                neighbour_poses=poses[ordered].copy(),
+                neighbour_controls=velocities[ordered].copy(),
+                n_connected=int(is_conn.sum()),
+                obstacle_ids=obs,
+                obstacle_points=ob_points[obs, i].copy(),
+                obstacle_curvature=ob_curv[obs, i].copy(),
+                params=qp,
+            )
+        )
+    return problems
