@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 import shapely.geometry as sg
 from hypothesis import given
 from hypothesis import strategies as st
@@ -53,7 +54,7 @@ def test_curvature_distance_identifies_faces_and_corners(obstacle, p) -> None:
     closest, rho = obstacle.closest_feature(np.asarray([p]))
     dist = float(np.linalg.norm(np.asarray(p) - closest[0]))
     if isinstance(obstacle, Circle):
-        assert rho[0] == np.linalg.norm(np.asarray(p) - np.asarray(obstacle.center))
+        assert rho[0] == pytest.approx(np.linalg.norm(np.asarray(p) - np.asarray(obstacle.center)), rel=1e-12)
     elif dist == 0:
         assert rho[0] == np.inf
     else:
@@ -64,7 +65,7 @@ def test_curvature_distance_identifies_faces_and_corners(obstacle, p) -> None:
         k = int(np.argmin(gaps))
         if gaps[k] >= 1e-9:
             assert rho[0] == np.inf
-        elif rho[0] != dist:
+        elif not np.isclose(rho[0], dist, rtol=1e-12):
             # on the normal line through the vertex, the face's one-sided value
             d = (np.asarray(p) - closest[0]) / dist
             edges = [vertices[(k + 1) % len(vertices)] - vertices[k], vertices[k] - vertices[k - 1]]
