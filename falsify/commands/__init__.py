@@ -5,8 +5,8 @@ Each module defines ``NAME``, ``HELP``, ``add_arguments(parser)`` and
 divergences found, 2 bad usage or bad input).
 """
 
-from . import scenarios, simulate
+from . import check, replay, scenarios, search, simulate
 
-COMMANDS = (scenarios, simulate)
+COMMANDS = (scenarios, simulate, check, search, replay)
 
 __all__ = ["COMMANDS"]

@@ -7,15 +7,14 @@ from __future__ import annotations
 import json
 import math
 
-import networkx as nx
 import numpy as np
 import pytest
-import shapely.geometry as sg
 from hypothesis import given
 from hypothesis import strategies as st
 
 import reference
 from reference import Agent, Box, Circle, Params, Polygon, Scenario, ScenarioError
+from tests.validity import assert_valid_start
 
 coords = st.floats(-5, 5, allow_nan=False).map(lambda x: round(x, 3))
 
@@ -159,24 +158,9 @@ def test_missing_file(tmp_path) -> None:
 @pytest.mark.parametrize("name", reference.builtin_names())
 def test_builtin_scenarios_meet_problem_1_preconditions(name: str) -> None:
     s = reference.builtin_scenario(name)
-    p = s.params
-    assert (p.sensing_radius, p.safety_distance, p.dt) == (1.7, 0.1, 0.1)
-    pts = [sg.Point(a.start[:2]) for a in s.agents]
-    shapes = [_shape(o) for o in s.obstacles]
-    for i, a in enumerate(pts):
-        for j in range(i + 1, len(pts)):
-            assert a.distance(pts[j]) >= 2 * p.safety_distance
-        for shape in shapes:
-            assert shape.distance(a) >= p.safety_distance
-            assert shape.distance(sg.Point(s.agents[i].goal)) >= p.safety_distance
-    for g in s.group_ids:
-        members = [k for k, a in enumerate(s.agents) if a.group == g]
-        graph = nx.Graph()
-        graph.add_nodes_from(members)
-        graph.add_edges_from((i, j) for i in members for j in members if i < j and pts[i].distance(pts[j]) <= p.sensing_radius)
-        assert nx.is_connected(graph)
-    goals = sorted(map(tuple, s.goals.tolist()))
-    assert len(set(goals)) == s.n_agents
+    assert (s.params.sensing_radius, s.params.safety_distance, s.params.dt) == (1.7, 0.1, 0.1)
+    assert_valid_start(s)
+    assert len(set(map(tuple, s.goals.tolist()))) == s.n_agents
 
 
 def test_builtin_sizes_follow_the_paper() -> None:
@@ -187,11 +171,3 @@ def test_builtin_sizes_follow_the_paper() -> None:
 def test_unknown_builtin() -> None:
     with pytest.raises(ScenarioError, match="unknown built-in scenario 'flat'.*apartment"):
         reference.builtin_scenario("flat")
-
-
-def _shape(o):
-    if isinstance(o, Circle):
-        return sg.Point(o.center).buffer(o.radius, 256)
-    if isinstance(o, Box):
-        return sg.box(*o.min, *o.max)
-    return sg.Polygon(o.vertices)

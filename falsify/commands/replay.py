@@ -1,0 +1,54 @@
+"""``falsify replay``: re-run a counterexample file and say whether it reproduces."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import reference
+
+from ..counterexample import Counterexample
+from ..errors import UsageError
+from ..evaluate import evaluate
+
+NAME = "replay"
+HELP = "replay a counterexample file: exit 1 if the violation reproduces, 0 if not"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", type=Path, metavar="FILE", help="a counterexample/1 JSON file")
+    parser.add_argument("--out", type=Path, metavar="DIR",
+                        help="trace directory to write (default: replay-<file stem> in the current directory)")
+    parser.add_argument("--solver", metavar="S", help="replay with another QP solver (e.g. cvxpy, the reference)")
+    parser.add_argument("--force", action="store_true", help="overwrite DIR if it already holds a trace")
+
+
+def run(args: argparse.Namespace) -> int:
+    cex = Counterexample.load(args.file)
+    out: Path = args.out or Path(f"replay-{args.file.stem}")
+    if out.exists() and (not out.is_dir() or any(out.iterdir())) and not args.force:
+        raise UsageError(f"--out {out}: already exists; pass --force to overwrite it")
+    spec = cex.controller if args.solver is None else cex.controller.with_solver(args.solver)
+    ids = [] if cex.property.startswith("controller.") else [cex.property]
+    run = evaluate(cex.scenario, spec, property_ids=ids, steps=cex.steps, seed=cex.seed,
+                   keep_trace=True)
+    reproduced = cex.property in run.violated
+    margin = run.margins.get(cex.property, math.nan)
+    print(f"counterexample  {args.file}")
+    print(f"property        {cex.property}  (recorded margin {cex.margin:.6g}, label {cex.label.value})")
+    print(f"controller      {spec.label}, {cex.scenario.n_agents} agents, {len(cex.scenario.obstacles)} obstacles")
+    if run.error:
+        print(f"controller error {run.error}")
+    else:
+        exact = "exactly" if margin == cex.margin else f"now {margin:.6g}"
+        print(f"replayed margin {margin:.6g} ({exact})")
+        trace = run.trace
+        assert trace is not None
+        verdicts = {v["property"]: v for v in run.verdicts}
+        summary = {**trace.summary, "properties": {k: {kk: vv for kk, vv in v.items() if kk != "property"}
+                                                    for k, v in verdicts.items()}}
+        reference.write_trace(reference.Trace(**{**trace.__dict__, "summary": summary}), out, force=args.force)
+        print(f"trace written to {out}")
+    print("REPRODUCED" if reproduced else "NOT REPRODUCED")
+    return 1 if reproduced else 0

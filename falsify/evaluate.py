@@ -1,0 +1,136 @@
+"""One falsification run: simulate a scenario with a controller, check the
+properties, and reduce the outcome to margins the search can climb.
+
+A controller that raises or returns NaN is not a crash of the suite: the run
+is recorded with the pseudo-property ``controller.fault`` violated (margin
+-1) and the error message, and the search goes on.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import traceback
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import properties
+import reference
+
+from .controllers import ControllerSpec
+
+__all__ = ["FAULT", "DEFAULT_PROPERTIES", "Evaluation", "evaluate", "simulate_spec"]
+
+FAULT = "controller.fault"
+# Properties the campaigns check by default: every claim of the paper that a
+# trace of the built-in controllers can carry (continuity needs extra solves
+# and is run on demand).
+DEFAULT_PROPERTIES = (
+    "safety.agents",
+    "safety.obstacles",
+    "connectivity.proximity",
+    "connectivity.maintained",
+    "feasibility",
+    "no-deadlock",
+    "goal-reaching",
+    "input-bounds",
+    "goals.permutation",
+    "planner.tree",
+    "auction.single-removal",
+)
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """The outcome of one run.
+
+    Attributes
+    ----------
+    margins : dict of str to float
+        Margin of every applicable property (negative = violated).
+    violated : tuple of str
+        Ids of violated properties, in the order they were requested.
+    verdicts : tuple of dict
+        JSON form of every verdict (including not-applicable ones).
+    steps : int
+        Control periods simulated.
+    wall_time : float
+        Seconds for simulation and checks.
+    error : str or None
+        The controller's exception, when it raised or returned garbage.
+    trace : reference.Trace or None
+        Kept only when asked (``keep_trace``); never serialised.
+    """
+
+    margins: dict[str, float]
+    violated: tuple[str, ...]
+    verdicts: tuple[dict[str, Any], ...]
+    steps: int
+    wall_time: float
+    error: str | None = None
+    trace: reference.Trace | None = field(default=None, repr=False)
+
+    def verdict(self, property_id: str) -> dict[str, Any] | None:
+        return next((v for v in self.verdicts if v["property"] == property_id), None)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "margins": {k: _finite(v) for k, v in self.margins.items()},
+            "violated": list(self.violated),
+            "steps": self.steps,
+            "wall_time": self.wall_time,
+            "error": self.error,
+        }
+
+
+def _finite(x: float) -> float | str:
+    return x if math.isfinite(x) else ("inf" if x > 0 else "-inf")
+
+
+def simulate_spec(scenario: reference.Scenario, spec: ControllerSpec, *, steps: int | None = None, seed: int = 0) -> reference.Trace:
+    """Simulate ``scenario`` with the controller ``spec`` describes."""
+    controller = spec.build(scenario)
+    return reference.simulate(scenario, controller, steps=steps, seed=seed, controller_name=spec.kind, solver=spec.solver)
+
+
+def evaluate(
+    scenario: reference.Scenario,
+    spec: ControllerSpec,
+    *,
+    property_ids: Sequence[str] = DEFAULT_PROPERTIES,
+    steps: int | None = None,
+    seed: int = 0,
+    keep_trace: bool = False,
+    options: Mapping[str, Any] | None = None,
+) -> Evaluation:
+    """Simulate and check; never raises for a misbehaving controller."""
+    began = time.perf_counter()
+    try:
+        trace = simulate_spec(scenario, spec, steps=steps, seed=seed)
+    except Exception as exc:  # the controller under test may fail in any way
+        message = f"{type(exc).__name__}: {exc}"
+        frame = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
+        if frame is not None:
+            message += f" (at {frame.name}, line {frame.lineno})"
+        return Evaluation(
+            margins={FAULT: -1.0}, violated=(FAULT,),
+            verdicts=({"property": FAULT, "verdict": "violated", "margin": -1.0, "message": message, "witness": None},),
+            steps=0, wall_time=time.perf_counter() - began, error=message,
+        )
+    verdicts = properties.check_trace(trace, ids=list(property_ids), options=options)
+    margins: dict[str, float] = {}
+    violated = []
+    for v in verdicts:
+        if v.status is properties.Status.NOT_APPLICABLE:
+            continue
+        margins[v.property_id] = float(v.margin)
+        if v.status is properties.Status.VIOLATED:
+            violated.append(v.property_id)
+    return Evaluation(
+        margins=margins,
+        violated=tuple(violated),
+        verdicts=tuple({"property": v.property_id, **v.to_json()} for v in verdicts),
+        steps=trace.n_steps,
+        wall_time=time.perf_counter() - began,
+        trace=trace if keep_trace else None,
+    )

@@ -1,0 +1,20 @@
+"""Public hypothesis strategies: scenario families for the falsifier."""
+
+from .families import (
+    FAMILIES,
+    antipodal_circles,
+    doorways,
+    family_names,
+    head_on_swaps,
+    obstacle_fields,
+    obstacles_facing,
+    open_fields,
+    perturbed_builtins,
+    scenarios,
+)
+from .primitives import headings, lengths, points
+
+__all__ = [
+    "FAMILIES", "antipodal_circles", "doorways", "family_names", "head_on_swaps", "headings", "lengths",
+    "obstacle_fields", "obstacles_facing", "open_fields", "perturbed_builtins", "points", "scenarios",
+]

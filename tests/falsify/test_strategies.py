@@ -1,0 +1,58 @@
+"""Scenario families: always valid, and they shrink toward small, round scenarios."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from hypothesis import HealthCheck, find, given, settings
+
+from falsify.strategies import FAMILIES, lengths, scenarios
+from tests.validity import assert_valid_start
+
+
+@pytest.mark.parametrize("family", list(FAMILIES))
+def test_every_family_yields_valid_scenarios(family: str) -> None:
+    @settings(max_examples=15, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+    @given(FAMILIES[family]())
+    def check(scenario) -> None:
+        assert_valid_start(scenario)
+        assert scenario.params.max_steps == 300 or family == "perturbed-builtin"
+
+    check()
+
+
+@pytest.mark.parametrize("family,min_agents,min_obstacles,grid", [
+    ("open-field", 2, 0, 0.01), ("obstacle-field", 2, 1, 0.01), ("head-on", 2, 0, 0.05),
+    ("antipodal", 3, 0, None), ("doorway", 2, 2, 0.01), ("facing-obstacle", 1, 1, 0.05)])
+def test_shrinking_goes_to_the_fewest_agents_and_round_numbers(family, min_agents, min_obstacles, grid) -> None:
+    smallest = find(FAMILIES[family](), lambda s: True,
+                    settings=settings(database=None, suppress_health_check=list(HealthCheck), max_examples=50))
+    assert smallest.n_agents == min_agents
+    assert len(smallest.obstacles) == min_obstacles
+    if grid is not None:
+        for a in smallest.agents:
+            for c in a.start[:2]:
+                assert abs(c / grid - round(c / grid)) < 1e-6, f"coordinate {c} is not a multiple of {grid}"
+
+
+def test_a_condition_shrinks_to_a_minimal_witness() -> None:
+    # the smallest open field with at least 4 agents in two groups has exactly 4
+    s = find(FAMILIES["open-field"](), lambda s: s.n_agents >= 4 and len(s.group_ids) == 2,
+             settings=settings(database=None, suppress_health_check=list(HealthCheck), max_examples=300))
+    assert s.n_agents == 4
+
+
+def test_unknown_family_is_refused() -> None:
+    with pytest.raises(ValueError, match="unknown scenario family 'maze'"):
+        scenarios(families=["maze"])
+
+
+def test_lengths_are_bounded_multiples() -> None:
+    @settings(max_examples=50, database=None)
+    @given(lengths(min_value=0.1, max_value=0.6, resolution=0.05))
+    def check(x: float) -> None:
+        assert 0.1 - 1e-12 <= x <= 0.6 + 1e-12
+        assert math.isclose(x / 0.05, round(x / 0.05), abs_tol=1e-9)
+
+    check()
