@@ -196,7 +196,7 @@ def run_shard(shard_json: Mapping[str, Any], config_json: Mapping[str, Any]) -> 
                                              engine=shard.engine)
         if config.confirm:
             cex = confirm(cex)
-        counterexamples.append(cex.to_json())
+        counterexamples.append({**cex.to_json(), "trace_files": counterexample_trace_files(cex, config.properties)})
     return {
         "shard": shard.to_json(),
         "runs": [r.to_json() for r in result.runs],
@@ -204,6 +204,21 @@ def run_shard(shard_json: Mapping[str, Any], config_json: Mapping[str, Any]) -> 
         "note": result.note,
         "wall_time": time.perf_counter() - began,
     }
+
+
+def counterexample_trace_files(cex: Counterexample, property_ids: Sequence[str]) -> dict[str, str] | None:
+    """The trace directory of ``cex``'s run as texts (None if the controller faulted).
+
+    The run is repeated (it is deterministic) with the trace kept, and the
+    verdicts go into its ``summary.json`` so that reports can read them.
+    """
+    run = evaluate(cex.scenario, cex.controller, property_ids=property_ids, steps=cex.steps, seed=cex.seed,
+                   keep_trace=True)
+    if run.trace is None:
+        return None
+    verdicts = {v["property"]: {k: x for k, x in v.items() if k != "property"} for v in run.verdicts}
+    trace = run.trace
+    return reference.trace_files(reference.Trace(**{**trace.__dict__, "summary": {**trace.summary, "properties": verdicts}}))
 
 
 def _shard_path(out: Path, index: int) -> Path:
@@ -340,10 +355,15 @@ def aggregate(out: str | Path, *, throughput: float | None = None, elapsed: floa
             cex = Counterexample.from_json(data, "shard result")
             if cex.filename not in files:
                 cex.save(cex_dir)
+                trace_dir = cex_dir / cex.filename.removesuffix(".json")
+                if data.get("trace_files") and not trace_dir.exists():
+                    reference.write_files(data["trace_files"], trace_dir)
                 files[cex.filename] = {"file": f"counterexamples/{cex.filename}", "property": cex.property,
                                        "margin": data["margin"], "label": cex.label.value, "family": cex.family,
                                        "engine": cex.engine, "agents": cex.scenario.n_agents,
                                        "obstacles": len(cex.scenario.obstacles), "step": data.get("step"),
+                                       "trace": f"counterexamples/{cex.filename.removesuffix('.json')}"
+                                       if data.get("trace_files") else None,
                                        "semantics": cex.semantics}
     table: dict[tuple[str, str], dict[str, Any]] = {}
     runs = violating = generated = 0

@@ -22,7 +22,8 @@ from .atomic import replace_directory, write_json_atomic
 from .errors import ScenarioError, TraceError
 from .scenario import Scenario, scenario_from_json
 
-__all__ = ["STATE_COLUMNS", "Trace", "write_trace", "read_trace", "holds_trace", "update_summary"]
+__all__ = ["STATE_COLUMNS", "Trace", "trace_files", "write_files", "write_trace", "read_trace", "holds_trace",
+           "update_summary"]
 
 STATE_COLUMNS = ("step", "t", "agent", "x", "y", "theta", "v", "omega", "goal_x", "goal_y")
 _TRACE_FILES = ("scenario.json", "states.csv", "summary.json")
@@ -106,8 +107,33 @@ def holds_trace(path: str | Path) -> bool:
     return path.is_dir() and any((path / name).exists() for name in _TRACE_FILES)
 
 
-def write_trace(trace: Trace, out: str | Path, *, force: bool = False) -> Path:
-    """Write ``trace`` as a trace directory, atomically.
+def trace_files(trace: Trace) -> dict[str, str]:
+    """The files of ``trace``'s directory as texts, by name.
+
+    Useful to ship a trace between processes as plain data; ``write_files``
+    writes them.
+    """
+    files = {
+        "scenario.json": trace.scenario.dumps() + "\n",
+        "states.csv": trace.states_frame().to_csv(index=False),
+    }
+    if trace.edges is not None:
+        rows = [(k, int(i), int(j)) for k, e in enumerate(trace.edges) for i, j in np.asarray(e).reshape(-1, 2)]
+        files["edges.csv"] = pd.DataFrame(rows, columns=["step", "i", "j"]).to_csv(index=False)
+    if trace.qp is not None:
+        files["qp.csv"] = trace.qp.to_csv(index=False)
+    if trace.events is not None:
+        files["events.jsonl"] = "".join(json.dumps(event, allow_nan=False) + "\n" for event in trace.events)
+    files["summary.json"] = json.dumps(trace.summary, indent=2, allow_nan=False) + "\n"
+    return files
+
+
+def _write_file(path: Path, text: str) -> None:
+    path.write_text(text, encoding="utf-8")
+
+
+def write_files(files: Mapping[str, str], out: str | Path, *, force: bool = False) -> Path:
+    """Write a trace directory from ``trace_files`` texts, atomically.
 
     Raises
     ------
@@ -120,20 +146,18 @@ def write_trace(trace: Trace, out: str | Path, *, force: bool = False) -> Path:
     if out.is_dir() and any(out.iterdir()) and not force:
         what = "already holds a trace" if holds_trace(out) else "is not empty"
         raise TraceError(f"{out}: {what}; pass --force to overwrite it")
+    bad = [name for name in files if "/" in name or name.startswith(".")]
+    if bad:
+        raise TraceError(f"{out}: refusing to write file name {bad[0]!r}")
     with replace_directory(out) as tmp:
-        (tmp / "scenario.json").write_text(trace.scenario.dumps() + "\n", encoding="utf-8")
-        trace.states_frame().to_csv(tmp / "states.csv", index=False)
-        if trace.edges is not None:
-            rows = [(k, int(i), int(j)) for k, e in enumerate(trace.edges) for i, j in np.asarray(e).reshape(-1, 2)]
-            pd.DataFrame(rows, columns=["step", "i", "j"]).to_csv(tmp / "edges.csv", index=False)
-        if trace.qp is not None:
-            trace.qp.to_csv(tmp / "qp.csv", index=False)
-        if trace.events is not None:
-            with open(tmp / "events.jsonl", "w", encoding="utf-8") as f:
-                for event in trace.events:
-                    f.write(json.dumps(event, allow_nan=False) + "\n")
-        write_json_atomic(tmp / "summary.json", trace.summary)
+        for name, text in files.items():
+            _write_file(tmp / name, text)
     return out
+
+
+def write_trace(trace: Trace, out: str | Path, *, force: bool = False) -> Path:
+    """Write ``trace`` as a trace directory, atomically (see ``write_files``)."""
+    return write_files(trace_files(trace), out, force=force)
 
 
 def update_summary(directory: str | Path, updates: Mapping[str, Any]) -> dict[str, Any]:

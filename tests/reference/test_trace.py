@@ -62,10 +62,15 @@ def test_a_failed_write_leaves_the_old_directory_intact(tmp_path, monkeypatch) -
     reference.write_trace(trace, tmp_path / "t")
     before = sorted(p.name for p in (tmp_path / "t").iterdir())
 
-    def boom(*args, **kwargs):
-        raise OSError("disk full")
+    written = []
 
-    monkeypatch.setattr(reference.trace, "write_json_atomic", boom)
+    def fail_on_third(path, text):
+        written.append(path.name)
+        if len(written) == 3:
+            raise OSError("disk full")
+        path.write_text(text)
+
+    monkeypatch.setattr(reference.trace, "_write_file", fail_on_third)
     with pytest.raises(OSError):
         reference.write_trace(_trace(8), tmp_path / "t", force=True)
     assert sorted(p.name for p in (tmp_path / "t").iterdir()) == before
