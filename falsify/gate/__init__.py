@@ -1,0 +1,11 @@
+"""Regression-gate other implementations against the reference."""
+
+from .checks import CheckResult, Finding
+from .containment import ContainedController, ContainedFault, ContainedSolver, Fault, FaultKind
+from .corpus import CORPUS_DIR, CorpusEntry, load_corpus, record_outcomes
+from .runner import GATE_PROPERTIES, GateOptions, GateTarget, run_gate
+
+__all__ = [
+    "CORPUS_DIR", "CheckResult", "ContainedController", "ContainedFault", "ContainedSolver", "CorpusEntry", "Fault",
+    "FaultKind", "Finding", "GATE_PROPERTIES", "GateOptions", "GateTarget", "load_corpus", "record_outcomes", "run_gate",
+]
