@@ -34,9 +34,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="largest allowed control difference to the reference, m/s and rad/s (default: 1e-3)")
     parser.add_argument("--step-timeout", type=float, default=10.0, metavar="SEC",
                         help="time limit per controller step or QP solve (default: 10)")
-    parser.add_argument("--steps", type=int, metavar="N", help="override the length of every case")
+    parser.add_argument("--steps", type=int, metavar="N", help="override the length of the generated scenarios")
     parser.add_argument("--family", action="append", choices=list(FAMILIES), metavar="F",
                         help="families of the generated scenarios (repeatable)")
+    parser.add_argument("--corpus", type=Path, metavar="DIR",
+                        help="regression corpus directory with manifest.json (default: the corpus shipped with the suite)")
     parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="directory for summary.json and the reports")
     parser.add_argument("--quiet", action="store_true", help="do not print the case being run")
 
@@ -63,7 +65,8 @@ def run(args: argparse.Namespace) -> int:
     options = GateOptions(budget=args.budget, seed=args.seed, reference_kind=args.reference,
                           reference_solver=args.reference_solver, tolerance=args.tolerance,
                           step_timeout=args.step_timeout, steps=args.steps,
-                          families=tuple(args.family or defaults.families))
+                          families=tuple(args.family or defaults.families),
+                          corpus_dir=args.corpus or defaults.corpus_dir)
     say = None if args.quiet else (lambda case: print(f"gate: {case}", file=sys.stderr, flush=True))
     summary = run_gate(target, args.out, options, progress=say)
     for check in summary["checks"]:

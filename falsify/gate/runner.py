@@ -101,7 +101,8 @@ class GateOptions:
         Seconds allowed per controller step.
     corpus_dir : Path
     steps : int or None
-        Override of the corpus entries' and generated scenarios' length.
+        Override of the generated scenarios' length (corpus entries keep
+        the length their outcomes were recorded for).
     families : tuple of str
     """
 
@@ -250,8 +251,8 @@ def _corpus_and_differential(impl: ControllerSpec, options: GateOptions, faults:
         say(case)
         cases.append(case)
         cases_run.append(case)
-        steps = options.steps or entry.steps
-        run = _run_contained(impl, entry.scenario, steps, options, ref_spec.build(entry.scenario))
+        # corpus entries keep their own length: the recorded outcomes are for it
+        run = _run_contained(impl, entry.scenario, entry.steps, options, ref_spec.build(entry.scenario))
         if run.fault is not None:
             faults.append(_fault_finding(run.fault, case))
         if run.first_mismatch is not None:

@@ -1,0 +1,139 @@
+"""Deliberately broken implementations for the gate's tests (plug-ins by
+``module:factory``).  Each wraps the reference CBF-QP controller and breaks
+one thing, the way a port can."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+import reference
+from reference.qp import LocalProblem
+
+SOLVER = os.environ.get("GATE_TEST_SOLVER", "cvxpy")
+
+
+def _inner(scenario):
+    return reference.make_controller("cbfqp", scenario, solver=SOLVER)
+
+
+class _Wrapper:
+    def __init__(self, scenario):
+        self.scenario = scenario
+        self.inner = _inner(scenario)
+
+    def step(self, state):
+        return self.inner.step(state)
+
+
+def faithful(scenario):
+    """The reference itself, through the plug-in interface: must pass."""
+    return _Wrapper(scenario)
+
+
+class _FastBound(_Wrapper):
+    def __init__(self, scenario):
+        super().__init__(scenario)
+        self.inner = _inner(scenario.replace(params=scenario.params.replace(v_max=2 * scenario.params.v_max)))
+
+
+def too_fast(scenario):
+    """A speed bound twice the scenario's v_max."""
+    return _FastBound(scenario)
+
+
+class _Stale(_Wrapper):
+    def __init__(self, scenario):
+        super().__init__(scenario)
+        self.history = []
+
+    def step(self, state):
+        self.history.append(state.controls.copy())
+        stale = self.history[-3] if len(self.history) >= 3 else np.zeros_like(state.controls)
+        return self.inner.step(reference.State(state.step, state.t, state.poses, stale))
+
+
+def stale_neighbours(scenario):
+    """Neighbour controls from two steps ago instead of the last applied ones."""
+    return _Stale(scenario)
+
+
+class _DuplicateGoal(_Wrapper):
+    def step(self, state):
+        d = self.inner.step(state)
+        goals = np.array(self.scenario.goals)
+        if state.step >= 5 and len(goals) > 1:
+            goals[1] = goals[0]
+        return reference.Decision(controls=d.controls, goals=goals, qp=d.qp, qp_status=d.qp_status)
+
+
+def duplicate_goal(scenario):
+    """A goal swap that gives two agents the same goal."""
+    return _DuplicateGoal(scenario)
+
+
+class _RareCrash(_Wrapper):
+    def step(self, state):
+        p = state.poses[:, :2]
+        if len(p) > 1:
+            d = np.linalg.norm(p[:, None] - p[None], axis=-1) + np.eye(len(p)) * 1e9
+            if d.min() < 0.3:
+                raise ZeroDivisionError("rare state: two agents closer than 0.3 m")
+        return self.inner.step(state)
+
+
+def rare_crash(scenario):
+    """Raises when two agents come within 0.3 m."""
+    return _RareCrash(scenario)
+
+
+class _Hang(_Wrapper):
+    def step(self, state):
+        if state.step == 3:
+            time.sleep(3600)
+        return self.inner.step(state)
+
+
+def hang(scenario):
+    """Never returns from step 3."""
+    return _Hang(scenario)
+
+
+class _NaN(_Wrapper):
+    def step(self, state):
+        d = self.inner.step(state)
+        if state.step == 2:
+            controls = d.controls.copy()
+            controls[0, 1] = np.nan
+            return reference.Decision(controls=controls)
+        return d
+
+
+def nan_control(scenario):
+    """Returns a NaN steering input at step 2."""
+    return _NaN(scenario)
+
+
+class _MirroredSolver:
+    """Mirrors every neighbour through the agent: the agent-barrier gradient
+    (3d) has the wrong sign."""
+
+    def __init__(self):
+        self.inner = reference.make_solver(SOLVER)
+
+    def solve(self, problem: LocalProblem):
+        mirrored = problem.neighbour_poses.copy()
+        mirrored[:, :2] = 2 * problem.pose[:2] - mirrored[:, :2]
+        import dataclasses
+
+        return self.inner.solve(dataclasses.replace(problem, neighbour_poses=mirrored))
+
+
+def wrong_sign_solver():
+    return _MirroredSolver()
+
+
+def faithful_solver():
+    return reference.make_solver(SOLVER)

@@ -1,0 +1,102 @@
+"""The gate against deliberately broken implementations: each makes it fail
+with the right finding, the faithful one passes."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import reference
+
+FALSIFY = [sys.executable, "-m", "falsify"]
+CORPUS = Path(__file__).resolve().parents[2] / "falsify" / "corpus"
+
+
+@pytest.fixture(scope="module")
+def small_corpus(tmp_path_factory) -> Path:
+    """Two entries of the shipped corpus, 30 steps long, with the reference's
+    outcomes recorded afresh (CBF-QP with the cvxpy reference)."""
+    from falsify.gate import record_outcomes
+
+    d = tmp_path_factory.mktemp("corpus")
+    (d / "edge_cases").mkdir(parents=True)
+    manifest = json.loads((CORPUS / "manifest.json").read_text())
+    keep = [e for e in manifest["entries"] if e["id"] in ("edge-head-on-boundary", "edge-stretched-chain")]
+    for e in keep:
+        shutil.copy(CORPUS / e["source"], d / e["source"])
+        e["outcomes"], e["steps"] = {}, 30
+    (d / "manifest.json").write_text(json.dumps({**manifest, "entries": keep}))
+    record_outcomes(d, kinds=("cbfqp",), solver="cvxpy")
+    return d
+
+
+def gate(tmp_path, corpus, *args, steps=30, budget=1):
+    out = tmp_path / "gate"
+    cmd = [*FALSIFY, "gate", *args, "--reference", "cbfqp", "--reference-solver", "cvxpy", "--steps", str(steps),
+           "--budget", str(budget), "--step-timeout", "5", "--family", "head-on", "--corpus", str(corpus),
+           "--out", str(out), "--quiet"]
+    env = {"GATE_TEST_SOLVER": "cvxpy"}
+    import os
+
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=900, env={**os.environ, **env})
+    summary = json.loads((out / "summary.json").read_text()) if (out / "summary.json").exists() else None
+    return result, summary
+
+
+def _findings(summary) -> set[tuple[str, str]]:
+    return {(f["check"], f["name"]) for c in summary["checks"] for f in c["findings"]}
+
+
+BROKEN = [
+    ("too_fast", ("corpus", "input-bounds")),
+    ("stale_neighbours", ("differential.closed-loop", "control-mismatch")),
+    ("duplicate_goal", ("corpus", "goals.permutation")),
+    ("rare_crash", ("containment", "raised")),
+    ("hang", ("containment", "timeout")),
+    ("nan_control", ("containment", "not_finite")),
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("factory,finding", BROKEN, ids=[b[0] for b in BROKEN])
+def test_broken_controller_fails_the_gate_with_the_right_finding(tmp_path, small_corpus, factory, finding) -> None:
+    result, summary = gate(tmp_path, small_corpus, "--controller", f"tests.falsify.gate_plugins:{factory}")
+    assert result.returncode == 1, result.stderr
+    assert finding in _findings(summary), _findings(summary)
+    assert "Traceback" not in result.stderr
+
+
+@pytest.mark.slow
+def test_faithful_plugin_passes(tmp_path, small_corpus) -> None:
+    result, summary = gate(tmp_path, small_corpus, "--controller", "tests.falsify.gate_plugins:faithful")
+    assert result.returncode == 0, (result.stdout, _findings(summary))
+    assert summary["passed"]
+    diff = next(c for c in summary["checks"] if c["name"] == "differential.closed-loop")
+    assert "largest control difference 0 " in diff["note"]
+
+
+@pytest.mark.slow
+def test_wrong_sign_solver_fails_the_qp_differential(tmp_path, small_corpus) -> None:
+    result, summary = gate(tmp_path, small_corpus, "--solver", "tests.falsify.gate_plugins:wrong_sign_solver")
+    assert result.returncode == 1
+    assert ("differential.qp", "u-mismatch") in _findings(summary)
+
+
+def test_bad_plugin_name_is_bad_usage(tmp_path) -> None:
+    result = subprocess.run([*FALSIFY, "gate", "--controller", "no_such_module:f", "--out", str(tmp_path / "g")],
+                            capture_output=True, text=True)
+    assert result.returncode == 2
+    assert "cannot import module 'no_such_module'" in result.stderr
+
+
+def test_unreadable_trace_is_bad_input(tmp_path) -> None:
+    (tmp_path / "t").mkdir()
+    result = subprocess.run([*FALSIFY, "gate", "--traces", str(tmp_path / "t"), "--out", str(tmp_path / "g")],
+                            capture_output=True, text=True)
+    assert result.returncode == 2
+    assert "scenario.json: missing" in result.stderr
