@@ -5,18 +5,30 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import properties
 import reference
 
 from ..errors import UsageError
 from ..progress import Progress
 from ..scenario_arg import resolve_scenario
-from ..verdicts import trace_verdicts
+from ..verdicts import DEFAULT_GATE, trace_verdicts
 
 NAME = "simulate"
 HELP = "simulate a scenario in closed loop and write its trace directory"
 
+EPILOG = (
+    "Every applicable property of the properties package is evaluated on the trace (safety and connectivity at "
+    "and between samples, feasibility, deadlock, goals, ...), printed and recorded in summary.json. "
+    "Exit codes: 1 when the run violates a property selected by --fail-on -- by default safety and "
+    "connectivity (Problem 1.1 and 1.2: safety.agents, safety.obstacles, connectivity.proximity, "
+    "connectivity.maintained, connectivity.edge-range) --, 0 otherwise, 2 for bad usage or bad input. "
+    "Other violations (e.g. goal-reaching, no-deadlock, which the CBF-QP baseline is expected to fail) are "
+    "reported without changing the exit code; gate on them with --fail-on or `falsify check`."
+)
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.epilog = EPILOG
     parser.add_argument("scenario", metavar="SCENARIO", help="a built-in scenario name or a scenario/1 JSON file")
     parser.add_argument("--controller", required=True, metavar="NAME",
                         help=f"built-in controller: {', '.join(reference.controller_names())}")
@@ -25,13 +37,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="trace directory to write")
     parser.add_argument("--steps", type=int, metavar="N", help="number of control periods (default: params.max_steps)")
     parser.add_argument("--seed", type=int, default=0, metavar="S", help="seed recorded with the run (default: 0)")
+    parser.add_argument("--horizon", type=int, metavar="T",
+                        help="prediction horizon in steps, for the mpc controller (default: 10)")
     parser.add_argument("--force", action="store_true", help="overwrite DIR if it already holds a trace")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--fail-on", metavar="IDS", default=",".join(DEFAULT_GATE),
+                        help="comma-separated property ids or families whose violation makes the exit code 1 "
+                             "(default: %(default)s; 'all' for every property)")
 
 
 def run(args: argparse.Namespace) -> int:
     if args.steps is not None and args.steps < 1:
         raise UsageError(f"--steps: expected a positive integer, got {args.steps}")
+    try:
+        gate = properties.select(args.fail_on.split(","))
+    except properties.PropertyError as exc:
+        raise UsageError(f"--fail-on: {exc}") from None
     scenario = resolve_scenario(args.scenario)
     out: Path = args.out
     if out.exists() and (not out.is_dir() or any(out.iterdir())) and not args.force:
@@ -40,7 +61,10 @@ def run(args: argparse.Namespace) -> int:
     solver = args.solver
     if reference.uses_solver(args.controller):
         solver = solver or reference.DEFAULT_SOLVER
-    controller = reference.make_controller(args.controller, scenario, solver=solver)
+    options = {} if args.horizon is None else {"horizon": args.horizon}
+    if options and args.controller != "mpc":
+        raise UsageError(f"--horizon: only the mpc controller takes a horizon, not {args.controller!r}")
+    controller = reference.make_controller(args.controller, scenario, solver=solver, **options)
     total = args.steps or scenario.params.max_steps
     bar = Progress(total, f"simulate {scenario.name}", enabled=None if not args.quiet else False, unit="steps")
     try:
@@ -48,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
                                    controller_name=args.controller, solver=solver, progress=lambda done, _total: bar.update(done))
     finally:
         bar.close()
-    verdicts = trace_verdicts(trace)
+    verdicts = trace_verdicts(trace, gate=gate)
     trace = reference.Trace(**{**trace.__dict__, "summary": {**trace.summary, **verdicts.summary_fields()}})
     reference.write_trace(trace, out, force=args.force)
     print(verdicts.render(trace.summary))

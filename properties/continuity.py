@@ -1,0 +1,296 @@
+"""Theorem 1, continuity: the local QP's solution map has no jump at the
+states the trace visits.
+
+Theorem 1 claims that, under strict complementary slackness, the solution
+z_i^* of QP (3) is continuous in the agent's state on the interior of the
+safe set.  This property probes that claim on a trace, with any solver of
+the QP plug-in protocol (``solve(problem) -> LocalSolution``):
+
+1. at a seeded sample of (step, agent) points, the agent's local problem is
+   rebuilt from the trace (``reference.qp.build.local_problems`` with the
+   recorded poses, the previous controls as neighbour controls and u_prev,
+   the goals in force -- the temporary goal when ``states.csv`` records one
+   -- and the maintained graph the step's QPs ran on: ``edges.csv`` of the
+   step plus the edge its auction removed);
+2. the agent's pose is moved by ``continuity_radius`` along each of the six
+   signed axes of (x, y, theta) and a few random directions; where u moves
+   by more than ``max(continuity_jump, continuity_factor * L * radius)``,
+   with L the local Lipschitz estimate (median finite-difference slope at
+   ``continuity_resolution`` along the axes), the change is localised by
+   bisection down to ``continuity_resolution``;
+3. a change of u that stays above ``max(continuity_jump, continuity_factor
+   * L * width)`` over a segment of width <= ``continuity_resolution`` is a
+   jump: a finding, reported with whether strict complementarity held on
+   either side (from the solver's duals and the constraint rows, when they
+   can be had; "unknown" otherwise).
+
+Margin (dimensionless): ``1 - max over probes of (change / threshold)``;
+negative exactly when a jump is found.  Cheap by design (a few hundred
+solves); NOT_APPLICABLE without a solver.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+from .errors import OptionError
+from .events import parse_events
+from .options import Options
+from .verdict import Semantics, Status, Verdict, Witness
+
+__all__ = ["Continuity", "strict_complementarity", "solver_function"]
+
+Rows = Callable[[Any], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+def solver_function(solver: Any) -> Callable[[Any], Any]:
+    """``solve(problem)`` from a LocalQPSolver object or a plain callable."""
+    method = getattr(solver, "solve", None)
+    if callable(method):
+        return method
+    if callable(solver):
+        return solver
+    raise OptionError(f"qp_solver: expected solve(problem) or an object with .solve, got {type(solver).__name__}")
+
+
+def _default_rows(problem: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Constraint rows (A, lower, upper) from the reference certificate, if available."""
+    try:
+        from reference.qp.certificate import dense_qp  # the checker's own assembly of QP (3)
+    except Exception:  # noqa: BLE001 - optional: a missing or broken module means "unknown"
+        return None
+    try:
+        qp = dense_qp(problem)
+        return np.asarray(qp.A, float), np.asarray(qp.lower, float), np.asarray(qp.upper, float)
+    except Exception:  # noqa: BLE001
+        return None
+
+
+def strict_complementarity(problem: Any, solution: Any, rows: Rows | None = None,
+                           active_tol: float = 1e-6, dual_tol: float = 1e-7) -> tuple[bool | None, tuple[int, ...]]:
+    """Whether strict complementary slackness holds at ``solution``.
+
+    Returns (verdict, weakly active rows): True when every active row
+    (slack <= ``active_tol (1 + |bound|)``) has a multiplier larger than
+    ``dual_tol (1 + ||y||)`` in magnitude; False with the indices of the
+    active rows whose multiplier is (nearly) zero; None when the solver gave
+    no z or duals or the rows are not available.
+    """
+    info = getattr(solution, "info", {}) or {}
+    if isinstance(info.get("strict_complementarity"), bool):
+        return info["strict_complementarity"], ()
+    z, y = getattr(solution, "z", None), getattr(solution, "duals", None)
+    if z is None or y is None:
+        return None, ()
+    got = rows(problem) if rows is not None else _default_rows(problem)
+    if got is None:
+        return None, ()
+    a, lower, upper = got
+    z, y = np.asarray(z, float), np.asarray(y, float)
+    if a.shape[1] != len(z) or a.shape[0] != len(y):
+        return None, ()
+    az = a @ z
+    with np.errstate(invalid="ignore"):
+        slack = np.minimum(np.where(np.isfinite(lower), az - lower, np.inf), np.where(np.isfinite(upper), upper - az, np.inf))
+        scale = 1.0 + np.minimum(np.where(np.isfinite(lower), np.abs(lower), np.inf), np.where(np.isfinite(upper), np.abs(upper), np.inf))
+    active = slack <= active_tol * scale
+    weak = np.flatnonzero(active & (np.abs(y) <= dual_tol * (1.0 + float(np.abs(y).max(initial=0.0)))))
+    return (len(weak) == 0), tuple(int(r) for r in weak)
+
+
+@dataclass(frozen=True)
+class _Probe:
+    step: int
+    agent: int
+    direction: tuple[float, float, float]
+    offset: float  # where along the direction the change was localised (m / rad)
+    width: float
+    change: float
+    threshold: float
+    sc: tuple[bool | None, bool | None]
+
+    @property
+    def ratio(self) -> float:
+        return self.change / self.threshold
+
+
+class Continuity:
+    """The ``continuity`` property (module docstring).
+
+    Parameters
+    ----------
+    solve : callable or LocalQPSolver, optional
+        The QP solver; ``options.qp_solver`` is used when not given here.
+    rows : callable(problem) -> (A, lower, upper), optional
+        Constraint rows of QP (3) in the order of the solver's duals, for the
+        strict-complementarity report; by default the reference certificate's
+        assembly when it is importable.
+    """
+
+    id = "continuity"
+    title = "Theorem 1: the local QP's solution is continuous in the state"
+    source = "Theorem 1"
+    units = "1"
+
+    def __init__(self, solve: Any = None, rows: Rows | None = None) -> None:
+        self._solve = None if solve is None else solver_function(solve)
+        self._rows = rows
+
+    def __call__(self, trace, options: Options | None = None) -> Verdict:
+        return self.check(trace, options)
+
+    def check(self, trace, options: Options | None = None) -> Verdict:
+        opts = Options.from_mapping(options)
+        pid = self.id
+        solve = self._solve or (solver_function(opts.qp_solver) if opts.qp_solver is not None else None)
+        if solve is None:
+            return Verdict.not_applicable(pid, "no QP solver given (falsify check --solver NAME)", "1")
+        k_steps, n = trace.n_steps, trace.n_agents
+        if k_steps == 0:
+            return Verdict.not_applicable(pid, "the trace has no control period", "1")
+        points = self._points(trace, opts)
+        probes: list[_Probe] = []
+        stats = {"points": len(points), "solves": 0, "failed_solves": 0, "base_failures": 0,
+                 "max_reproduction_error": 0.0}
+        for k, i in points:
+            self._probe_point(trace, opts, solve, k, i, probes, stats)
+        if not probes:
+            return Verdict.not_applicable(pid, f"no probe completed ({stats['base_failures']} base solves failed)", "1", **stats)
+        worst = max(probes, key=lambda p: p.ratio)
+        margin = 1.0 - worst.ratio
+        jumps = [p for p in probes if p.ratio > 1.0]
+        stats["probes"] = len(probes)
+        stats["jumps"] = len(jumps)
+
+        def witness(p: _Probe) -> Witness:
+            sc = ", ".join("unknown" if s is None else ("holds" if s else "fails") for s in p.sc)
+            note = (f"u changes by {p.change:.4g} over {p.width:.3g} along direction "
+                    f"({p.direction[0]:.3g}, {p.direction[1]:.3g}, {p.direction[2]:.3g}) at offset {p.offset:.4g} "
+                    f"(threshold {p.threshold:.3g}); strict complementarity on the two sides: {sc}")
+            return Witness(step=p.step, t=float(trace.t[p.step]), agents=(p.agent,), value=p.change,
+                           semantics=Semantics.SAMPLE, note=note)
+
+        if jumps:
+            first = min(jumps, key=lambda p: (p.step, p.agent))
+            sc_known = [s for p in jumps for s in p.sc if s is not None]
+            stats["jumps_with_strict_complementarity"] = sum(1 for p in jumps if all(s is True for s in p.sc))
+            stats["first_jump"] = {"direction": list(first.direction), "offset": first.offset, "width": first.width,
+                                   "change": first.change, "strict_complementarity": list(first.sc)}
+            msg = (f"{len(jumps)} jumps of the QP solution map found; first at step {first.step}, agent {first.agent}: "
+                   f"u changes by {first.change:.4g} over {first.width:.3g}"
+                   + ("" if sc_known else " (strict complementarity unknown)"))
+            return Verdict(pid, Status.VIOLATED, margin, msg, witness(first), witness(worst), "1", len(jumps), stats)
+        msg = (f"no jump in {len(probes)} probes at {len(points)} (step, agent) points "
+               f"(largest change/threshold {worst.ratio:.3g})")
+        return Verdict(pid, Status.HOLDS, margin, msg, witness(worst), witness(worst), "1", 0, stats)
+
+    # -- helpers -----------------------------------------------------------------
+
+    @staticmethod
+    def _points(trace, opts: Options) -> list[tuple[int, int]]:
+        k_steps, n = trace.n_steps, trace.n_agents
+        if opts.continuity_points:
+            for k, i in opts.continuity_points:
+                if not (0 <= k < k_steps and 0 <= i < n):
+                    raise OptionError(f"option continuity_points: ({k}, {i}) is not a (step 0..{k_steps - 1}, "
+                                      f"agent 0..{n - 1}) pair")
+            return list(opts.continuity_points)
+        rng = np.random.default_rng(opts.seed)
+        steps = np.sort(rng.choice(k_steps, size=min(opts.continuity_steps, k_steps), replace=False))
+        out = []
+        for k in steps:
+            for i in np.sort(rng.choice(n, size=min(opts.continuity_agents, n), replace=False)):
+                out.append((int(k), int(i)))
+        return out
+
+    @staticmethod
+    def _problem_factory(trace, opts: Options, k: int) -> Callable[[np.ndarray, int], Any]:
+        from reference.qp.build import local_problems  # problem description, shared by every QP implementation
+
+        n = trace.n_agents
+        prev = np.asarray(trace.controls[k - 1], float) if k > 0 else np.zeros((n, 2))
+        goals = np.asarray(trace.goals[k], float).copy()
+        cols = trace.columns or {}
+        if "temp_goal_x" in cols and "temp_goal_y" in cols:
+            temp = np.column_stack((np.asarray(cols["temp_goal_x"])[k], np.asarray(cols["temp_goal_y"])[k]))
+            have = np.all(np.isfinite(temp), axis=1)
+            goals[have] = temp[have]
+        edges = None
+        if trace.edges is not None:
+            # the QPs of step k run on the graph before the step's auction: edges.csv plus the removed edge
+            edges = np.asarray(trace.edges[k], dtype=int).reshape(-1, 2)
+            if trace.events is not None:
+                removed = [a.removed for a in parse_events(trace, ("auction",))[0] if a.step == k and a.removed]
+                if removed:
+                    edges = np.vstack((edges, np.asarray(removed, dtype=int)))
+        base = np.asarray(trace.poses[k], float)
+
+        def make(delta: np.ndarray, i: int) -> Any:
+            poses = base.copy()
+            poses[i] = poses[i] + delta
+            return local_problems(trace.scenario, poses, prev, prev, goals, connected_edges=edges,
+                                  neighbour_velocity=opts.neighbour_velocity)[i]
+
+        return make
+
+    def _probe_point(self, trace, opts: Options, solve, k: int, i: int, probes: list[_Probe], stats: dict) -> None:
+        make = self._problem_factory(trace, opts, k)
+
+        def u_at(delta: np.ndarray) -> tuple[np.ndarray | None, Any, Any]:
+            problem = make(delta, i)
+            sol = solve(problem)
+            stats["solves"] += 1
+            status = getattr(getattr(sol, "status", None), "ok", None)
+            if status is False:
+                stats["failed_solves"] += 1
+                return None, problem, sol
+            return np.asarray(sol.u, float), problem, sol
+
+        u0, p0, s0 = u_at(np.zeros(3))
+        if u0 is None:
+            stats["base_failures"] += 1
+            return
+        stats["max_reproduction_error"] = max(stats["max_reproduction_error"],
+                                              float(np.abs(u0 - np.asarray(trace.controls[k, i], float)).max()))
+        axes = [s * e for e in np.eye(3) for s in (1.0, -1.0)]
+        rng = np.random.default_rng(opts.seed + 7919 * k + i)
+        rand = [d / np.linalg.norm(d) for d in rng.normal(size=(opts.continuity_random_directions, 3))]
+        res, radius = opts.continuity_resolution, opts.continuity_radius
+        slopes = []
+        for d in axes:
+            u, _, _ = u_at(res * d)
+            if u is not None:
+                slopes.append(float(np.linalg.norm(u - u0)) / res)
+        lipschitz = float(np.median(slopes)) if slopes else 0.0
+        for d in axes + rand:
+            u1, p1, s1 = u_at(radius * d)
+            if u1 is None:
+                continue
+            change = float(np.linalg.norm(u1 - u0))
+            threshold = max(opts.continuity_jump, opts.continuity_factor * lipschitz * radius)
+            if change <= threshold:
+                probes.append(_Probe(k, i, tuple(d), radius, radius, change, threshold, (None, None)))
+                continue
+            a, b, ua, ub, pa, pb, sa, sb = 0.0, radius, u0, u1, p0, p1, s0, s1
+            ok = True
+            while b - a > res:
+                m = 0.5 * (a + b)
+                um, pm, sm = u_at(m * d)
+                if um is None:
+                    ok = False
+                    break
+                if np.linalg.norm(um - ua) >= np.linalg.norm(ub - um):
+                    b, ub, pb, sb = m, um, pm, sm
+                else:
+                    a, ua, pa, sa = m, um, pm, sm
+            if not ok:
+                continue
+            change = float(np.linalg.norm(ub - ua))
+            threshold = max(opts.continuity_jump, opts.continuity_factor * lipschitz * (b - a))
+            sc = (None, None)
+            if change > threshold:
+                sc = (strict_complementarity(pa, sa, self._rows)[0], strict_complementarity(pb, sb, self._rows)[0])
+            probes.append(_Probe(k, i, tuple(d), a, b - a, change, threshold, sc))

@@ -1,0 +1,151 @@
+"""Appendix I, no deadlock, and its companion no livelock, made discrete.
+
+Appendix I defines a deadlock as an interval [a, b) of positive length on
+which the mean speed ``(1/N) sum_i |p_i'|(t)`` is zero.  On a sampled trace
+"zero" needs a threshold and "positive length" a window:
+
+* the team is *stopped* during period k when its mean speed
+  ``s_k = (1/N) sum_i |p_i'|`` (|v| of the held control by default,
+  ``options.speed_source``) is below ``options.deadlock_speed``;
+* a *deadlock* is a window of W consecutive periods (W dt >=
+  ``options.deadlock_window``) during all of which the team is stopped while
+  at every sample of the window some agent is farther than the goal
+  tolerance from its current goal (a finished team is not deadlocked).
+
+``no-deadlock`` margin (m/s): ``min over qualifying windows of
+(max_{k in window} s_k - deadlock_speed)`` -- negative exactly when some
+window is a deadlock.
+
+A *livelock* is motion without progress: a window of ``livelock_window``
+seconds during which the team moves (mean speed over the window at least
+``livelock_speed``, default u_min) but the mean distance to the goals
+``D_k = (1/N) sum_i ||p_i - p_gi||`` decreases by less than
+``livelock_progress``.  ``no-livelock`` margin (m): ``min over moving
+windows of (D_start - D_end - livelock_progress)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+
+from .options import Options
+from .tracedata import goal_tolerance, period_speeds, periods
+from .verdict import Semantics, Status, Verdict, Witness
+
+__all__ = ["check_no_deadlock", "check_no_livelock", "mean_speeds"]
+
+
+def mean_speeds(trace, source: str = "controls") -> np.ndarray:
+    """Mean speed of the team over each period (m/s), shape (K,)."""
+    return period_speeds(trace, source).mean(axis=1)
+
+
+def _window(trace, seconds: float) -> int:
+    w = periods(trace)
+    return max(1, int(np.ceil(seconds / float(np.median(w)) - 1e-9)))
+
+
+def _away(trace, options: Options) -> np.ndarray:
+    """(K+1, N): agent farther than the goal tolerance from its current goal at each sample."""
+    d = np.linalg.norm(trace.poses[..., :2] - trace.goals, axis=-1)
+    return d > goal_tolerance(trace, options)
+
+
+def check_no_deadlock(trace, options: Options | None = None) -> Verdict:
+    """``no-deadlock``: no window of ``deadlock_window`` s with mean speed below
+    ``deadlock_speed`` while some agent is away from its goal (module docstring).
+
+    NOT_APPLICABLE when the trace is shorter than the window.
+    """
+    opts = Options.from_mapping(options)
+    pid = "no-deadlock"
+    k = trace.n_steps
+    win = _window(trace, opts.deadlock_window)
+    details = {"window_steps": win, "speed_threshold": opts.deadlock_speed, "speed_source": opts.speed_source}
+    if k < win:
+        return Verdict.not_applicable(pid, f"the trace has {k} steps, fewer than the {win}-step deadlock window "
+                                           f"({opts.deadlock_window:g} s)", "m/s", **details)
+    s = mean_speeds(trace, opts.speed_source)
+    away = _away(trace, opts)
+    someone = away.any(axis=1)
+    peak = sliding_window_view(s, win).max(axis=1)  # window j: periods j..j+win-1
+    qualifies = sliding_window_view(someone, win + 1).all(axis=1)  # samples j..j+win
+    t = np.asarray(trace.t, float)
+    details["min_mean_speed"] = float(s.min())
+    if not qualifies.any():
+        return Verdict(pid, Status.HOLDS, np.inf, "no window with an agent away from its goal throughout: nothing can be deadlocked",
+                       units="m/s", details=details)
+    values = np.where(qualifies, peak - opts.deadlock_speed, np.inf)
+    worst = int(np.argmin(values))
+    margin = float(values[worst])
+
+    def witness(j: int, note: str) -> Witness:
+        agents = tuple(np.flatnonzero(away[j]).tolist())
+        return Witness(step=j, t=float(t[j]), agents=agents, value=float(peak[j]), semantics=Semantics.WINDOW, note=note)
+
+    dead = np.flatnonzero(values < 0)
+    details["deadlocked_windows"] = int(len(dead))
+    worst_w = witness(worst, f"peak mean speed {peak[worst]:.6g} m/s over steps {worst}..{worst + win - 1}")
+    if len(dead):
+        j = int(dead[0])  # the first full window: the stop begins at step j
+        end = j + win
+        while end < k and s[end] < opts.deadlock_speed and someone[end + 1]:
+            end += 1
+        details["first_deadlock_steps"] = [j, end - 1]
+        msg = (f"deadlock: mean speed below {opts.deadlock_speed:g} m/s from step {j} (t={t[j]:.6g} s) to step "
+               f"{end - 1} while {int(away[j].sum())} agent(s) are away from their goals")
+        return Verdict(pid, Status.VIOLATED, margin, msg,
+                       witness(j, f"stopped for {float(t[end] - t[j]):.6g} s (peak mean speed {peak[j]:.6g} m/s)"),
+                       worst_w, "m/s", len(dead), details)
+    msg = (f"no deadlock: every {opts.deadlock_window:g} s window with an agent away from its goal has a mean speed "
+           f">= {opts.deadlock_speed:g} m/s at some step (lowest peak {peak[worst]:.6g} m/s)")
+    return Verdict(pid, Status.HOLDS, margin, msg, worst_w, worst_w, "m/s", 0, details)
+
+
+def check_no_livelock(trace, options: Options | None = None) -> Verdict:
+    """``no-livelock``: no window of ``livelock_window`` s in which the team moves
+    but the mean distance to the goals shrinks by less than ``livelock_progress``.
+
+    NOT_APPLICABLE when the trace is shorter than the window.
+    """
+    opts = Options.from_mapping(options)
+    pid = "no-livelock"
+    k = trace.n_steps
+    win = _window(trace, opts.livelock_window)
+    moving_speed = float(opts.livelock_speed if opts.livelock_speed is not None else trace.scenario.params.u_min)
+    details = {"window_steps": win, "moving_speed": moving_speed, "progress_threshold": opts.livelock_progress}
+    if k < win:
+        return Verdict.not_applicable(pid, f"the trace has {k} steps, fewer than the {win}-step livelock window "
+                                           f"({opts.livelock_window:g} s)", "m", **details)
+    s = mean_speeds(trace, opts.speed_source)
+    away = _away(trace, opts).any(axis=1)
+    dist = np.linalg.norm(trace.poses[..., :2] - trace.goals, axis=-1).mean(axis=1)  # (K+1,)
+    mean_speed = sliding_window_view(s, win).mean(axis=1)
+    qualifies = sliding_window_view(away, win + 1).all(axis=1) & (mean_speed >= moving_speed)
+    progress = dist[:-win] - dist[win:]
+    t = np.asarray(trace.t, float)
+    if not qualifies.any():
+        return Verdict(pid, Status.HOLDS, np.inf, f"no {opts.livelock_window:g} s window in which the team moves "
+                                                   f"(mean speed >= {moving_speed:g} m/s) away from its goals",
+                       units="m", details=details)
+    values = np.where(qualifies, progress - opts.livelock_progress, np.inf)
+    worst = int(np.argmin(values))
+
+    def witness(j: int, note: str) -> Witness:
+        return Witness(step=j, t=float(t[j]), agents=tuple(np.flatnonzero(_away(trace, opts)[j]).tolist()),
+                       value=float(progress[j]), semantics=Semantics.WINDOW, note=note)
+
+    live = np.flatnonzero(values < 0)
+    details["livelocked_windows"] = int(len(live))
+    worst_w = witness(worst, f"progress {progress[worst]:.6g} m over steps {worst}..{worst + win} at mean speed "
+                             f"{mean_speed[worst]:.6g} m/s")
+    if len(live):
+        j = int(live[0])
+        msg = (f"livelock: from step {j} (t={t[j]:.6g} s) the team moves at {mean_speed[j]:.4g} m/s on average for "
+               f"{opts.livelock_window:g} s but its mean distance to the goals shrinks by only {progress[j]:.4g} m "
+               f"(< {opts.livelock_progress:g} m)")
+        return Verdict(pid, Status.VIOLATED, float(values[worst]), msg,
+                       witness(j, f"progress {progress[j]:.6g} m over {win} steps"), worst_w, "m", len(live), details)
+    msg = f"no livelock: every moving {opts.livelock_window:g} s window makes >= {opts.livelock_progress:g} m progress"
+    return Verdict(pid, Status.HOLDS, float(values[worst]), msg, worst_w, worst_w, "m", 0, details)

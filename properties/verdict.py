@@ -1,0 +1,252 @@
+"""Verdicts: the outcome of one property on one trace.
+
+Every verdict carries a status, a signed robustness margin (negative exactly
+when the property is violated, DESIGN.md §3 "every verdict has a margin") and
+a witness saying where: step, time, agents, obstacle, group, the value there,
+and for the continuous-time properties whether the witness is at a sampling
+instant or only between samples (DESIGN.md §3 "continuous time matters").
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any, Mapping
+
+import numpy as np
+
+__all__ = ["Status", "Semantics", "Witness", "Verdict", "json_number", "json_value"]
+
+
+class Status(enum.Enum):
+    """Outcome of a property.
+
+    ``NOT_APPLICABLE`` means the trace lacks the data the property needs (no
+    ``edges.csv``, no ``qp.csv``, no solver, fewer than two agents); it is
+    never a pass in disguise.
+    """
+
+    HOLDS = "holds"
+    VIOLATED = "violated"
+    NOT_APPLICABLE = "not_applicable"
+
+
+class Semantics(enum.Enum):
+    """What kind of evidence a witness is.
+
+    ``SAMPLE``: at a sampling instant t_k (the recorded pose).
+    ``BETWEEN_SAMPLES``: strictly inside a period (t_k, t_{k+1}), on the arc
+    of the held input, while the samples at both ends satisfy the property.
+    ``WINDOW``: over a window of consecutive steps (deadlock, livelock).
+    ``RECORD``: a recorded diagnostic -- a ``qp.csv`` row, an event, a
+    column of ``states.csv`` -- rather than the motion.
+    """
+
+    SAMPLE = "sample"
+    BETWEEN_SAMPLES = "between_samples"
+    WINDOW = "window"
+    RECORD = "record"
+
+
+def json_number(x: Any) -> Any:
+    """A float for JSON: finite as is, infinities as ``"inf"`` / ``"-inf"``, NaN as None."""
+    if x is None:
+        return None
+    x = float(x)
+    if math.isnan(x):
+        return None
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    return x
+
+
+def json_value(x: Any) -> Any:
+    """Recursively convert NumPy scalars, arrays, tuples and enums for ``json.dumps``."""
+    if isinstance(x, enum.Enum):
+        return x.value
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        return json_number(x)
+    if isinstance(x, np.ndarray):
+        return [json_value(v) for v in x.tolist()]
+    if isinstance(x, Mapping):
+        return {str(k): json_value(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple, set, frozenset)):
+        items = sorted(x) if isinstance(x, (set, frozenset)) else x
+        return [json_value(v) for v in items]
+    return x
+
+
+@dataclass(frozen=True)
+class Witness:
+    """Where a property is violated (or, when it holds, where it is tightest).
+
+    Attributes
+    ----------
+    step : int or None
+        Index k of the sample t_k, or of the period [t_k, t_{k+1}).
+    t : float or None
+        Time (s) of the witness; strictly inside the period for
+        ``BETWEEN_SAMPLES``.
+    agents : tuple of int
+        The agents involved (a pair for inter-agent safety).
+    obstacle : int or None
+        Index of the obstacle in ``scenario.obstacles``.
+    group : int or None
+        The group, for connectivity and planner properties.
+    value : float or None
+        The property's quantity at the witness (a distance in m, a lambda2,
+        a speed in m/s, ...); the verdict's ``units`` apply only to the margin.
+    semantics : Semantics or None
+    note : str
+        One line of human-readable detail.
+    """
+
+    step: int | None = None
+    t: float | None = None
+    agents: tuple[int, ...] = ()
+    obstacle: int | None = None
+    group: int | None = None
+    value: float | None = None
+    semantics: Semantics | None = None
+    note: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "agents", tuple(int(a) for a in self.agents))
+        if self.step is not None:
+            object.__setattr__(self, "step", int(self.step))
+        for name in ("t", "value"):
+            v = getattr(self, name)
+            if v is not None:
+                object.__setattr__(self, name, float(v))
+        for name in ("obstacle", "group"):
+            v = getattr(self, name)
+            if v is not None:
+                object.__setattr__(self, name, int(v))
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "step": self.step,
+            "t": json_number(self.t),
+            "agents": list(self.agents),
+            "obstacle": self.obstacle,
+            "group": self.group,
+            "value": json_number(self.value),
+            "semantics": None if self.semantics is None else self.semantics.value,
+            "note": self.note,
+        }
+
+    def describe(self) -> str:
+        """A short phrase: ``step 12 (t=1.23 s, between samples) agents 3,9``."""
+        parts = []
+        if self.step is not None:
+            where = f"step {self.step}"
+            extra = []
+            if self.t is not None:
+                extra.append(f"t={self.t:.6g} s")
+            if self.semantics is not None:
+                extra.append(self.semantics.value.replace("_", " "))
+            parts.append(where + (f" ({', '.join(extra)})" if extra else ""))
+        if self.group is not None:
+            parts.append(f"group {self.group}")
+        if self.agents:
+            shown = ",".join(map(str, self.agents[:6])) + (f",... (+{len(self.agents) - 6})" if len(self.agents) > 6 else "")
+            parts.append(("agent " if len(self.agents) == 1 else "agents ") + shown)
+        if self.obstacle is not None:
+            parts.append(f"obstacle {self.obstacle}")
+        return " ".join(parts)
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The outcome of one property on one trace.
+
+    Attributes
+    ----------
+    property_id : str
+        The stable id (``safety.agents``, ...).
+    status : Status
+    margin : float
+        Signed robustness: ``< 0`` exactly when ``status`` is VIOLATED,
+        ``>= 0`` when it HOLDS (``+inf`` when nothing constrains it), NaN when
+        NOT_APPLICABLE.  Each property documents its units and definition
+        (``docs/properties.md``).
+    message : str
+        One line for a person.
+    witness : Witness or None
+        The first violation in time when VIOLATED; the tightest point when
+        it HOLDS; None when NOT_APPLICABLE.
+    worst : Witness or None
+        Where the margin is attained (the deepest violation); may differ
+        from ``witness``, which is the *first* one.
+    units : str
+        Units of ``margin`` (``m``, ``1``, ``m/s``, ``count``).
+    count : int
+        Number of violating items (pair-samples, steps, records, ...).
+    details : mapping
+        Further figures (read-only), e.g. the margin at the samples only.
+    """
+
+    property_id: str
+    status: Status
+    margin: float
+    message: str
+    witness: Witness | None = None
+    worst: Witness | None = None
+    units: str = ""
+    count: int = 0
+    details: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "margin", float(self.margin))
+        object.__setattr__(self, "count", int(self.count))
+        object.__setattr__(self, "details", MappingProxyType(dict(self.details)))
+        m = self.margin
+        if self.status is Status.VIOLATED and not m < 0:
+            raise ValueError(f"{self.property_id}: a violated verdict needs a negative margin, got {m!r}")
+        if self.status is Status.HOLDS and not m >= 0:
+            raise ValueError(f"{self.property_id}: a holding verdict needs a non-negative margin, got {m!r}")
+
+    @property
+    def holds(self) -> bool:
+        return self.status is Status.HOLDS
+
+    @property
+    def violated(self) -> bool:
+        return self.status is Status.VIOLATED
+
+    @property
+    def applicable(self) -> bool:
+        return self.status is not Status.NOT_APPLICABLE
+
+    @classmethod
+    def not_applicable(cls, property_id: str, message: str, units: str = "", **details: Any) -> "Verdict":
+        """A NOT_APPLICABLE verdict (margin NaN) saying what data is missing."""
+        return cls(property_id, Status.NOT_APPLICABLE, math.nan, message, units=units, details=details)
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``summary.json`` entry of this verdict."""
+        w = self.witness
+        out: dict[str, Any] = {
+            "verdict": self.status.value,
+            "margin": json_number(self.margin),
+            "units": self.units,
+            "count": self.count,
+            "message": self.message,
+            "step": None if w is None else w.step,
+            "t": None if w is None else json_number(w.t),
+            "agents": [] if w is None else list(w.agents),
+            "obstacle": None if w is None else w.obstacle,
+            "group": None if w is None else w.group,
+            "value": None if w is None else json_number(w.value),
+            "semantics": None if w is None or w.semantics is None else w.semantics.value,
+            "witness": None if w is None else w.to_json(),
+            "worst": None if self.worst is None else self.worst.to_json(),
+            "details": json_value(dict(self.details)),
+        }
+        return out

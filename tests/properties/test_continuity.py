@@ -1,0 +1,105 @@
+import math
+
+import numpy as np
+import pytest
+
+import reference
+from properties import Continuity, Options, Status, check_trace, strict_complementarity
+from reference.qp import LocalSolution, SolveStatus
+
+from .builders import scenario, trace
+
+
+def small_trace(n_steps=3):
+    s = scenario([(0, 0, 0), (0.6, 0, 0)], goals=[(3, 0), (3, 1)])
+    u = np.tile([[0.1, 0.0], [0.1, 0.0]], (n_steps, 1, 1))
+    return trace(s, u)
+
+
+class Smooth:
+    """u depends smoothly on the pose."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def solve(self, problem):
+        self.calls += 1
+        x, y, th = problem.pose
+        return LocalSolution(u=np.array([0.1 + 0.5 * x, math.sin(th) + y]), status=SolveStatus.OPTIMAL)
+
+
+def jump_at(x0):
+    """u jumps by 0.2 m/s when the agent's x crosses x0 (a planted discontinuity)."""
+
+    def solve(problem):
+        v = 0.1 if problem.pose[0] < x0 else 0.3
+        return LocalSolution(u=np.array([v, 0.0]), status=SolveStatus.OPTIMAL, z=None)
+
+    return solve
+
+
+def test_not_applicable_without_a_solver():
+    v = Continuity().check(small_trace())
+    assert v.status is Status.NOT_APPLICABLE and math.isnan(v.margin)
+    assert check_trace(small_trace(), ["continuity"])[0].status is Status.NOT_APPLICABLE
+
+
+def test_smooth_solution_map_holds():
+    solver = Smooth()
+    v = Continuity(solver).check(small_trace(), Options(continuity_points=((1, 0), (2, 1))))
+    assert v.status is Status.HOLDS and 0 < v.margin <= 1
+    assert v.details["points"] == 2 and v.details["jumps"] == 0 and solver.calls == v.details["solves"]
+
+
+def test_planted_discontinuity_is_found_and_localised():
+    tr = small_trace()
+    x_agent = tr.poses[1, 0, 0]  # agent 0 at step 1
+    v = Continuity(jump_at(x_agent + 4e-4)).check(tr, Options(continuity_points=((1, 0),)))
+    assert v.status is Status.VIOLATED and v.margin < 0
+    w = v.witness
+    assert w.step == 1 and w.agents == (0,) and w.value == pytest.approx(0.2)
+    # localised to the resolution along +x, at the planted offset
+    jump = v.details["first_jump"]
+    assert jump["direction"] == [1.0, 0.0, 0.0] and jump["width"] <= 1e-6
+    assert jump["offset"] <= 4e-4 <= jump["offset"] + jump["width"]
+    assert jump["strict_complementarity"] == [None, None]
+    assert "strict complementarity on the two sides: unknown, unknown" in w.note
+    assert v.margin == pytest.approx(1 - 0.2 / 1e-3)
+
+
+def test_jump_outside_the_probe_radius_is_not_seen():
+    tr = small_trace()
+    v = Continuity(jump_at(tr.poses[1, 0, 0] + 0.01)).check(tr, Options(continuity_points=((1, 0),)))
+    assert v.status is Status.HOLDS
+
+
+def test_solver_via_options_and_bad_points():
+    tr = small_trace()
+    v = check_trace(tr, ["continuity"], {"qp_solver": Smooth(), "continuity_steps": 2, "continuity_agents": 1})[0]
+    assert v.status is Status.HOLDS and v.details["points"] == 2
+    from properties import OptionError
+
+    with pytest.raises(OptionError):
+        Continuity(Smooth()).check(tr, Options(continuity_points=((9, 0),)))
+
+
+def test_strict_complementarity_from_rows():
+    # min 1/2 z^2 s.t. z >= 0 at z = 0: active with a zero multiplier -> not strict
+    sol = LocalSolution(u=np.zeros(2), status=SolveStatus.OPTIMAL, z=np.array([0.0]), duals=np.array([0.0]))
+    rows = lambda p: (np.array([[1.0]]), np.array([0.0]), np.array([np.inf]))  # noqa: E731
+    assert strict_complementarity(None, sol, rows) == (False, (0,))
+    sol = LocalSolution(u=np.zeros(2), status=SolveStatus.OPTIMAL, z=np.array([0.0]), duals=np.array([-1.0]))
+    assert strict_complementarity(None, sol, rows) == (True, ())
+    assert strict_complementarity(None, LocalSolution(u=np.zeros(2), status=SolveStatus.OPTIMAL), rows)[0] is None
+
+
+@pytest.mark.parametrize("name, reproduction", [("cvxpy", 1e-6), ("osqp", 1e-3)])
+def test_real_solver_on_a_cbfqp_trace(name, reproduction):
+    if name not in reference.solver_names():
+        pytest.skip(f"the {name} solver is not registered")
+    s = reference.builtin_scenario("apartment")
+    tr = reference.simulate(s, reference.make_controller("cbfqp", s, solver=name), steps=4)
+    v = Continuity(reference.make_solver(name)).check(tr, Options(continuity_points=((3, 0),),
+                                                                   continuity_random_directions=0))
+    assert v.status is Status.HOLDS and v.details["base_failures"] == 0
+    assert v.details["max_reproduction_error"] < reproduction  # the rebuilt problem is the one the controller solved

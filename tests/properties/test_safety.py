@@ -1,0 +1,177 @@
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import reference
+from properties import Options, Semantics, Status, check_agent_safety, check_obstacle_safety
+from properties.arcs import arc_positions
+
+from .builders import scenario, still, trace
+
+SAMPLES_ONLY = Options(between_samples=False)
+
+
+def head_on(speed: float, gap: float, offset: float = 0.0, dt: float = 0.1):
+    """Agents 0 and 1 on parallel lines ``offset`` apart, driving toward each other at
+    ``speed`` from ``gap`` apart along x, for one period."""
+    s = scenario([(-gap / 2, 0.0, 0.0), (gap / 2, offset, math.pi)], goals=[(5, 0), (-5, 0)], v_max=50.0, dt=dt)
+    return trace(s, np.array([[[speed, 0.0], [speed, 0.0]]]))
+
+
+def test_agents_passing_through_each_other_between_samples_are_caught():
+    # 0.6 m apart at both samples (every sample is safe); they meet at t = 0.05 s
+    tr = head_on(6.0, 0.6)
+    d0 = np.linalg.norm(tr.poses[0, 0, :2] - tr.poses[0, 1, :2])
+    d1 = np.linalg.norm(tr.poses[1, 0, :2] - tr.poses[1, 1, :2])
+    assert d0 == pytest.approx(0.6) and d1 == pytest.approx(0.6)
+    v = check_agent_safety(tr)
+    assert v.status is Status.VIOLATED
+    assert v.margin == pytest.approx(-0.2, abs=1e-9)  # distance 0 at the crossing
+    w = v.witness
+    assert w.semantics is Semantics.BETWEEN_SAMPLES and w.step == 0 and w.agents == (0, 1)
+    assert w.t == pytest.approx(0.05, abs=1e-9) and w.value == pytest.approx(0.0, abs=1e-9)
+    assert v.details["violating_samples"] == 0 and v.details["violating_between_samples_only"] == 1
+    assert v.details["margin_at_samples"] == pytest.approx(0.4)
+    # the samples alone see nothing
+    s = check_agent_safety(tr, SAMPLES_ONLY)
+    assert s.status is Status.HOLDS and s.margin == pytest.approx(0.4)
+
+
+def test_side_pass_dipping_below_2dm_only_between_samples():
+    # lateral offset 0.199 m: at the samples sqrt(0.1^2 + 0.199^2) = 0.2227 m, aligned at t = 0.05 s
+    v = check_agent_safety(head_on(1.0, 0.1, offset=0.199))
+    assert v.status is Status.VIOLATED
+    assert v.margin == pytest.approx(-0.001, abs=1e-9)
+    assert v.witness.semantics is Semantics.BETWEEN_SAMPLES
+    assert v.witness.t == pytest.approx(0.05, abs=1e-9) and v.witness.value == pytest.approx(0.199, abs=1e-9)
+    assert v.count == 1
+
+
+def test_side_pass_just_outside_2dm_holds_with_the_exact_margin():
+    v = check_agent_safety(head_on(1.0, 0.1, offset=0.201))
+    assert v.status is Status.HOLDS
+    assert v.margin == pytest.approx(0.001, abs=1e-9)
+    assert v.witness.semantics is Semantics.BETWEEN_SAMPLES and v.witness.agents == (0, 1)
+    assert v.details["certified_lower_margin"] >= 0.001 - 2e-9
+
+
+def test_violation_at_a_sample():
+    # agent 0 drives 0.03 m toward agent 1 (0.22 m away): 0.19 m apart at t_1
+    s = scenario([(0, 0, 0), (0.22, 0, 0)], goals=[(5, 0), (5, 1)])
+    tr = trace(s, np.array([[[0.3, 0.0], [0.0, 0.0]]]))
+    v = check_agent_safety(tr)
+    assert v.status is Status.VIOLATED and v.margin == pytest.approx(-0.01, abs=1e-12)
+    assert v.witness.step == 1 and v.witness.semantics is Semantics.SAMPLE and v.witness.t == pytest.approx(0.1)
+    assert v.details["violating_samples"] == 1 and v.details["violating_between_samples_only"] == 0
+
+
+def test_turning_agent_matches_dense_sampling():
+    # agent 0 sweeps an arc past a resting agent 1
+    s = scenario([(0.0, 0.0, 0.0), (0.5, 0.25, 0.0)], goals=[(5, 0), (5, 1)], v_max=10.0, omega_max=50.0)
+    u = np.array([[[4.0, 12.0], [0.0, 0.0]]])
+    tr = trace(s, u)
+    v = check_agent_safety(tr)
+    ss = np.linspace(0, 0.1, 200001)
+    p0 = arc_positions(np.broadcast_to(tr.poses[0, 0], (len(ss), 3)), np.broadcast_to(u[0, 0], (len(ss), 2)), ss)
+    dense = np.linalg.norm(p0 - tr.poses[0, 1, :2], axis=1).min()
+    assert v.margin == pytest.approx(dense - 0.2, abs=1e-7)
+    assert v.margin <= dense - 0.2 + 1e-12
+    assert v.status is (Status.VIOLATED if dense < 0.2 else Status.HOLDS)
+
+
+def test_one_agent_is_not_applicable():
+    v = check_agent_safety(trace(scenario([(0, 0, 0)], goals=[(1, 1)]), still(3, 1)))
+    assert v.status is Status.NOT_APPLICABLE and math.isnan(v.margin)
+
+
+@settings(max_examples=8)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_many_agents_agree_with_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    n, k = 30, 10
+    grid = np.array([(x, y) for x in range(6) for y in range(5)], float) * 0.45
+    starts = np.column_stack((grid, rng.uniform(-np.pi, np.pi, n)))
+    s = scenario(starts, goals=grid + 20.0, sensing_radius=0.5)
+    u = np.stack((rng.uniform(-0.3, 0.3, (k, n)), rng.uniform(-2, 2, (k, n))), axis=-1)
+    tr = trace(s, u)
+    p = tr.poses[..., :2]
+    d = np.linalg.norm(p[:, :, None] - p[:, None], axis=-1)
+    d[:, np.arange(n), np.arange(n)] = np.inf
+    assert check_agent_safety(tr, SAMPLES_ONLY).margin == pytest.approx(d.min() - 0.2, abs=1e-12)
+    full = check_agent_safety(tr)
+    assert full.margin <= d.min() - 0.2 + 1e-12
+    # dense brute force over each period (error <= relative speed * spacing / 2 = 3e-5 m)
+    ss = np.linspace(0, 0.1, 1001)
+    dense = np.inf
+    iu = np.triu_indices(n, 1)
+    for kk in range(k):
+        q = arc_positions(tr.poses[kk][None], tr.controls[kk][None], ss[:, None])  # (S, N, 2)
+        dense = min(dense, np.linalg.norm(q[:, iu[0]] - q[:, iu[1]], axis=-1).min())
+    assert full.margin <= dense - 0.2 + 1e-12
+    assert full.margin == pytest.approx(dense - 0.2, abs=3e-5)
+
+
+# -- obstacles ---------------------------------------------------------------
+
+
+def test_box_corner_cut_between_samples():
+    # the agent drives along a line whose closest point to the corner (1, 1) is 0.099 m away,
+    # 0.1 m before and after it at the samples
+    box = reference.Box((0.0, 0.0), (1.0, 1.0))
+    e = np.array([1.0, -1.0]) / math.sqrt(2)
+    near = np.array([1.0, 1.0]) + 0.099 * np.array([1.0, 1.0]) / math.sqrt(2)
+    start = near - 0.1 * e
+    s = scenario([(*start, math.atan2(e[1], e[0]))], goals=[(3, 3)], obstacles=[box], v_max=5.0)
+    tr = trace(s, np.array([[[2.0, 0.0]]]))
+    v = check_obstacle_safety(tr)
+    assert v.status is Status.VIOLATED and v.margin == pytest.approx(-0.001, abs=1e-9)
+    assert v.witness.semantics is Semantics.BETWEEN_SAMPLES and v.witness.obstacle == 0 and v.witness.agents == (0,)
+    assert v.witness.t == pytest.approx(0.05, abs=1e-9)
+    assert v.details["margin_at_samples"] > 0
+    assert check_obstacle_safety(tr, SAMPLES_ONLY).status is Status.HOLDS
+
+
+def test_circle_tangent_pass_between_samples_and_its_safe_twin():
+    disc = reference.Circle((0.0, 0.0), 0.5)
+    for y, status, margin in ((0.599, Status.VIOLATED, -0.001), (0.601, Status.HOLDS, 0.001)):
+        s = scenario([(-0.1, y, 0.0)], goals=[(3, 3)], obstacles=[disc], v_max=5.0)
+        v = check_obstacle_safety(trace(s, np.array([[[2.0, 0.0]]])))
+        assert v.status is status and v.margin == pytest.approx(margin, abs=1e-9)
+        assert v.witness.semantics is Semantics.BETWEEN_SAMPLES and v.witness.t == pytest.approx(0.05, abs=1e-9)
+
+
+def test_agent_inside_a_polygon_at_a_sample():
+    tri = reference.Polygon(((0.0, 0.0), (1.0, 0.0), (0.0, 1.0)))
+    s = scenario([(-0.15, 0.2, 0.0)], goals=[(3, 3)], obstacles=[tri], v_max=5.0)
+    tr = trace(s, np.array([[[2.0, 0.0]], [[0.0, 0.0]]]))  # drives to (0.05, 0.2), inside
+    v = check_obstacle_safety(tr)
+    assert v.status is Status.VIOLATED and v.margin == pytest.approx(-0.1, abs=1e-12)
+    # the dip begins in period 0 but is visible at the sample t_1: a sample witness
+    assert v.witness.step == 1 and v.witness.semantics is Semantics.SAMPLE and v.witness.value == 0.0
+    assert v.worst.value == 0.0
+    assert v.details["violating_samples"] == 2 and v.details["violating_between_samples_only"] == 0
+
+
+def test_obstacle_distance_is_independent_of_the_reference_helpers():
+    rng = np.random.default_rng(3)
+    box = reference.Box((-0.3, -0.2), (0.4, 0.5))
+    disc = reference.Circle((2.0, 0.0), 0.3)
+    pts = rng.uniform(-1, 3, (40, 2))
+    from properties.geometry import point_distances, shapes
+
+    geo = shapes([box, disc])
+    ours = [point_distances(g, pts) for g in geo]
+    theirs = [reference.obstacles.distances(o, pts) for o in (box, disc)]
+    for a, b in zip(ours, theirs):
+        assert np.allclose(a, b, atol=1e-12)
+    import shapely
+
+    assert np.allclose(ours[0], shapely.distance(geo[0].geometry, shapely.points(pts)), atol=1e-12)
+
+
+def test_no_obstacles_is_not_applicable():
+    v = check_obstacle_safety(trace(scenario([(0, 0, 0)], goals=[(1, 1)]), still(2, 1)))
+    assert v.status is Status.NOT_APPLICABLE
