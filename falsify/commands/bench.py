@@ -1,0 +1,83 @@
+"""``falsify bench``: time the local-QP solvers in closed loop (see falsify.bench)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import reference
+
+from .. import bench
+from ..errors import UsageError
+from ..progress import Progress
+
+NAME = "bench"
+HELP = ("time the local QP (3) solvers in closed loop -- the cvxpy reference, naive OSQP, the OSQP build "
+        "(per-agent and block-diagonal) and the exact DAQP arbiter -- on the built-in scenarios, beside the "
+        "paper's Table I, with ratios to the cvxpy reference measured in the same run, and a scaling run on "
+        "generated scenarios (time per agent-step at N agents)")
+
+QUICK = {"steps": 15, "cvxpy_steps": 3, "scaling": (24, 100, 1000), "scaling_steps": (15, 8, 4)}
+FULL = {"steps": 150, "cvxpy_steps": 15, "scaling": (24, 100, 1000), "scaling_steps": (100, 40, 15)}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--quick", action="store_true",
+                        help=f"short loops (about a minute on 2 cores): {QUICK['steps']} steps per loop, "
+                             f"{QUICK['cvxpy_steps']} for cvxpy, scaling steps {QUICK['scaling_steps']}")
+    parser.add_argument("--scenario", action="append", metavar="NAME", choices=reference.builtin_names(),
+                        help="built-in scenario to time (repeatable; default: all of "
+                             f"{', '.join(reference.builtin_names())})")
+    parser.add_argument("--solver", action="append", metavar="NAME", choices=list(bench.BENCH_SOLVERS),
+                        help=f"solver to time (repeatable; default: all of {', '.join(bench.BENCH_SOLVERS)})")
+    parser.add_argument("--controller", action="append", metavar="NAME",
+                        help="controller (repeatable; default: cbfqp, and hierarchical when it is registered)")
+    parser.add_argument("--steps", type=int, metavar="N", help=f"steps per loop (default {FULL['steps']}, "
+                                                                 f"--quick {QUICK['steps']})")
+    parser.add_argument("--cvxpy-steps", type=int, metavar="N",
+                        help=f"steps of the cvxpy loops (default {FULL['cvxpy_steps']}, --quick {QUICK['cvxpy_steps']})")
+    parser.add_argument("--scaling", type=int, action="append", metavar="N",
+                        help="agents of a scaling run (repeatable; default 24, 100, 1000; 0 skips the scaling run)")
+    parser.add_argument("--json", type=Path, metavar="FILE", help="also write every figure to FILE (bench/1 JSON)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    preset = QUICK if args.quick else FULL
+    steps = preset["steps"] if args.steps is None else args.steps
+    cvxpy_steps = preset["cvxpy_steps"] if args.cvxpy_steps is None else args.cvxpy_steps
+    cvxpy_steps = min(cvxpy_steps, steps)
+    if steps < 1 or cvxpy_steps < 1:
+        raise UsageError(f"--steps / --cvxpy-steps: expected positive integers, got {steps}, {cvxpy_steps}")
+    controllers = args.controller or [c for c in ("cbfqp", "hierarchical") if c in reference.controller_names()]
+    for c in controllers:
+        if c not in reference.controller_names() or not reference.uses_solver(c):
+            raise UsageError(f"--controller {c!r}: not a registered controller that solves QP (3)")
+    if args.scaling == [0]:
+        scaling, scaling_steps = (), ()
+    elif args.scaling:
+        if any(n < 2 for n in args.scaling):
+            raise UsageError(f"--scaling: expected agent counts >= 2 (or 0 to skip), got {args.scaling}")
+        scaling = tuple(args.scaling)
+        scaling_steps = tuple(max(4, min(preset["scaling_steps"][0], int(preset["scaling_steps"][0] * 24 / n)))
+                              for n in scaling)
+    else:
+        scaling, scaling_steps = preset["scaling"], preset["scaling_steps"]
+    bar = Progress(1, "bench", enabled=None if not args.quiet else False, unit="runs")
+
+    def progress(done: int, total: int, what: str) -> None:
+        bar.total = max(total, 1)
+        bar.update(done, now=what)
+
+    try:
+        result = bench.run_bench(scenarios=args.scenario or reference.builtin_names(), controllers=controllers,
+                                 solvers=args.solver or list(bench.BENCH_SOLVERS), steps=steps, cvxpy_steps=cvxpy_steps,
+                                 scaling=scaling, scaling_steps=scaling_steps, progress=progress)
+    finally:
+        bar.close()
+    print(bench.render(result))
+    if args.json:
+        args.json.write_text(json.dumps(result.to_json(), indent=2, allow_nan=True))
+        print(f"figures written to {args.json}")
+    return 0

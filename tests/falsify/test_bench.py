@@ -1,0 +1,61 @@
+"""``falsify bench`` (falsify.bench, falsify.commands.bench): a tiny run, the
+output's shape and the JSON; speed itself is never asserted."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import reference
+from falsify import bench
+from falsify.cli import main
+
+
+def test_help_lists_every_option(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["bench", "--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    for option in ("--quick", "--scenario", "--solver", "--controller", "--steps", "--cvxpy-steps", "--scaling", "--json"):
+        assert option in out
+
+
+def test_tiny_run_prints_the_tables_and_writes_json(tmp_path, capsys):
+    path = tmp_path / "bench.json"
+    code = main(["bench", "--scenario", "apartment", "--controller", "cbfqp", "--solver", "cvxpy", "--solver", "osqp",
+                 "--solver", "osqp-naive", "--steps", "2", "--cvxpy-steps", "1", "--scaling", "24", "--json", str(path),
+                 "--quiet"])
+    assert code == 0
+    out = capsys.readouterr().out
+    assert "machine:" in out and "cores" in out
+    assert "paper Table I: 9200 us per agent-step (CBF-QP)" in out
+    assert "scaling:" in out
+    data = json.loads(path.read_text())
+    assert data["schema"] == "bench/1"
+    assert {r["solver"] for r in data["loops"]} == {"cvxpy", "osqp", "osqp-naive"}
+    assert data["scaling"][0]["agents"] == 24
+    assert data["machine"]["nproc"] >= 1
+
+
+def test_bad_usage_exits_2(capsys):
+    assert main(["bench", "--controller", "nominal", "--quiet"]) == 2
+    assert main(["bench", "--steps", "0", "--quiet"]) == 2
+
+
+@pytest.mark.parametrize("n", [24, 100, 1000])
+def test_generated_scenarios_are_valid_at_fixed_density(n):
+    s = bench.grid_scenario(n)
+    assert s.n_agents == n
+    span = s.starts[:, :2].max(axis=0) - s.starts[:, :2].min(axis=0)
+    density = n / ((span[0] + 0.6) * (span[1] + 0.6))
+    assert 2.0 < density < 3.5
+
+
+def test_naive_osqp_agrees_with_the_build():
+    from tests.reference.qp_cases import head_on
+
+    naive = bench.NaiveOSQPSolver().solve(head_on())
+    build = reference.make_solver("osqp").solve(head_on())
+    assert naive.status.ok and build.status.ok
+    assert abs(naive.u[0] - build.u[0]) < 1e-6

@@ -1,0 +1,136 @@
+"""The OSQP build of QP (3) (reference.qp.osqp_build) and the exact arbiter (reference.qp.arbiter)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import reference
+from reference.qp import local_problems
+from reference.qp.arbiter import DAQPArbiter
+from reference.qp.certificate import certify
+from reference.qp.osqp_build import OSQPBuildSolver
+from reference.qp.problem import LocalProblem, QPParams, SolveStatus
+from tests.reference.qp_cases import HEAD_ON_V, connectivity_edge, connectivity_edge_v, free_path, head_on, make_problem
+
+DATA = Path(__file__).parent / "data"
+SOLVERS = {"osqp": OSQPBuildSolver, "osqp-block": lambda: OSQPBuildSolver(mode="block"), "daqp": DAQPArbiter}
+
+
+@pytest.mark.parametrize("name", SOLVERS)
+def test_hand_worked_instances(name):
+    solver = SOLVERS[name]()
+    sol = solver.solve(head_on())
+    assert sol.status is SolveStatus.OPTIMAL
+    assert sol.u[0] == pytest.approx(HEAD_ON_V, abs=1e-9)
+    assert sol.u[1] == pytest.approx(0.0, abs=1e-9)
+    sol = solver.solve(connectivity_edge(gap=1e-3))
+    assert sol.u[0] == pytest.approx(connectivity_edge_v(1e-3), rel=1e-8)
+    sol = solver.solve(free_path())
+    assert sol.u[0] == pytest.approx(0.3, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", SOLVERS)
+def test_solution_record_is_complete_and_certified(name):
+    p = make_problem([0, 0, 0.3], [2, 1], u_prev=[0.1, 0.2], neighbours=[[0.5, 0.1, 1.0], [0.2, -0.4, 0.0]],
+                     controls=[[0.2, 0.0], [0.1, 0.5]], n_connected=1, obstacle_points=[[1.0, 0.0]],
+                     curvature=[math.inf])
+    sol = SOLVERS[name]().solve(p)
+    assert sol.status is SolveStatus.OPTIMAL
+    assert sol.z.shape == (p.layout.size,)
+    np.testing.assert_array_equal(sol.u, sol.z[:2])
+    Q = np.ones(p.layout.size)
+    F = np.r_[-p.u_prev, -np.ones(p.layout.size - 4), 1.0, 1.0]
+    assert sol.objective == pytest.approx(0.5 * sol.z @ (Q * sol.z) + F @ sol.z, abs=1e-12)
+    cert = certify(p, sol)
+    assert cert.ok, cert.reason
+    assert sol.solve_time > 0
+    assert {"prim_res", "dual_res", "comp_res"} <= set(sol.info)
+
+
+def test_infeasible_instance_is_reported_infeasible():
+    # the cvxpy reference's infeasible case: B_{ij,p} = 0 and bounded alphas
+    params = QPParams(alpha_min=0.0, alpha_max=5.0)
+    p = make_problem([0.0, 0.0, 0.0], [3.0, 0.0], neighbours=[[0.2, 0.0, math.pi]], controls=[[0.4, 0.0]], params=params)
+    for solver in (OSQPBuildSolver(), DAQPArbiter()):
+        sol = solver.solve(p)
+        assert sol.status is SolveStatus.INFEASIBLE
+        assert not np.isfinite(sol.u).any()
+
+
+def test_false_infeasibility_claim_is_recovered():
+    # found by hypothesis: OSQP claims "primal infeasible" (with a Farkas
+    # certificate that passes a 1e-6 check) on a feasible QP; the arbiter
+    # solves it exactly.
+    p = LocalProblem.from_json(json.loads((DATA / "osqp_false_infeasibility.json").read_text()))
+    exact = DAQPArbiter().solve(p)
+    sol = OSQPBuildSolver().solve(p)
+    assert exact.status is SolveStatus.OPTIMAL
+    assert sol.status is SolveStatus.OPTIMAL
+    assert np.abs(sol.u - exact.u).max() <= 1e-7
+
+
+def test_solve_and_solve_many_and_both_modes_agree():
+    s = reference.builtin_scenario("narrow")
+    rng = np.random.default_rng(3)
+    poses = s.starts.copy()
+    poses[:, :2] += rng.normal(0, 0.02, poses[:, :2].shape)
+    ctrl = rng.uniform(-0.2, 0.2, (s.n_agents, 2))
+    problems = local_problems(s, poses, ctrl, ctrl, s.goals)
+    many = OSQPBuildSolver().solve_many(problems)
+    block = OSQPBuildSolver(mode="block").solve_many(problems)
+    single = [OSQPBuildSolver().solve(p) for p in problems]
+    exact = [DAQPArbiter().solve(p) for p in problems]
+    for a, b, c, e in zip(many, block, single, exact):
+        assert a.status is b.status is c.status is SolveStatus.OPTIMAL
+        if e.status.ok:
+            for x in (a, b, c):
+                assert np.abs(x.u - e.u).max() <= 1e-7
+
+
+def test_padding_grows_and_workspaces_persist():
+    solver = OSQPBuildSolver()
+    p1 = head_on()
+    solver.solve(p1)
+    assert solver.stats["setups"] == 1
+    solver.solve(p1)
+    assert solver.stats["setups"] == 1 and solver.stats["updates"] == 1
+    crowded = make_problem([0, 0, 0], [3, 0], neighbours=[[0.5 + 0.3 * k, 0.5, 0.0] for k in range(6)], n_connected=3)
+    sol = solver.solve(crowded)
+    assert sol.status is SolveStatus.OPTIMAL
+    assert solver.stats["setups"] == 2          # agent 0 outgrew its padding: set up again
+    assert sol.z.shape == (crowded.layout.size,)
+    again = solver.solve(p1)                    # back to one neighbour: same (larger) workspace
+    assert solver.stats["setups"] == 2
+    assert again.u[0] == pytest.approx(HEAD_ON_V, abs=1e-9)
+
+
+def test_alpha_bounds_are_honoured():
+    params = QPParams(alpha_min=-0.5, alpha_max=0.5)
+    p = dataclasses.replace(head_on(), params=params)
+    for solver in (OSQPBuildSolver(), DAQPArbiter()):
+        sol = solver.solve(p)
+        assert sol.status in (SolveStatus.OPTIMAL, SolveStatus.INFEASIBLE)
+        if sol.status.ok:
+            alphas = sol.z[p.layout.alphas]
+            assert alphas.min() >= -0.5 - 1e-9 and alphas.max() <= 0.5 + 1e-9
+            assert certify(p, sol).ok
+
+
+def test_registered_solvers():
+    assert {"osqp", "daqp"} <= set(reference.solver_names())
+    assert isinstance(reference.make_solver("osqp"), OSQPBuildSolver)
+    assert isinstance(reference.make_solver("daqp"), DAQPArbiter)
+    assert reference.DEFAULT_SOLVER == "osqp"
+
+
+def test_settings_are_validated():
+    with pytest.raises(ValueError, match="mode"):
+        OSQPBuildSolver(mode="parallel")
+    with pytest.raises(ValueError, match="recover_with"):
+        OSQPBuildSolver(recover_with="cvxpy")
