@@ -30,6 +30,11 @@ class Options:
     between_samples : bool
         Check safety and connectivity between samples on the held-input
         arcs (default True); False checks the samples only.
+    safety_slack : float
+        m. Distances this much below a safety bound still count as safe:
+        controllers that slide along a barrier sit on the bound to their
+        solver's accuracy (about 1e-10 m with the reference), which is not a
+        failure of the claim (default 1e-9; 0 judges exactly).
     distance_tolerance : float
         m. The certified between-samples extrema are computed to this
         accuracy: a HOLDS for safety means the true minimum distance over
@@ -97,6 +102,7 @@ class Options:
     """
 
     between_samples: bool = True
+    safety_slack: float = 1e-9
     distance_tolerance: float = 1e-9
     time_tolerance: float = 1e-7
     max_depth: int = 60

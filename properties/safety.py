@@ -109,7 +109,7 @@ def check_agent_safety(trace, options: Options | None = None) -> Verdict:
     n = trace.n_agents
     if n < 2:
         return Verdict.not_applicable(pid, "fewer than two agents: no pair to keep apart", "m")
-    threshold = 2.0 * trace.scenario.params.safety_distance
+    threshold = 2.0 * trace.scenario.params.safety_distance - opts.safety_slack
     pos = trace.poses[..., :2]
     t = np.asarray(trace.t, float)
 
@@ -196,7 +196,7 @@ def check_obstacle_safety(trace, options: Options | None = None) -> Verdict:
     geo = shapes(trace.scenario.obstacles)
     if not geo:
         return Verdict.not_applicable(pid, "the scenario has no obstacles", "m")
-    threshold = float(trace.scenario.params.safety_distance)
+    threshold = float(trace.scenario.params.safety_distance) - opts.safety_slack
     pos = trace.poses[..., :2]
     t = np.asarray(trace.t, float)
     k1, n = pos.shape[:2]

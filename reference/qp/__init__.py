@@ -2,9 +2,14 @@
 
 from .apply import FALLBACKS, qp_record, solve_all
 from .build import NEIGHBOUR_VELOCITIES, local_problems, neighbour_sets, obstacle_features
+from .certificate import Certificate, DenseQP, certify, dense_qp, row_labels
 from .problem import LocalProblem, LocalQPSolver, LocalSolution, QPParams, SolveStatus, VariableLayout
 
 __all__ = [
     "FALLBACKS", "NEIGHBOUR_VELOCITIES", "qp_record", "solve_all", "LocalProblem", "LocalQPSolver", "LocalSolution", "QPParams", "SolveStatus",
     "VariableLayout", "local_problems", "neighbour_sets", "obstacle_features",
+    "Certificate", "DenseQP", "certify", "dense_qp", "row_labels",
 ]
+# The cvxpy reference solver (reference.qp.cvxpy_ref.CvxpyReferenceSolver) is
+# not imported here, so that importing reference does not import cvxpy;
+# reference.make_solver("cvxpy") builds it.

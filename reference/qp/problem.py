@@ -62,7 +62,10 @@ class QPParams:
         theta_{g,thresh} of V_theta (rad) (A8).
     theta_connect_threshold : float
         Half-width (rad) of the heading cone of the connectivity barrier
-        B~_{ij,theta} (A6).
+        B~_{ij,theta} (A6).  Default 2 pi: above pi the cone is every
+        heading, so (3g) does not forbid a neighbour behind the agent (with
+        pi/2 a group of three or more starts outside the safe set and the
+        CBF-QP deadlocks at t = 0, docs/formalization.md A6).
     weight_v, weight_omega, weight_alpha, weight_delta : float
         Diagonal of Q (A9).
     alpha_min, alpha_max : float
@@ -78,7 +81,7 @@ class QPParams:
     lambda_theta: float = 1.0
     theta_threshold: float = math.pi / 6
     theta_goal_threshold: float = 0.05
-    theta_connect_threshold: float = math.pi / 2
+    theta_connect_threshold: float = 2 * math.pi
     weight_v: float = 1.0
     weight_omega: float = 1.0
     weight_alpha: float = 1.0

@@ -11,7 +11,8 @@ from properties.arcs import arc_positions
 
 from .builders import scenario, still, trace
 
-SAMPLES_ONLY = Options(between_samples=False)
+EXACT = Options(safety_slack=0.0)
+SAMPLES_ONLY = Options(between_samples=False, safety_slack=0.0)
 
 
 def head_on(speed: float, gap: float, offset: float = 0.0, dt: float = 0.1):
@@ -27,7 +28,7 @@ def test_agents_passing_through_each_other_between_samples_are_caught():
     d0 = np.linalg.norm(tr.poses[0, 0, :2] - tr.poses[0, 1, :2])
     d1 = np.linalg.norm(tr.poses[1, 0, :2] - tr.poses[1, 1, :2])
     assert d0 == pytest.approx(0.6) and d1 == pytest.approx(0.6)
-    v = check_agent_safety(tr)
+    v = check_agent_safety(tr, EXACT)
     assert v.status is Status.VIOLATED
     assert v.margin == pytest.approx(-0.2, abs=1e-9)  # distance 0 at the crossing
     w = v.witness
@@ -42,7 +43,7 @@ def test_agents_passing_through_each_other_between_samples_are_caught():
 
 def test_side_pass_dipping_below_2dm_only_between_samples():
     # lateral offset 0.199 m: at the samples sqrt(0.1^2 + 0.199^2) = 0.2227 m, aligned at t = 0.05 s
-    v = check_agent_safety(head_on(1.0, 0.1, offset=0.199))
+    v = check_agent_safety(head_on(1.0, 0.1, offset=0.199), EXACT)
     assert v.status is Status.VIOLATED
     assert v.margin == pytest.approx(-0.001, abs=1e-9)
     assert v.witness.semantics is Semantics.BETWEEN_SAMPLES
@@ -51,7 +52,7 @@ def test_side_pass_dipping_below_2dm_only_between_samples():
 
 
 def test_side_pass_just_outside_2dm_holds_with_the_exact_margin():
-    v = check_agent_safety(head_on(1.0, 0.1, offset=0.201))
+    v = check_agent_safety(head_on(1.0, 0.1, offset=0.201), EXACT)
     assert v.status is Status.HOLDS
     assert v.margin == pytest.approx(0.001, abs=1e-9)
     assert v.witness.semantics is Semantics.BETWEEN_SAMPLES and v.witness.agents == (0, 1)
@@ -62,7 +63,7 @@ def test_violation_at_a_sample():
     # agent 0 drives 0.03 m toward agent 1 (0.22 m away): 0.19 m apart at t_1
     s = scenario([(0, 0, 0), (0.22, 0, 0)], goals=[(5, 0), (5, 1)])
     tr = trace(s, np.array([[[0.3, 0.0], [0.0, 0.0]]]))
-    v = check_agent_safety(tr)
+    v = check_agent_safety(tr, EXACT)
     assert v.status is Status.VIOLATED and v.margin == pytest.approx(-0.01, abs=1e-12)
     assert v.witness.step == 1 and v.witness.semantics is Semantics.SAMPLE and v.witness.t == pytest.approx(0.1)
     assert v.details["violating_samples"] == 1 and v.details["violating_between_samples_only"] == 0
@@ -73,7 +74,7 @@ def test_turning_agent_matches_dense_sampling():
     s = scenario([(0.0, 0.0, 0.0), (0.5, 0.25, 0.0)], goals=[(5, 0), (5, 1)], v_max=10.0, omega_max=50.0)
     u = np.array([[[4.0, 12.0], [0.0, 0.0]]])
     tr = trace(s, u)
-    v = check_agent_safety(tr)
+    v = check_agent_safety(tr, EXACT)
     ss = np.linspace(0, 0.1, 200001)
     p0 = arc_positions(np.broadcast_to(tr.poses[0, 0], (len(ss), 3)), np.broadcast_to(u[0, 0], (len(ss), 2)), ss)
     dense = np.linalg.norm(p0 - tr.poses[0, 1, :2], axis=1).min()
@@ -101,7 +102,7 @@ def test_many_agents_agree_with_brute_force(seed):
     d = np.linalg.norm(p[:, :, None] - p[:, None], axis=-1)
     d[:, np.arange(n), np.arange(n)] = np.inf
     assert check_agent_safety(tr, SAMPLES_ONLY).margin == pytest.approx(d.min() - 0.2, abs=1e-12)
-    full = check_agent_safety(tr)
+    full = check_agent_safety(tr, EXACT)
     assert full.margin <= d.min() - 0.2 + 1e-12
     # dense brute force over each period (error <= relative speed * spacing / 2 = 3e-5 m)
     ss = np.linspace(0, 0.1, 1001)
@@ -126,7 +127,7 @@ def test_box_corner_cut_between_samples():
     start = near - 0.1 * e
     s = scenario([(*start, math.atan2(e[1], e[0]))], goals=[(3, 3)], obstacles=[box], v_max=5.0)
     tr = trace(s, np.array([[[2.0, 0.0]]]))
-    v = check_obstacle_safety(tr)
+    v = check_obstacle_safety(tr, EXACT)
     assert v.status is Status.VIOLATED and v.margin == pytest.approx(-0.001, abs=1e-9)
     assert v.witness.semantics is Semantics.BETWEEN_SAMPLES and v.witness.obstacle == 0 and v.witness.agents == (0,)
     assert v.witness.t == pytest.approx(0.05, abs=1e-9)
@@ -138,7 +139,7 @@ def test_circle_tangent_pass_between_samples_and_its_safe_twin():
     disc = reference.Circle((0.0, 0.0), 0.5)
     for y, status, margin in ((0.599, Status.VIOLATED, -0.001), (0.601, Status.HOLDS, 0.001)):
         s = scenario([(-0.1, y, 0.0)], goals=[(3, 3)], obstacles=[disc], v_max=5.0)
-        v = check_obstacle_safety(trace(s, np.array([[[2.0, 0.0]]])))
+        v = check_obstacle_safety(trace(s, np.array([[[2.0, 0.0]]])), EXACT)
         assert v.status is status and v.margin == pytest.approx(margin, abs=1e-9)
         assert v.witness.semantics is Semantics.BETWEEN_SAMPLES and v.witness.t == pytest.approx(0.05, abs=1e-9)
 
@@ -147,7 +148,7 @@ def test_agent_inside_a_polygon_at_a_sample():
     tri = reference.Polygon(((0.0, 0.0), (1.0, 0.0), (0.0, 1.0)))
     s = scenario([(-0.15, 0.2, 0.0)], goals=[(3, 3)], obstacles=[tri], v_max=5.0)
     tr = trace(s, np.array([[[2.0, 0.0]], [[0.0, 0.0]]]))  # drives to (0.05, 0.2), inside
-    v = check_obstacle_safety(tr)
+    v = check_obstacle_safety(tr, EXACT)
     assert v.status is Status.VIOLATED and v.margin == pytest.approx(-0.1, abs=1e-12)
     # the dip begins in period 0 but is visible at the sample t_1: a sample witness
     assert v.witness.step == 1 and v.witness.semantics is Semantics.SAMPLE and v.witness.value == 0.0
@@ -175,3 +176,12 @@ def test_obstacle_distance_is_independent_of_the_reference_helpers():
 def test_no_obstacles_is_not_applicable():
     v = check_obstacle_safety(trace(scenario([(0, 0, 0)], goals=[(1, 1)]), still(2, 1)))
     assert v.status is Status.NOT_APPLICABLE
+
+
+def test_sliding_on_the_bound_within_the_slack_holds_beyond_it_is_violated() -> None:
+    inside = check_agent_safety(head_on(1.0, 0.1, offset=0.2 - 1e-10))
+    assert inside.status is Status.HOLDS
+    assert inside.margin == pytest.approx(1e-9 - 1e-10, abs=1e-12)
+    beyond = check_agent_safety(head_on(1.0, 0.1, offset=0.2 - 1e-8))
+    assert beyond.status is Status.VIOLATED
+    assert beyond.margin == pytest.approx(1e-9 - 1e-8, abs=1e-12)

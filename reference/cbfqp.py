@@ -1,0 +1,91 @@
+"""The CBF-QP baseline of Sec. IV: QP (3) alone, no planner, no auction.
+
+At every step each agent solves its local QP (3) toward its terminal goal,
+with connectivity constraints (3f)-(3g) to every same-group neighbour within
+R_s (``connected_edges=None`` in :func:`reference.qp.local_problems`, A12).
+Failed solves get the documented fallback input (A13).  The paper reports
+that this controller stalls behind obstacles (Figs. 3-5); it is the
+comparison point of the hierarchical controller.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .controller import Decision, State
+from .errors import ControllerError
+from .qp.apply import FALLBACKS, solve_all
+from .qp.build import NEIGHBOUR_VELOCITIES, local_problems
+from .qp.problem import QPParams
+from .registry import make_solver
+from .scenario import Scenario
+
+__all__ = ["CBFQPController"]
+
+
+class CBFQPController:
+    """QP (3) per agent toward the terminal goals (the paper's CBF-QP baseline).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    solver : str or object with ``solve(problem) -> LocalSolution``
+        A registered solver name (built with :func:`reference.make_solver`)
+        or a solver object (QP plug-in, DESIGN.md §4).
+    neighbour_velocity : {"previous", "zero"}
+        A11: neighbours' last applied controls, or neighbours taken as still.
+    fallback : {"stop", "previous"}
+        A13: input of an agent whose solve is not certified optimal.
+    qp_params : QPParams, optional
+        Defaults to ``QPParams.from_params(scenario.params)``.
+
+    Notes
+    -----
+    ``u_prev`` of (3a) is each agent's last computed input (the control this
+    controller returned at the previous step, fallback included; zeros at
+    step 0).  Neighbour controls are ``state.controls`` (the last applied).
+    """
+
+    name = "cbfqp"
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        solver: Any = "osqp",
+        neighbour_velocity: str = "previous",
+        fallback: str = "stop",
+        qp_params: QPParams | None = None,
+    ) -> None:
+        if neighbour_velocity not in NEIGHBOUR_VELOCITIES:
+            raise ControllerError(f"neighbour_velocity: expected one of {NEIGHBOUR_VELOCITIES}, got {neighbour_velocity!r}")
+        if fallback not in FALLBACKS:
+            raise ControllerError(f"fallback: expected one of {FALLBACKS}, got {fallback!r}")
+        self.scenario = scenario
+        self.solver = make_solver(solver) if isinstance(solver, str) else solver
+        if not callable(getattr(self.solver, "solve", None)):
+            raise ControllerError(f"solver: {type(self.solver).__name__} has no solve(problem) method")
+        self.neighbour_velocity = neighbour_velocity
+        self.fallback = fallback
+        self.qp_params = qp_params or QPParams.from_params(scenario.params)
+        self._u_prev = np.zeros((scenario.n_agents, 2))
+
+    def step(self, state: State) -> Decision:
+        """Solve every agent's QP (3) at ``state`` and return the controls."""
+        if state.step == 0:
+            self._u_prev = np.zeros((self.scenario.n_agents, 2))
+        goals = self.scenario.goals
+        problems = local_problems(
+            self.scenario, state.poses, state.controls, self._u_prev, goals,
+            connected_edges=None, qp_params=self.qp_params, neighbour_velocity=self.neighbour_velocity,
+        )
+        controls, solutions, records = solve_all(self.solver, problems, fallback=self.fallback)
+        self._u_prev = controls.copy()
+        return Decision(
+            controls=controls,
+            goals=goals.copy(),
+            qp=records,
+            qp_status=tuple(s.status.value for s in solutions),
+        )
