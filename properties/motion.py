@@ -43,6 +43,8 @@ def mean_speeds(trace, source: str = "controls") -> np.ndarray:
 
 def _window(trace, seconds: float) -> int:
     w = periods(trace)
+    if len(w) == 0:  # a single sample: no period, so no window fits
+        return trace.n_steps + 1
     return max(1, int(np.ceil(seconds / float(np.median(w)) - 1e-9)))
 
 

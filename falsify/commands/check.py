@@ -37,7 +37,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              f"not applicable (registered: {', '.join(reference.solver_names()) or 'none'})")
     parser.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
                         help="a property option, e.g. deadlock_window=10 (repeatable; see docs/properties.md)")
-    parser.add_argument("--no-write", action="store_true", help="do not update summary.json")
+    parser.add_argument("--no-write", action="store_true", help="do not update summary.json (nor the reports)")
+    parser.add_argument("--no-report", action="store_true",
+                        help="do not render report.md, report.html, junit.xml and results.json into TRACE_DIR")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -60,4 +62,8 @@ def run(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise UsageError(f"{args.trace / 'summary.json'}: cannot write ({exc.strerror or exc})") from None
         print(f"verdicts recorded in {args.trace / 'summary.json'}")
+        if not args.no_report:
+            from .report import write_report
+
+            write_report(args.trace)
     return 1 if any(v.violated for v in verdicts) else 0

@@ -9,6 +9,7 @@ from pathlib import Path
 from ..errors import UsageError
 from ..gate import GateOptions, GateTarget, run_gate
 from ..strategies import FAMILIES
+from .report import write_report
 
 NAME = "gate"
 HELP = ("regression-gate a controller, a QP solver or recorded traces against the reference "
@@ -81,14 +82,8 @@ def run(args: argparse.Namespace) -> int:
         for finding in check["findings"][:5]:
             step = "" if finding["step"] is None else f" step {finding['step']}"
             print(f"    {finding['name']} in {finding['case']}{step}: {finding['message']}")
-    _write_report(args.out)
+    write_report(args.out)
     print(("PASSED" if summary["passed"] else "FAILED") + f"  (summary in {args.out / 'summary.json'})")
     return 0 if summary["passed"] else 1
 
 
-def _write_report(out: Path) -> None:
-    try:
-        from reports import render_directory
-    except ImportError:
-        return
-    render_directory(out)

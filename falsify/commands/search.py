@@ -13,6 +13,7 @@ from ..controllers import ControllerSpec
 from ..errors import UsageError
 from ..evaluate import DEFAULT_PROPERTIES
 from ..progress import Progress
+from .report import write_report
 from ..strategies import FAMILIES
 
 NAME = "search"
@@ -83,16 +84,10 @@ def run(args: argparse.Namespace) -> int:
     finally:
         bar.close()
     print(render_summary(summary))
-    _write_report(args.out)
+    write_report(args.out)
     return 1 if summary["counterexamples"] else 0
 
 
-def _write_report(out: Path) -> None:
-    try:
-        from reports import render_directory
-    except ImportError:
-        return
-    render_directory(out)
 
 
 def render_summary(summary: dict) -> str:

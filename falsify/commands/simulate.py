@@ -41,6 +41,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="prediction horizon in steps, for the mpc controller (default: 10)")
     parser.add_argument("--force", action="store_true", help="overwrite DIR if it already holds a trace")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--no-report", action="store_true",
+                        help="do not render report.md, report.html, junit.xml and results.json into DIR")
     parser.add_argument("--fail-on", metavar="IDS", default=",".join(DEFAULT_GATE),
                         help="comma-separated property ids or families whose violation makes the exit code 1 "
                              "(default: %(default)s; 'all' for every property)")
@@ -77,4 +79,8 @@ def run(args: argparse.Namespace) -> int:
     reference.write_trace(trace, out, force=args.force)
     print(verdicts.render(trace.summary))
     print(f"trace written to {out}")
+    if not args.no_report:
+        from .report import write_report
+
+        write_report(out)
     return 1 if verdicts.violated else 0

@@ -1,0 +1,314 @@
+"""Loaders of campaign directories and of campaign-like summaries (gate).
+
+A campaign directory (``falsify search``) holds ``campaign.json``,
+``shards/NNNNN.json``, ``counterexamples/<property>-<key>.json`` each with
+its trace directory beside it, and ``summary.json`` (schema
+``campaign-summary/1``) with a ``table`` (property x family: runs,
+violations, min_margin, counterexample labels) and the list of
+``counterexamples``.  A campaign-like summary is the same with a ``kind``
+field (``"gate"``, ...): the table and counterexample list are read the same
+way, and whatever configuration it carries is shown.
+"""
+
+from __future__ import annotations
+
+import math
+import shlex
+from collections import defaultdict
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+from .catalog import property_info
+from .errors import ResultFormatError
+from .loading import read_json, read_summary
+from .model import Fact, Report, TableRow, Violation
+from .text import compact_ints, fmt_number, number
+
+__all__ = ["CampaignLoader", "SummaryLoader", "replay_command", "controller_text"]
+
+CAMPAIGN_SUMMARY_SCHEMA = "campaign-summary/1"
+COUNTEREXAMPLE_SCHEMA = "counterexample/1"
+
+
+def replay_command(path: Path) -> str:
+    """``falsify replay <path>`` for a counterexample file (absolute, quoted for a POSIX shell)."""
+    return f"falsify replay {shlex.quote(str(path.resolve()))}"
+
+
+def controller_text(controller: Mapping[str, Any] | None) -> str:
+    """``hierarchical [solver osqp] {options}`` from a controller JSON."""
+    if not controller:
+        return "n/a"
+    text = str(controller.get("kind", "?"))
+    if controller.get("solver"):
+        text += f" (solver {controller['solver']})"
+    options = controller.get("options") or {}
+    if options:
+        text += " " + ", ".join(f"{k}={v}" for k, v in sorted(options.items()))
+    return text
+
+
+def _int(x: Any, default: int = 0) -> int:
+    value = number(x)
+    return default if value is None or not math.isfinite(value) else int(value)
+
+
+def _list(data: Mapping[str, Any], key: str, where: Path) -> list[Any]:
+    value = data.get(key, [])
+    if not isinstance(value, list):
+        raise ResultFormatError(f"{where}: {key}: expected a list, got {type(value).__name__}")
+    return value
+
+
+def _read_shards(directory: Path) -> list[dict[str, Any]]:
+    shards = []
+    for path in sorted((directory / "shards").glob("*.json")):
+        data = read_json(path)
+        if not isinstance(data, dict) or not isinstance(data.get("shard"), dict):
+            raise ResultFormatError(f"{path}: expected a shard result with a 'shard' object")
+        shards.append(data)
+    return shards
+
+
+def _violation(directory: Path, entry: Mapping[str, Any], where: Path) -> tuple[Violation, str | None]:
+    """The section of one ``summary.json`` counterexample entry (and a note if its file is missing)."""
+    rel = entry.get("file")
+    if not isinstance(rel, str) or not rel:
+        raise ResultFormatError(f"{where}: counterexamples: entry without a 'file': {dict(entry)!r}")
+    path = directory / rel
+    stem = Path(rel).stem
+    pid = str(entry.get("property", stem.split("-")[0]))
+    info = property_info(pid)
+    trace = entry.get("trace")
+    trace = trace if isinstance(trace, str) and (directory / trace).is_dir() else None
+    note = None
+    data: Mapping[str, Any] = {}
+    if path.is_file():
+        data = read_json(path)
+        if not isinstance(data, dict):
+            raise ResultFormatError(f"{path}: expected a JSON object")
+        if data.get("schema") != COUNTEREXAMPLE_SCHEMA:
+            raise ResultFormatError(f"{path}: schema: expected {COUNTEREXAMPLE_SCHEMA!r}, got {data.get('schema')!r}")
+    else:
+        note = f"{rel}: counterexample file missing; the section shows the summary entry only"
+    witness = data.get("witness") or {}
+    scenario = data.get("scenario") or {}
+    units = info.units
+    if trace is not None:
+        stored = read_summary(directory / trace) or {}
+        entry_units = ((stored.get("properties") or {}).get(pid) or {}).get("units")
+        units = entry_units if isinstance(entry_units, str) else units
+    agents = data.get("agents", witness.get("agents", []))
+    violation = Violation(
+        id=stem,
+        property=pid,
+        title=info.heading,
+        margin=number(data.get("margin", entry.get("margin"))),
+        units=units,
+        step=witness.get("step", data.get("step", entry.get("step"))),
+        t=number(witness.get("t")),
+        agents=tuple(int(a) for a in agents or ()),
+        obstacle=witness.get("obstacle"),
+        group=witness.get("group"),
+        value=number(witness.get("value")),
+        semantics=witness.get("semantics", entry.get("semantics")),
+        note=str(witness.get("note") or ""),
+        label=str(data.get("label", entry.get("label", ""))),
+        reference=data.get("reference"),
+        family=str(data.get("family", entry.get("family", ""))),
+        engine=str(data.get("engine", entry.get("engine", ""))),
+        controller=dict(data.get("controller") or {}),
+        seed=data.get("seed"),
+        steps=data.get("steps"),
+        params=dict(scenario.get("params") or {}),
+        n_agents=len(scenario.get("agents") or ()) or _int(entry.get("agents")),
+        n_obstacles=len(scenario.get("obstacles") or ()) if scenario else _int(entry.get("obstacles")),
+        violated=tuple(str(p) for p in data.get("violated") or (pid,)),
+        file=rel,
+        trace=trace,
+        replay=replay_command(path) if path.is_file() else None,
+    )
+    if note is None and trace is None:
+        note = f"{rel}: no trace directory (the controller faulted, or the trace was not kept); no plots"
+    return violation, note
+
+
+def _rows(summary: Mapping[str, Any], violations: Sequence[Violation], families: Sequence[str],
+          properties: Sequence[str], where: Path) -> tuple[TableRow, ...]:
+    by_cell: dict[tuple[str, str], list[Violation]] = defaultdict(list)
+    for v in violations:
+        by_cell[(v.property, v.family)].append(v)
+    rows: dict[tuple[str, str], TableRow] = {}
+    for raw in _list(summary, "table", where):
+        if not isinstance(raw, dict) or "property" not in raw:
+            raise ResultFormatError(f"{where}: table: expected objects with 'property', got {raw!r}")
+        pid = str(raw["property"])
+        family = str(raw.get("family", raw.get("scenario", "")))
+        cells = by_cell.get((pid, family), [])
+        violations_count = _int(raw.get("violations"))
+        labels = raw.get("counterexamples") or [v.label for v in cells]
+        rows[(pid, family)] = TableRow(
+            property=pid, family=family, runs=_int(raw.get("runs")), violations=violations_count,
+            min_margin=number(raw.get("min_margin")), units=cells[0].units if cells else property_info(pid).units,
+            status="violated" if violations_count else "holds",
+            labels=tuple(sorted({str(label) for label in labels})), counterexamples=tuple(v.id for v in cells),
+        )
+    for pid in properties:
+        for family in families:
+            if (pid, family) not in rows:
+                rows[(pid, family)] = TableRow(pid, family, 0, 0, None, property_info(pid).units, "not_applicable",
+                                               message="not applicable on any run of this family")
+    # violated rows first, then the holding ones, then those never applicable
+    order = {"violated": 0, "holds": 1}
+    return tuple(sorted(rows.values(), key=lambda r: (order.get(r.status, 2), r.property, r.family)))
+
+
+def _fact(key: str, label: str, value: Any, text: str | None = None) -> Fact:
+    return Fact(key, label, value, str(value) if text is None else text)
+
+
+def _campaign_facts(summary: Mapping[str, Any], config: Mapping[str, Any], shards: Sequence[Mapping[str, Any]],
+                    violations: Sequence[Violation]) -> list[Fact]:
+    facts: list[Fact] = []
+    controller = config.get("controller") or {}
+    facts.append(_fact("controller", "Controller", controller, controller_text(controller)))
+    families = list(config.get("families") or [])
+    facts.append(_fact("families", "Scenario families", families, ", ".join(families) or "n/a"))
+    engines = list(config.get("engines") or [])
+    facts.append(_fact("engines", "Search engines", engines, ", ".join(engines) or "n/a"))
+    props = list(config.get("properties") or [])
+    facts.append(_fact("properties", "Properties checked", props, ", ".join(props) or "n/a"))
+    if "budget" in config:
+        facts.append(_fact("budget", "Budget", config["budget"], f"{config['budget']} scenarios "
+                           f"(shards of {config.get('shard_size', '?')})"))
+    if "seed" in config:
+        facts.append(_fact("seed", "Campaign seed", config["seed"]))
+    seeds = [int(s["shard"]["seed"]) for s in shards if "seed" in s["shard"]]
+    if seeds:
+        facts.append(_fact("shard_seeds", "Shard seeds", seeds, compact_ints(seeds, 8)))
+    steps = config.get("steps")
+    if "steps" in config:
+        facts.append(_fact("steps", "Steps per run", steps, "the scenario's max_steps" if steps is None
+                           else f"{steps} control periods"))
+    if "confirm" in config or "shrink" in config:
+        facts.append(_fact("confirm", "Reference re-check", bool(config.get("confirm")),
+                           "every counterexample re-run with the cvxpy reference" if config.get("confirm") else "off"))
+        facts.append(_fact("shrink", "Shrinking", bool(config.get("shrink")), "on" if config.get("shrink") else "off"))
+    shard_info = summary.get("shards")
+    if isinstance(shard_info, dict):
+        facts.append(_fact("shards", "Shards done", shard_info, f"{shard_info.get('done')} of {shard_info.get('total')}"))
+    for key, label, suffix in (("scenarios_generated", "Scenarios generated", ""),
+                               ("runs", "Runs", " (including shrinking runs)"),
+                               ("violating_runs", "Violating runs", "")):
+        if key in summary:
+            facts.append(_fact(key, label, summary[key], f"{summary[key]}{suffix}"))
+    faults = sum(1 for s in shards for r in s.get("runs", []) if r.get("error"))
+    if shards:
+        facts.append(_fact("faulted_runs", "Runs where the controller faulted", faults))
+    worker = number(summary.get("worker_seconds"))
+    if worker is not None:
+        facts.append(_fact("worker_seconds", "Worker time", worker, f"{worker:.1f} s"))
+    elapsed = number(summary.get("elapsed_s"))
+    if elapsed is not None:
+        facts.append(_fact("elapsed_s", "Wall time (last invocation)", elapsed, f"{elapsed:.1f} s"))
+    rate = number(summary.get("scenarios_per_minute"))
+    generated = number(summary.get("scenarios_generated"))
+    if rate is not None:
+        facts.append(_fact("scenarios_per_minute", "Throughput", rate, f"{rate:.1f} scenarios/minute (last invocation)"))
+    elif worker and generated:
+        rate = 60.0 * generated / worker
+        facts.append(_fact("scenarios_per_minute", "Throughput", rate, f"{rate:.1f} scenarios per worker-minute"))
+    labels = defaultdict(int)
+    for v in violations:
+        labels[v.label] += 1
+    facts.append(_fact("counterexamples", "Counterexamples", dict(sorted(labels.items())),
+                       f"{len(violations)}" + (" (" + ", ".join(f"{n} {k}" for k, n in sorted(labels.items())) + ")"
+                                               if violations else "")))
+    return facts
+
+
+def _suites(rows: Sequence[TableRow], shards: Sequence[Mapping[str, Any]]) -> tuple[tuple[str, float], ...]:
+    wall: dict[str, float] = defaultdict(float)
+    for shard in shards:
+        for run in shard.get("runs", []):
+            wall[str(run.get("family", shard["shard"].get("family", "")))] += number(run.get("wall_time")) or 0.0
+    families = sorted({r.family for r in rows} | set(wall))
+    return tuple((f, wall.get(f, 0.0)) for f in families)
+
+
+def load_campaign_like(directory: Path, summary: Mapping[str, Any], kind: str,
+                       config: Mapping[str, Any] | None = None) -> Report:
+    """A :class:`Report` from a campaign(-like) ``summary.json`` (see the module docstring)."""
+    where = directory / "summary.json"
+    config = dict(config if config is not None else summary.get("config") or {})
+    shards = _read_shards(directory) if (directory / "shards").is_dir() else []
+    notes: list[str] = []
+    violations = []
+    for entry in _list(summary, "counterexamples", where):
+        if not isinstance(entry, dict):
+            raise ResultFormatError(f"{where}: counterexamples: expected objects, got {entry!r}")
+        violation, note = _violation(directory, entry, where)
+        violations.append(violation)
+        if note:
+            notes.append(note)
+    families = list(config.get("families") or sorted({str(r.get("family", "")) for r in _list(summary, "table", where)
+                                                      if isinstance(r, dict)}))
+    rows = _rows(summary, violations, families, list(config.get("properties") or []), where)
+    shard_info = summary.get("shards")
+    if isinstance(shard_info, dict) and _int(shard_info.get("done")) < _int(shard_info.get("total")):
+        notes.append(f"the campaign is incomplete: {shard_info.get('done')} of {shard_info.get('total')} shards done; "
+                     "rerun the same search command to resume it")
+    facts = _campaign_facts(summary, config, shards, violations)
+    for key, value in summary.items():  # campaign-like summaries: show their own scalar figures too
+        if kind != "campaign" and key not in {"schema", "kind", "config", "table", "counterexamples"} \
+                and not any(f.key == key for f in facts) and isinstance(value, (str, int, float, bool)):
+            facts.append(_fact(key, key.replace("_", " ").capitalize(), value,
+                               fmt_number(value) if isinstance(value, float) else None))
+    title = {"campaign": "Falsification campaign"}.get(kind, f"{kind.capitalize()} results")
+    return Report(kind=kind, directory=directory, title=f"{title}: {controller_text(config.get('controller'))}"
+                  if config.get("controller") else title,
+                  facts=tuple(facts), rows=rows, violations=tuple(violations), notes=tuple(notes),
+                  suites=_suites(rows, shards))
+
+
+class CampaignLoader:
+    """``falsify search`` campaign directories."""
+
+    kind = "campaign"
+
+    def detect(self, directory: Path) -> bool:
+        if (directory / "campaign.json").is_file():
+            return True
+        summary = read_summary(directory)
+        return summary is not None and summary.get("schema") == CAMPAIGN_SUMMARY_SCHEMA
+
+    def load(self, directory: Path) -> Report:
+        summary = read_summary(directory)
+        if summary is None:
+            raise ResultFormatError(f"{directory / 'summary.json'}: missing: the campaign has not been aggregated "
+                                    "(interrupted?); rerun the same search command to finish it")
+        config = summary.get("config")
+        if not isinstance(config, dict) and (directory / "campaign.json").is_file():
+            config = read_json(directory / "campaign.json")
+        if not isinstance(config, dict):
+            raise ResultFormatError(f"{directory / 'summary.json'}: config: missing (and no campaign.json)")
+        return load_campaign_like(directory, summary, "campaign", config)
+
+
+class SummaryLoader:
+    """Campaign-like directories whose ``summary.json`` names its ``kind`` (e.g. ``gate``)."""
+
+    kind = "campaign-like"
+
+    def detect(self, directory: Path) -> bool:
+        summary = read_summary(directory)
+        return summary is not None and isinstance(summary.get("kind"), str) and isinstance(summary.get("table"), list)
+
+    def load(self, directory: Path) -> Report:
+        summary = read_summary(directory)
+        if summary is None:  # pragma: no cover - detect() said so
+            raise ResultFormatError(f"{directory / 'summary.json'}: missing")
+        kind = summary.get("kind")
+        if not isinstance(kind, str) or not kind:
+            raise ResultFormatError(f"{directory / 'summary.json'}: kind: expected a non-empty string, got {kind!r}")
+        return load_campaign_like(directory, summary, kind)

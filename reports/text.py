@@ -1,0 +1,95 @@
+"""Formatting shared by the Markdown, HTML and JUnit writers: numbers with
+units, semantics in words, the stored JSON numbers (``"inf"``, null)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Iterable
+
+__all__ = ["number", "fmt_number", "fmt_margin", "fmt_seconds", "semantics_text", "agents_text", "label_text",
+           "compact_ints", "where_text"]
+
+_SEMANTICS = {
+    "sample": "at a sample",
+    "between_samples": "between samples (on the held-input arc)",
+    "window": "over a window of steps",
+    "record": "from a recorded diagnostic",
+}
+
+
+def number(x: Any) -> float | None:
+    """A stored number as a float: ``"inf"``/``"-inf"`` strings accepted, None/NaN as None."""
+    if x is None or isinstance(x, bool):
+        return None
+    try:
+        value = float(x)
+    except (TypeError, ValueError):
+        return None
+    return None if math.isnan(value) else value
+
+
+def fmt_number(x: Any, digits: int = 4) -> str:
+    """``x`` with ``digits`` significant digits, ``+inf``/``-inf``, or ``n/a``."""
+    value = number(x)
+    if value is None:
+        return "n/a"
+    if math.isinf(value):
+        return "+inf" if value > 0 else "-inf"
+    return f"{value:.{digits}g}"
+
+
+def fmt_margin(x: Any, units: str) -> str:
+    """A margin with its units: ``-0.2 m``, ``3 (dimensionless)``, ``-2 count``."""
+    text = fmt_number(x)
+    if text == "n/a":
+        return text
+    if units in ("", "1"):
+        return text + ("" if units == "" else " (dimensionless)")
+    return f"{text} {units}"
+
+
+def fmt_seconds(x: Any) -> str:
+    """A duration in s, or ``n/a``."""
+    value = number(x)
+    return "n/a" if value is None else f"{value:.3g} s"
+
+
+def semantics_text(semantics: str | None) -> str:
+    """The witness semantics in words (``at a sample``, ``between samples ...``)."""
+    if not semantics:
+        return "n/a"
+    return _SEMANTICS.get(semantics, semantics.replace("_", " "))
+
+
+def agents_text(agents: Iterable[int]) -> str:
+    """``0, 1`` or ``-``."""
+    agents = list(agents)
+    return ", ".join(str(a) for a in agents) if agents else "-"
+
+
+def label_text(label: str) -> str:
+    """What the reference label means."""
+    return {
+        "confirmed": "confirmed by the reference re-run",
+        "divergence": "implementation divergence (the reference does not violate it)",
+        "unchecked": "unchecked (no reference counterpart)",
+    }.get(label, label or "-")
+
+
+def compact_ints(values: Iterable[int], limit: int = 12) -> str:
+    """``1, 2, 3, ... (+n more)`` for long lists."""
+    values = list(values)
+    shown = ", ".join(str(v) for v in values[:limit])
+    return shown + (f", ... (+{len(values) - limit} more)" if len(values) > limit else "")
+
+
+def where_text(step: Any, t: Any, semantics: str | None) -> str:
+    """``step 14, t = 1.4 s, at a sample``."""
+    parts = []
+    if step is not None:
+        parts.append(f"step {step}")
+    if number(t) is not None:
+        parts.append(f"t = {fmt_number(t, 6)} s")
+    if semantics:
+        parts.append(semantics_text(semantics))
+    return ", ".join(parts) if parts else "n/a"
