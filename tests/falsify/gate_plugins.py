@@ -117,18 +117,19 @@ def nan_control(scenario):
 
 
 class _MirroredSolver:
-    """Mirrors every neighbour through the agent: the agent-barrier gradient
-    (3d) has the wrong sign."""
+    """Mirrors every neighbour and obstacle point through the agent: the
+    barrier gradients of (3b)-(3g) have the wrong sign."""
 
     def __init__(self):
         self.inner = reference.make_solver(SOLVER)
 
     def solve(self, problem: LocalProblem):
-        mirrored = problem.neighbour_poses.copy()
-        mirrored[:, :2] = 2 * problem.pose[:2] - mirrored[:, :2]
         import dataclasses
 
-        return self.inner.solve(dataclasses.replace(problem, neighbour_poses=mirrored))
+        mirrored = problem.neighbour_poses.copy()
+        mirrored[:, :2] = 2 * problem.pose[:2] - mirrored[:, :2]
+        points = 2 * problem.pose[:2] - problem.obstacle_points
+        return self.inner.solve(dataclasses.replace(problem, neighbour_poses=mirrored, obstacle_points=points))
 
 
 def wrong_sign_solver():

@@ -20,7 +20,7 @@ CORPUS = Path(__file__).resolve().parents[2] / "falsify" / "corpus"
 @pytest.fixture(scope="module")
 def small_corpus(tmp_path_factory) -> Path:
     """Two entries of the shipped corpus, 30 steps long, with the reference's
-    outcomes recorded afresh (CBF-QP with the cvxpy reference)."""
+    outcomes recorded afresh (CBF-QP with the OSQP build, the fastest solver)."""
     from falsify.gate import record_outcomes
 
     d = tmp_path_factory.mktemp("corpus")
@@ -31,16 +31,16 @@ def small_corpus(tmp_path_factory) -> Path:
         shutil.copy(CORPUS / e["source"], d / e["source"])
         e["outcomes"], e["steps"] = {}, 30
     (d / "manifest.json").write_text(json.dumps({**manifest, "entries": keep}))
-    record_outcomes(d, kinds=("cbfqp",), solver="cvxpy")
+    record_outcomes(d, kinds=("cbfqp",), solver="osqp")
     return d
 
 
 def gate(tmp_path, corpus, *args, steps=30, budget=1):
     out = tmp_path / "gate"
-    cmd = [*FALSIFY, "gate", *args, "--reference", "cbfqp", "--reference-solver", "cvxpy", "--steps", str(steps),
+    cmd = [*FALSIFY, "gate", *args, "--reference", "cbfqp", "--reference-solver", "osqp", "--steps", str(steps),
            "--budget", str(budget), "--step-timeout", "5", "--family", "head-on", "--corpus", str(corpus),
            "--out", str(out), "--quiet"]
-    env = {"GATE_TEST_SOLVER": "cvxpy"}
+    env = {"GATE_TEST_SOLVER": "osqp"}
     import os
 
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=900, env={**os.environ, **env})
