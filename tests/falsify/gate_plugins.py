@@ -12,7 +12,7 @@ import numpy as np
 import reference
 from reference.qp import LocalProblem
 
-SOLVER = os.environ.get("GATE_TEST_SOLVER", "cvxpy")
+SOLVER = os.environ.get("GATE_TEST_SOLVER", "osqp")
 
 
 def _inner(scenario):
