@@ -96,7 +96,7 @@ class Options:
         A jump must also exceed this multiple of the local Lipschitz
         estimate times the width (default 100).
     neighbour_velocity : {"previous", "zero"}
-        A11 for the reconstructed local problems (default "previous").
+        A11 for the reconstructed local problems (default "zero", as the controllers).
     seed : int
         Seed of the continuity sample (default 0).
     """
@@ -126,7 +126,7 @@ class Options:
     continuity_resolution: float = 1e-6
     continuity_jump: float = 1e-3
     continuity_factor: float = 100.0
-    neighbour_velocity: str = "previous"
+    neighbour_velocity: str = "zero"
     seed: int = 0
 
     def __post_init__(self) -> None:

@@ -5,9 +5,11 @@ controller into a :class:`Trace`, which the ``properties`` package checks.
 """
 
 from .builtin import BUILTIN_SCENARIOS, builtin_names, builtin_scenario
+from .cbfqp import CBFQPController
 from .controller import Controller, ControllerFactory, Decision, State
 from .dynamics import arc, clip_controls, integrate, wrap_angle
 from .errors import ControllerError, ModelError, ScenarioError, TraceError
+from .hierarchical import HierarchicalController
 from .nominal import NominalController
 from .obstacles import Box, Circle, Obstacle, Polygon
 from .params import Params
@@ -23,18 +25,58 @@ from .registry import (
 )
 from .scenario import SCHEMA, Agent, Scenario, load_scenario, save_scenario, scenario_from_json
 from .simulator import simulate, summarize
-from .trace import STATE_COLUMNS, Trace, holds_trace, read_trace, update_summary, write_trace
+from .trace import STATE_COLUMNS, Trace, holds_trace, read_trace, trace_files, update_summary, write_files, write_trace
 
 register_controller("nominal", NominalController, uses_solver=False)
+register_controller("cbfqp", CBFQPController, uses_solver=True)
+register_controller("hierarchical", HierarchicalController, uses_solver=True)
+
+
+def _mpc_controller(scenario, **options):
+    """The centralized MPC baseline (``reference.mpc``; imports casadi on first use)."""
+    from .mpc import MPCController
+
+    return MPCController(scenario, **options)
+
+
+register_controller("mpc", _mpc_controller, uses_solver=False)
+
+
+def _cvxpy_reference_solver():
+    """The cvxpy/Clarabel reference solver of QP (3) (imports cvxpy on first use)."""
+    from .qp.cvxpy_ref import CvxpyReferenceSolver
+
+    return CvxpyReferenceSolver()
+
+
+register_solver("cvxpy", _cvxpy_reference_solver)
+
+
+def _osqp_build_solver():
+    """The optimized OSQP build of QP (3), the default solver (``reference.qp.osqp_build``)."""
+    from .qp.osqp_build import OSQPBuildSolver
+
+    return OSQPBuildSolver()
+
+
+def _daqp_arbiter_solver():
+    """The exact active-set arbiter of QP (3) (``reference.qp.arbiter``)."""
+    from .qp.arbiter import DAQPArbiter
+
+    return DAQPArbiter()
+
+
+register_solver("osqp", _osqp_build_solver)
+register_solver("daqp", _daqp_arbiter_solver)
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "Agent", "BUILTIN_SCENARIOS", "Box", "Circle", "Controller", "ControllerError", "ControllerFactory",
-    "DEFAULT_SOLVER", "Decision", "ModelError", "NominalController", "Obstacle", "Params", "Polygon",
+    "Agent", "BUILTIN_SCENARIOS", "Box", "CBFQPController", "Circle", "Controller", "ControllerError", "ControllerFactory",
+    "DEFAULT_SOLVER", "Decision", "HierarchicalController", "ModelError", "NominalController", "Obstacle", "Params", "Polygon",
     "SCHEMA", "STATE_COLUMNS", "Scenario", "ScenarioError", "State", "Trace", "TraceError", "arc",
     "builtin_names", "builtin_scenario", "clip_controls", "controller_names", "holds_trace", "integrate",
     "load_scenario", "make_controller", "make_solver", "read_trace", "register_controller", "register_solver",
-    "save_scenario", "scenario_from_json", "simulate", "solver_names", "summarize", "update_summary",
-    "uses_solver", "wrap_angle", "write_trace", "__version__",
+    "save_scenario", "scenario_from_json", "simulate", "solver_names", "summarize", "trace_files", "update_summary",
+    "uses_solver", "wrap_angle", "write_files", "write_trace", "__version__",
 ]

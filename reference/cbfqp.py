@@ -55,7 +55,7 @@ class CBFQPController:
         scenario: Scenario,
         *,
         solver: Any = "osqp",
-        neighbour_velocity: str = "previous",
+        neighbour_velocity: str = "zero",
         fallback: str = "stop",
         qp_params: QPParams | None = None,
     ) -> None:

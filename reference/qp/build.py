@@ -64,7 +64,7 @@ def local_problems(
     *,
     connected_edges: np.ndarray | None = None,
     qp_params: QPParams | None = None,
-    neighbour_velocity: str = "previous",
+    neighbour_velocity: str = "zero",
 ) -> list[LocalProblem]:
     """The QP (3) instance of every agent at one step.
 

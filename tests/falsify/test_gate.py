@@ -48,6 +48,15 @@ def gate(tmp_path, corpus, *args, steps=30, budget=1):
     return result, summary
 
 
+def _junit_failures(path: Path) -> set[tuple[str, str]]:
+    """(test suite, failure type) pairs of a JUnit file: check and finding name."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(path).getroot()
+    return {(suite.get("name"), failure.get("type")) for suite in root.iter("testsuite")
+            for failure in suite.iter("failure")}
+
+
 def _findings(summary) -> set[tuple[str, str]]:
     return {(f["check"], f["name"]) for c in summary["checks"] for f in c["findings"]}
 
@@ -69,6 +78,7 @@ def test_broken_controller_fails_the_gate_with_the_right_finding(tmp_path, small
     assert result.returncode == 1, result.stderr
     assert finding in _findings(summary), _findings(summary)
     assert "Traceback" not in result.stderr
+    assert finding in _junit_failures(tmp_path / "gate" / "junit.xml")
 
 
 @pytest.mark.slow
@@ -100,3 +110,21 @@ def test_unreadable_trace_is_bad_input(tmp_path) -> None:
                             capture_output=True, text=True)
     assert result.returncode == 2
     assert "scenario.json: missing" in result.stderr
+
+
+@pytest.mark.slow
+def test_the_example_package_passes_the_gate(tmp_path, small_corpus) -> None:
+    import os
+
+    example = Path(__file__).resolve().parents[2] / "examples" / "adapter_controller" / "src"
+    out = tmp_path / "gate"
+    cmd = [*FALSIFY, "gate", "--controller", "adapter_controller:make_controller", "--reference", "cbfqp",
+           "--reference-solver", "osqp", "--steps", "30", "--budget", "1", "--family", "head-on",
+           "--corpus", str(small_corpus), "--out", str(out), "--quiet"]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(example), os.environ.get("PYTHONPATH")]))}
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=900, env=env)
+    assert result.returncode == 0, result.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["passed"] and {c["name"] for c in summary["checks"]} >= {"corpus", "differential.closed-loop",
+                                                                             "properties", "containment"}
+    assert (out / "junit.xml").exists()

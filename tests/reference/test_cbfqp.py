@@ -77,7 +77,7 @@ def test_registered_as_cbfqp_with_the_cvxpy_solver():
 def test_problems_carry_u_prev_neighbour_controls_and_all_same_group_connections():
     scenario = reference.builtin_scenario("crossing")  # two groups of five
     spy = Spy()
-    controller = CBFQPController(scenario, solver=spy)
+    controller = CBFQPController(scenario, solver=spy, neighbour_velocity="previous")
     trace = reference.simulate(scenario, controller, steps=3)
     n = scenario.n_agents
     assert len(spy.problems) == 3 * n
@@ -95,6 +95,13 @@ def test_problems_carry_u_prev_neighbour_controls_and_all_same_group_connections
             same = {j for j in in_range if scenario.groups[j] == scenario.groups[i]}
             assert set(problem.neighbour_ids[:problem.n_connected].tolist()) == same
             assert np.array_equal(problem.goal, scenario.goals[i])
+
+
+def test_default_takes_neighbours_as_still():
+    scenario = reference.builtin_scenario("crossing")
+    spy = Spy()
+    reference.simulate(scenario, CBFQPController(scenario, solver=spy), steps=3)
+    assert all(not p.neighbour_controls.any() for p in spy.problems)
 
 
 def test_failed_solves_get_the_fallback_and_are_recorded():
@@ -141,7 +148,8 @@ def test_short_closed_loop_on_apartment_is_consistent_and_makes_progress():
 
 def test_short_closed_loop_with_reciprocal_neighbours_is_safe():
     scenario = reference.builtin_scenario("apartment")
-    controller = CBFQPController(scenario, solver="cvxpy", neighbour_velocity="zero")
+    controller = CBFQPController(scenario, solver="cvxpy")
+    assert controller.neighbour_velocity == "zero"
     trace = reference.simulate(scenario, controller, steps=80)
     assert_trace_consistent(trace)
     agents, obstacles = sample_clearances(trace)
@@ -151,12 +159,13 @@ def test_short_closed_loop_with_reciprocal_neighbours_is_safe():
 
 
 @pytest.mark.slow
-def test_apartment_closed_loop_with_reciprocal_neighbours_is_safe_and_stalls():
-    """The full run with neighbours taken as still (A11 "zero"): no sample
+def test_apartment_closed_loop_with_the_default_options_is_safe_and_stalls():
+    """The full run with the defaults (A11 "zero", neighbours taken as still): no sample
     within the safety distances, and, as the paper reports for the CBF-QP
     baseline, the team stalls behind the walls short of the goals."""
     scenario = reference.builtin_scenario("apartment")
-    controller = CBFQPController(scenario, solver="cvxpy", neighbour_velocity="zero")
+    controller = CBFQPController(scenario, solver="cvxpy")
+    assert controller.neighbour_velocity == "zero"
     trace = reference.simulate(scenario, controller)
     assert_trace_consistent(trace)
     agents, obstacles = sample_clearances(trace)
@@ -170,17 +179,18 @@ def test_apartment_closed_loop_with_reciprocal_neighbours_is_safe_and_stalls():
     assert np.sum(end <= p.goal_tolerance) < scenario.n_agents
 
 
-@pytest.mark.xfail(strict=True, reason="finding: with A11 'previous' each agent must cancel its neighbours' "
-                   "predicted approach by itself; with free alphas (A7) the QP pays alpha ~ 1/B instead and the "
-                   "sampled B crosses zero (agents 2, 4 at 0.199 m at step 36)")
-def test_apartment_closed_loop_with_the_default_options_is_safe():
+@pytest.mark.slow
+def test_finding_previous_neighbour_velocities_collide_on_apartment():
+    """A11 finding: with neighbours' previously applied controls each agent
+    must cancel their predicted approach by itself; with free alphas (A7) the
+    QP pays alpha ~ 1/B instead, and the sampled barrier crosses zero (agents
+    2 and 4 at 0.199 m at step 36)."""
     scenario = reference.builtin_scenario("apartment")
-    trace = reference.simulate(scenario, CBFQPController(scenario, solver="cvxpy"), steps=60)
+    trace = reference.simulate(scenario, CBFQPController(scenario, solver="cvxpy", neighbour_velocity="previous"),
+                               steps=60)
     assert_trace_consistent(trace)
-    agents, obstacles = sample_clearances(trace)
-    p = scenario.params
-    assert agents >= 2 * p.safety_distance - 1e-9, agents
-    assert obstacles >= p.safety_distance - 1e-9, obstacles
+    agents, _ = sample_clearances(trace)
+    assert agents < 2 * scenario.params.safety_distance - 1e-4, agents
 
 
 def test_qp_params_override():

@@ -1,0 +1,388 @@
+"""The edge-deletion auction of Sec. III-C (after ref. [8]).
+
+Three steps, per group, over the maintained graph:
+
+1. every agent i computes its *safe neighbours* S_i (A16): the neighbours j
+   such that, with edge (i, j) removed, j is still reachable from i through
+   i's closed 2-hop neighbourhood -- so removing any *one* such edge keeps
+   the local, hence the global, graph connected;
+2. it picks the edge to bid for by the selection (4a) and bids (4b), boosted
+   by K_i = 1 + epsilon when the choice is mutual, -1 with no safe neighbour;
+3. a max-consensus run as synchronous message rounds over the maintained
+   graph finds the winning bid; exactly one edge, the winner's choice, is
+   removed (none when the rounds did not reach agreement or nobody bid).
+
+This module is pure: the QP solves behind (4a)-(4b) come in through an
+``evaluate(i, j)`` callable (``reference.hierarchical`` builds it from
+``LocalProblem.without_connection``), so the logic is testable on its own.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from .graphs import hop_neighbourhood, lambda2, reachable
+
+__all__ = [
+    "BidRatio",
+    "AuctionParams",
+    "AgentBid",
+    "ConsensusResult",
+    "AuctionOutcome",
+    "safe_neighbours",
+    "local_lambda2",
+    "select_and_bid",
+    "mutual_boost",
+    "max_consensus",
+    "run_auction",
+]
+
+Adjacency = Sequence[frozenset[int]]
+
+
+class BidRatio(enum.Enum):
+    """Which speed ratio enters the bid (4b) (A26).
+
+    ``MAX``: the maximum over all safe neighbours, as printed in (4b).
+    ``CHOICE``: the ratio of the neighbour chosen by (4a), the edge the bid
+    is actually for.
+    """
+
+    MAX = "max"
+    CHOICE = "choice"
+
+
+@dataclass(frozen=True)
+class AuctionParams:
+    """Constants of the auction (``docs/formalization.md``, A24-A29).
+
+    Attributes
+    ----------
+    epsilon : float
+        K_i = 1 + epsilon for a mutual choice (4b); > 0.
+    bid_cap : float
+        The 100 of (4b).
+    safe_hops : int
+        Radius (hops) of the neighbourhood through which a safe neighbour must
+        stay reachable (A16; 2 after ref. [8]).
+    local_hops : int
+        A^i of (4a) is the subgraph induced by i's closed ``local_hops``-hop
+        neighbourhood (A25; 1: i and its neighbours).
+    bid_ratio : BidRatio
+        A26.
+    rounds : int or None
+        Max-consensus rounds; None: n_g - 1 for a group of n_g agents, an
+        upper bound on any connected graph's diameter that every agent knows
+        (A28).
+    min_bid : float
+        The winner's edge is removed only when its bid is >= ``min_bid``
+        (A29; 0: whenever somebody has a safe neighbour, as in the paper).
+    floor : float
+        Speeds (m/s) and distances (m) below it count as zero in the ratios
+        of (4a)-(4b) (A27).
+    """
+
+    epsilon: float = 0.01
+    bid_cap: float = 100.0
+    safe_hops: int = 2
+    local_hops: int = 1
+    bid_ratio: BidRatio = BidRatio.MAX
+    rounds: int | None = None
+    min_bid: float = 0.0
+    floor: float = 1e-6
+
+    def __post_init__(self) -> None:
+        if not self.epsilon > 0:
+            raise ValueError(f"epsilon: expected > 0, got {self.epsilon!r}")
+        if not self.bid_cap > 0:
+            raise ValueError(f"bid_cap: expected > 0, got {self.bid_cap!r}")
+        for name in ("safe_hops", "local_hops"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name}: expected >= 1, got {getattr(self, name)!r}")
+        if self.rounds is not None and self.rounds < 0:
+            raise ValueError(f"rounds: expected >= 0 or None, got {self.rounds!r}")
+
+
+def safe_neighbours(adj: Adjacency, i: int, hops: int = 2) -> tuple[int, ...]:
+    """The safe-neighbour set S_i of Sec. III-C, step 1 (A16).
+
+    j in N_i is safe when, after removing edge (i, j), j is still reachable
+    from i using only edges among i's closed ``hops``-hop neighbourhood
+    (taken in the graph *with* the edge).  Removing one such edge keeps every
+    path through it replaceable, so global connectivity is preserved.
+
+    Parameters
+    ----------
+    adj : adjacency sets of the maintained graph
+    i : int
+    hops : int
+        2 in ref. [8] (i, its neighbours and theirs).
+
+    Returns
+    -------
+    tuple of int, sorted
+    """
+    region = hop_neighbourhood(adj, i, hops)
+    return tuple(sorted(j for j in adj[i] if j in reachable(adj, i, within=region, without_edge=(i, j))))
+
+
+def local_lambda2(adj: Adjacency, i: int, j: int, hops: int = 1) -> float:
+    """lambda2(A^i minus (i, j)) of (4a): algebraic connectivity of the subgraph
+    induced by i's closed ``hops``-hop neighbourhood with edge (i, j) removed (A25)."""
+    return lambda2(adj, hop_neighbourhood(adj, i, hops), without_edge=(i, j))
+
+
+def _ratio(num: float, den: float, floor: float, cap: float) -> float:
+    if den > floor:
+        return num / den
+    return cap if num > floor else 1.0
+
+
+@dataclass(frozen=True)
+class AgentBid:
+    """Agent i's selection (4a) and bid (4b) before the mutual boost.
+
+    Attributes
+    ----------
+    agent : int
+    safe : tuple of int
+        S_i.
+    choice : int or None
+        g(S_i); None when S_i is empty.
+    bid : float
+        min(cap, speed ratio) of (4b) with K_i = 1; -1 when S_i is empty.
+    scores : tuple of float
+        The (4a) objective of each safe neighbour, in the order of ``safe``.
+    speed_ratios : tuple of float
+        ||p_dot|u*(N minus j)|| / ||p_dot|u*(N)|| per safe neighbour.
+    """
+
+    agent: int
+    safe: tuple[int, ...]
+    choice: int | None
+    bid: float
+    scores: tuple[float, ...] = ()
+    speed_ratios: tuple[float, ...] = ()
+
+
+def select_and_bid(
+    agent: int,
+    safe: Sequence[int],
+    lambda2s: Sequence[float],
+    d_now: float,
+    d_next: Sequence[float],
+    speed_with: float,
+    speed_without: Sequence[float],
+    params: AuctionParams = AuctionParams(),
+) -> AgentBid:
+    """Selection (4a) and bid (4b) of one agent.
+
+    Parameters
+    ----------
+    agent : int
+    safe : sequence of int, length s
+        S_i.
+    lambda2s : sequence of float, length s
+        lambda2(A^i minus (i, j)) per safe neighbour.
+    d_now : float
+        d_i(t) = ||p_i - p_gi|| (m).
+    d_next : sequence of float, length s
+        d_i(t + 1, N_i minus j) (m), after one dt under u*(N_i minus j).
+    speed_with : float
+        ||p_dot_i|| under u*(N_i) (m/s), i.e. |v*|.
+    speed_without : sequence of float, length s
+        ||p_dot_i|| under u*(N_i minus j) (m/s).
+    params : AuctionParams
+
+    Returns
+    -------
+    AgentBid
+        Ties in (4a) go to the smallest neighbour index.
+    """
+    safe = tuple(int(j) for j in safe)
+    if not safe:
+        return AgentBid(agent, (), None, -1.0)
+    f = params.floor
+    scores = tuple(
+        float(l2) * (1.0 if d_now <= f and dn <= f else d_now / max(float(dn), f))
+        for l2, dn in zip(lambda2s, d_next)
+    )
+    best = max(range(len(safe)), key=lambda k: (scores[k], -safe[k]))
+    ratios = tuple(_ratio(float(s), speed_with, f, params.bid_cap) for s in speed_without)
+    raw = max(ratios) if params.bid_ratio is BidRatio.MAX else ratios[best]
+    return AgentBid(agent, safe, safe[best], float(min(params.bid_cap, raw)), scores, ratios)
+
+
+def mutual_boost(bids: Mapping[int, AgentBid], epsilon: float) -> dict[int, float]:
+    """Final bids b_i = K_i min(100, ...) of (4b).
+
+    K_i = 1 + epsilon when i's choice j chose i back (i = g(S_{g(S_i)})),
+    1 otherwise; an agent with no safe neighbour bids -1 (no boost).
+    """
+    out = {}
+    for i, b in bids.items():
+        j = b.choice
+        mutual = j is not None and j in bids and bids[j].choice == i
+        out[i] = b.bid * (1.0 + epsilon) if mutual and b.bid > 0 else b.bid
+    return out
+
+
+@dataclass(frozen=True)
+class ConsensusResult:
+    """Outcome of a max-consensus run.
+
+    Attributes
+    ----------
+    beliefs : mapping of int to int
+        Each agent's belief of the winner after the rounds.
+    rounds : int
+    agreed : bool
+        Whether every agent holds the same belief.
+    winner : int or None
+        The common belief when ``agreed``.
+    """
+
+    beliefs: Mapping[int, int]
+    rounds: int
+    agreed: bool
+    winner: int | None
+
+
+def max_consensus(adj: Adjacency, values: Mapping[int, float], rounds: int) -> ConsensusResult:
+    """Max-consensus of Sec. III-C step 3 as synchronous message rounds.
+
+    Every agent starts with its own key (b_i, -i); in each round it sends its
+    current key to its neighbours in ``adj`` (restricted to the agents of
+    ``values``) and keeps the largest key it has seen.  After r rounds an
+    agent holds the maximum over its r-hop neighbourhood, so every agent
+    agrees after as many rounds as the graph's diameter (fewer may suffice;
+    with fewer than the eccentricity of the winner they can disagree).  Ties
+    in the bid go to the smallest agent index.
+
+    Parameters
+    ----------
+    adj : adjacency sets
+    values : mapping of agent to bid b_i
+    rounds : int
+
+    Returns
+    -------
+    ConsensusResult
+    """
+    nodes = sorted(values)
+    member = set(nodes)
+    key = {v: (float(values[v]), -v) for v in nodes}
+    for _ in range(rounds):
+        key = {v: max([key[v], *(key[w] for w in adj[v] if w in member)]) for v in nodes}
+    beliefs = {v: -key[v][1] for v in nodes}
+    distinct = set(beliefs.values())
+    agreed = len(distinct) <= 1
+    winner = next(iter(distinct)) if agreed and distinct else None
+    return ConsensusResult(beliefs, int(rounds), agreed, winner)
+
+
+@dataclass(frozen=True)
+class AuctionOutcome:
+    """One group's auction at one step.
+
+    Attributes
+    ----------
+    group : int
+    bids : mapping of int to AgentBid
+    final_bids : mapping of int to float
+        After the mutual boost K_i.
+    consensus : ConsensusResult
+    winner : int or None
+        The agent whose edge is removed.
+    removed : (int, int) or None
+        (winner, its choice).
+    """
+
+    group: int
+    bids: Mapping[int, AgentBid]
+    final_bids: Mapping[int, float]
+    consensus: ConsensusResult
+    winner: int | None
+    removed: tuple[int, int] | None
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+    def event(self) -> dict[str, Any]:
+        """The ``auction`` event of ``events.jsonl`` (data contract)."""
+        return {
+            "kind": "auction",
+            "group": int(self.group),
+            "safe_sets": {str(i): list(b.safe) for i, b in self.bids.items()},
+            "choices": {str(i): b.choice for i, b in self.bids.items()},
+            "bids": {str(i): _finite(v) for i, v in self.final_bids.items()},
+            "rounds": self.consensus.rounds,
+            "winner": self.winner,
+            "removed": None if self.removed is None else list(self.removed),
+            **self.extra,
+        }
+
+
+def _finite(x: float) -> float:
+    return float(x) if math.isfinite(x) else -1.0
+
+
+Evaluate = Callable[[int, int], tuple[float, float]]
+
+
+def run_auction(
+    adj: Adjacency,
+    members: Iterable[int],
+    d_now: Mapping[int, float],
+    speed_with: Mapping[int, float],
+    evaluate: Evaluate,
+    params: AuctionParams = AuctionParams(),
+    *,
+    group: int = 0,
+) -> AuctionOutcome:
+    """Run the three steps of Sec. III-C for one group.
+
+    Parameters
+    ----------
+    adj : adjacency sets of the maintained graph
+    members : iterable of int
+        The agents of the group (the maintained graph has no edge leaving it).
+    d_now : mapping of agent to d_i(t) (m)
+    speed_with : mapping of agent to ||p_dot_i|u*(N_i)|| (m/s)
+    evaluate : callable(i, j) -> (d_next, speed_without)
+        d_i(t + 1, N_i minus j) (m) and ||p_dot_i|u*(N_i minus j)|| (m/s):
+        one QP(N~_i minus j) solve and one exact propagation over dt.
+    params : AuctionParams
+    group : int
+        Recorded in the event.
+
+    Returns
+    -------
+    AuctionOutcome
+        ``removed`` is the winner's edge; None when nobody has a safe
+        neighbour, the winning bid is below ``params.min_bid`` or the
+        consensus rounds did not reach agreement.
+    """
+    members = sorted(int(v) for v in members)
+    bids: dict[int, AgentBid] = {}
+    for i in members:
+        safe = safe_neighbours(adj, i, params.safe_hops)
+        outcomes = [evaluate(i, j) for j in safe]
+        bids[i] = select_and_bid(
+            i, safe, [local_lambda2(adj, i, j, params.local_hops) for j in safe], d_now[i],
+            [o[0] for o in outcomes], speed_with[i], [o[1] for o in outcomes], params,
+        )
+    final = mutual_boost(bids, params.epsilon)
+    rounds = max(len(members) - 1, 0) if params.rounds is None else params.rounds
+    consensus = max_consensus(adj, final, rounds)
+    winner = consensus.winner
+    removed = None
+    if winner is not None and bids[winner].choice is not None and final[winner] >= params.min_bid:
+        removed = (winner, int(bids[winner].choice))
+    else:
+        winner = None
+    return AuctionOutcome(group, bids, final, consensus, winner, removed)
+

@@ -1,0 +1,437 @@
+"""The hierarchical controller of the paper (Fig. 1): Algorithm 1 planner,
+terminal goal swaps, the maintained graph, the edge-deletion auction
+(Sec. III-C) and the CBF-CLF QP (3) per agent, with any local-QP solver.
+
+One step, at t_k (``docs/formalization.md``, "Hierarchical controller"):
+
+1. the maintained graph takes in the pairs that joined (A23);
+2. goal swaps (A22) update the terminal goals;
+3. the planner (Algorithm 1, A19-A21) updates each group's mode and the goal
+   each QP drives to; its speed probes are QP (3) solves with a probe goal;
+4. every agent solves QP(N~_i) (3) with N~_i from the maintained graph
+   (``reference.qp.solve_all``: certificate check and fallback, A13);
+5. on auction steps (A24), each group runs the auction; the winner's edge
+   leaves the maintained graph and (by default) the two agents of that edge
+   apply their QP solution without it this very step.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+
+from .auction import AuctionParams, BidRatio, run_auction
+from .controller import Decision, State
+from .dynamics import integrate
+from .errors import ControllerError
+from .goal_swap import SwapParams, apply_swaps, find_swaps, swap_event
+from .maintained_graph import JoinRule, MaintainedGraph
+from .obstacles import distances
+from .params import Params
+from .planner import FollowTarget, LeaderPool, LeaderSpeed, Planner, PlannerParams, TieRule, TriggerSpeed
+from .qp.apply import FALLBACKS, qp_record, solve_all
+from .qp.build import NEIGHBOUR_VELOCITIES, local_problems
+from .qp.problem import LocalProblem, LocalQPSolver, LocalSolution, QPParams
+from .scenario import Scenario
+
+__all__ = ["AuctionSchedule", "ProbeHeading", "HierarchicalOptions", "HierarchicalController"]
+
+
+class AuctionSchedule(enum.Enum):
+    """When a group runs the auction (A24)."""
+
+    PERIODIC = "periodic"      #: every ``auction_every`` steps
+    ON_TRIGGER = "on_trigger"  #: at the steps the group's planner triggers
+    BOTH = "both"
+    NEVER = "never"
+
+
+class ProbeHeading(enum.Enum):
+    """Heading of a speed probe's QP instance (A21).
+
+    ``ACTUAL``: the agent's heading (the one-step QP speed, as in the paper).
+    ``ALIGNED``: the heading turned toward the probe goal, so that a probe
+    measures the free space in that direction rather than the current heading.
+    """
+
+    ACTUAL = "actual"
+    ALIGNED = "aligned"
+
+
+# flat option name -> (group, field); numeric ones may also be set as scenario gains
+_PLANNER = {
+    "trigger_window": "trigger_window", "trigger_grace": "trigger_grace", "temp_goal_directions": "directions",
+    "temp_goal_radius": "circle_radius", "leader_max_steps": "max_mode_steps", "temp_goal_reach": "reach_radius",
+    "leader_speed_floor": "speed_floor", "leader_speed_tie": "speed_tie",
+    "leader_speed": "leader_speed", "leader_pool": "leader_pool", "follow": "follow", "trigger_speed": "trigger_speed",
+    "temp_goal_tie": "tie_rule", "follow_standoff": "follow_standoff",
+}
+_AUCTION = {
+    "auction_epsilon": "epsilon", "bid_cap": "bid_cap", "safe_hops": "safe_hops", "local_hops": "local_hops",
+    "consensus_rounds": "rounds", "min_bid": "min_bid", "bid_ratio": "bid_ratio",
+}
+_SWAPS = {
+    "swap_window": "window", "swap_block_distance": "block_distance", "swap_block_angle": "block_angle",
+    "swap_at_goal_radius": "at_goal_radius", "swap_cooldown": "cooldown", "swap_same_group": "same_group",
+    "goal_swaps": "enabled",
+}
+_TOP = ("join_rule", "join_margin", "auction_schedule", "auction_every", "apply_auction_now", "probe_heading",
+        "probe_clearance", "fallback", "neighbour_velocity", "seed")
+_ENUMS: dict[str, type[enum.Enum]] = {
+    "leader_speed": LeaderSpeed, "leader_pool": LeaderPool, "follow": FollowTarget, "bid_ratio": BidRatio,
+    "trigger_speed": TriggerSpeed, "temp_goal_tie": TieRule,
+    "join_rule": JoinRule, "auction_schedule": AuctionSchedule, "probe_heading": ProbeHeading,
+}
+_INTS = {"seed", "trigger_window", "trigger_grace", "temp_goal_directions", "leader_max_steps", "safe_hops",
+         "local_hops", "consensus_rounds", "swap_window", "swap_cooldown", "auction_every"}
+_BOOLS = {"swap_same_group", "goal_swaps", "apply_auction_now"}
+OPTION_NAMES = tuple(sorted((*_PLANNER, *_AUCTION, *_SWAPS, *_TOP)))
+
+
+@dataclass(frozen=True)
+class HierarchicalOptions:
+    """Every choice of the hierarchical controller (A19-A29).
+
+    Attributes
+    ----------
+    planner : PlannerParams
+    auction : AuctionParams
+    swaps : SwapParams
+    join_rule : JoinRule
+    join_margin : float
+        A same-group pair joins within R_s - join_margin (m) (A23).
+    auction_schedule : AuctionSchedule
+    auction_every : int
+        Period (steps) of PERIODIC auctions (A24).
+    apply_auction_now : bool
+        The winner's edge is dropped from this step's QPs of its two agents (A24).
+    probe_heading : ProbeHeading
+    probe_clearance : float or None
+        A unit-circle point closer than this (m) to an obstacle is not a
+        candidate temporary goal (A21); None: 2 d_m; 0 admits every point.
+    fallback : {"stop", "previous"}
+        A13.
+    seed : int
+        Seed of the planner's random generator (``temp_goal_tie="random"``).
+    neighbour_velocity : {"previous", "zero"}
+        A11.
+    """
+
+    planner: PlannerParams = field(default_factory=PlannerParams)
+    auction: AuctionParams = field(default_factory=AuctionParams)
+    swaps: SwapParams = field(default_factory=SwapParams)
+    join_rule: JoinRule = JoinRule.CROSSING
+    join_margin: float = 0.2
+    auction_schedule: AuctionSchedule = AuctionSchedule.PERIODIC
+    auction_every: int = 10
+    apply_auction_now: bool = True
+    probe_heading: ProbeHeading = ProbeHeading.ACTUAL
+    probe_clearance: float | None = None
+    fallback: str = "stop"
+    neighbour_velocity: str = "zero"
+    seed: int = 0
+
+    @classmethod
+    def build(cls, params: Params, **options: Any) -> "HierarchicalOptions":
+        """Options from a scenario's parameters, its gains and keyword overrides.
+
+        ``u_min``, ``d_min`` and ``goal_tolerance`` come from ``params``; each
+        numeric option of ``OPTION_NAMES`` may be set as a scenario gain of the
+        same name; keyword ``options`` win over gains.  Enum options take the
+        enum or its value string.
+
+        Raises
+        ------
+        ControllerError
+            For an unknown option name or a bad value, naming both.
+        """
+        unknown = sorted(set(options) - set(OPTION_NAMES))
+        if unknown:
+            raise ControllerError(f"hierarchical: unknown option {unknown[0]!r} (known: {', '.join(OPTION_NAMES)})")
+        merged: dict[str, Any] = {k: params.gains[k] for k in OPTION_NAMES if k in params.gains and k not in _ENUMS}
+        merged.update(options)
+        values = {k: _convert(k, v) for k, v in merged.items()}
+        try:
+            planner = PlannerParams(u_min=params.u_min, d_min=params.d_min, goal_tolerance=params.goal_tolerance,
+                                    dt=params.dt,
+                                    **{_PLANNER[k]: v for k, v in values.items() if k in _PLANNER})
+            auction = AuctionParams(**{_AUCTION[k]: v for k, v in values.items() if k in _AUCTION})
+            swaps = SwapParams(slow_speed=params.u_min, stuck_radius=params.d_min, at_goal_radius=params.d_min,
+                               safety_margin=2 * params.safety_distance,
+                               **{_SWAPS[k]: v for k, v in values.items() if k in _SWAPS})
+        except ValueError as exc:
+            raise ControllerError(f"hierarchical: {exc}") from None
+        top = {k: v for k, v in values.items() if k in _TOP}
+        if top.get("probe_clearance") is None:
+            top["probe_clearance"] = 2 * params.safety_distance
+        out = cls(planner=planner, auction=auction, swaps=swaps, **top)
+        if out.fallback not in FALLBACKS:
+            raise ControllerError(f"hierarchical: fallback must be one of {FALLBACKS}, got {out.fallback!r}")
+        if out.neighbour_velocity not in NEIGHBOUR_VELOCITIES:
+            raise ControllerError(f"hierarchical: neighbour_velocity must be one of {NEIGHBOUR_VELOCITIES}, "
+                                  f"got {out.neighbour_velocity!r}")
+        if out.auction_every < 1:
+            raise ControllerError(f"hierarchical: auction_every: expected >= 1, got {out.auction_every!r}")
+        if not 0 <= out.join_margin < params.sensing_radius:
+            raise ControllerError(f"hierarchical: join_margin: expected in [0, R_s), got {out.join_margin!r}")
+        return out
+
+
+def _convert(name: str, value: Any) -> Any:
+    if name in _ENUMS:
+        kind = _ENUMS[name]
+        if isinstance(value, kind):
+            return value
+        try:
+            return kind(value)
+        except ValueError:
+            known = ", ".join(m.value for m in kind)
+            raise ControllerError(f"hierarchical: {name}: expected one of {known}, got {value!r}") from None
+    if name in ("fallback", "neighbour_velocity") or (name == "probe_clearance" and value is None):
+        return value
+    if name == "consensus_rounds" and value is None:
+        return None
+    if isinstance(value, bool) and name not in _BOOLS:
+        raise ControllerError(f"hierarchical: {name}: expected a number, got {value!r}")
+    if name in _BOOLS:
+        return bool(value)
+    if not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ControllerError(f"hierarchical: {name}: expected a finite number, got {value!r}")
+    if name in _INTS:
+        if float(value) != int(value):
+            raise ControllerError(f"hierarchical: {name}: expected an integer, got {value!r}")
+        return int(value)
+    return float(value)
+
+
+def _resolve_solver(solver: Any) -> LocalQPSolver:
+    if isinstance(solver, str):
+        from .registry import make_solver
+
+        return make_solver(solver)
+    if not callable(getattr(solver, "solve", None)):
+        raise ControllerError(f"hierarchical: solver {solver!r} has no solve(problem) method")
+    return solver
+
+
+class HierarchicalController:
+    """Hierarchical deadlock-resolving controller (Sec. III), registered as
+    ``"hierarchical"``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    solver : str or LocalQPSolver
+        A registered solver name (``reference.solver_names()``) or any object
+        with ``solve(problem) -> LocalSolution`` (the QP plug-in).
+    **options
+        See :class:`HierarchicalOptions` and ``OPTION_NAMES``.
+
+    Notes
+    -----
+    ``u_prev`` of (3a) is each agent's last computed input (this controller's
+    previous output, fallback and auction re-solves included; zeros at step
+    0), as in the CBF-QP baseline; neighbour controls are ``state.controls``
+    (A11).  The controller keeps state between steps (graph, goals, modes) and
+    resets it when it sees step 0.
+    """
+
+    name = "hierarchical"
+
+    def __init__(self, scenario: Scenario, *, solver: Any = "osqp", **options: Any) -> None:
+        self.scenario = scenario
+        self.options = HierarchicalOptions.build(scenario.params, **options)
+        self.solver = _resolve_solver(solver)
+        self.qp_params = QPParams.from_params(scenario.params)
+        self.groups = scenario.groups
+        self.join_radius = scenario.params.sensing_radius - self.options.join_margin
+        self.extra_solves = 0
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to t = 0: the initial maintained graph, the scenario's goals,
+        every group FREE (called automatically at step 0)."""
+        s = self.scenario
+        n = s.n_agents
+        self.graph = MaintainedGraph.initial(s.starts, self.groups, s.params.sensing_radius)
+        self.goals = s.goals.copy()
+        self.planner = Planner(self.groups, self.options.planner, self.options.seed)
+        self.slow_steps = np.zeros(n, dtype=int)
+        self.last_swap = np.full(n, -(10**9), dtype=int)
+        self.previous_positions: np.ndarray | None = None
+        self.u_prev = np.zeros((n, 2))
+
+    # -- QP helpers ---------------------------------------------------------------
+    def _solve(self, problem: LocalProblem) -> tuple[np.ndarray, LocalSolution, bool]:
+        """One solve; the input the agent would apply (A13 fallback) and whether it failed."""
+        self.extra_solves += 1
+        sol = self.solver.solve(problem)
+        if sol.status.ok:
+            return np.asarray(sol.u, dtype=float), sol, False
+        u = problem.u_prev if self.options.fallback == "previous" else np.zeros(2)
+        return np.asarray(u, dtype=float), sol, True
+
+    def _probe(self, base: list[LocalProblem]):
+        aligned = self.options.probe_heading is ProbeHeading.ALIGNED
+
+        def probe(i: int, goal: np.ndarray) -> float:
+            problem = base[i].with_goal(np.asarray(goal, dtype=float))
+            if aligned:
+                d = problem.goal - problem.pose[:2]
+                if np.any(d):
+                    pose = problem.pose.copy()
+                    pose[2] = math.atan2(d[1], d[0])
+                    problem = dataclasses.replace(problem, pose=pose)
+            u, _, _ = self._solve(problem)
+            return abs(float(u[0]))
+
+        return probe
+
+    def _free(self, origin: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Circle points admissible as temporary goals (A21): at least
+        ``probe_clearance`` from every obstacle, and in line of sight from
+        ``origin`` (the segment, sampled every <= d_m, stays d_m clear of
+        every obstacle beyond the agent's own surroundings)."""
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        origin = np.asarray(origin, dtype=float)[:2]
+        ok = np.ones(len(points), dtype=bool)
+        if not self.scenario.obstacles:
+            return ok
+        d_m = self.scenario.params.safety_distance
+        length = float(np.max(np.linalg.norm(points - origin, axis=1)))
+        n = max(2, int(math.ceil(length / d_m)))
+        frac = np.linspace(0.0, 1.0, n + 1)[1:]
+        samples = origin + frac[:, None, None] * (points - origin)[None]  # (n, K, 2)
+        for obstacle in self.scenario.obstacles:
+            ok &= distances(obstacle, points) >= self.options.probe_clearance
+            here = float(distances(obstacle, origin[None])[0])
+            d = distances(obstacle, samples.reshape(-1, 2)).reshape(samples.shape[:2])
+            ok &= np.all(d >= min(d_m, here), axis=0)
+        return ok
+
+    def _auction_groups(self, step: int, triggered: set[int]) -> list[int]:
+        sched = self.options.auction_schedule
+        periodic = step % self.options.auction_every == 0
+        out = []
+        for g in self.scenario.group_ids:
+            if sched is AuctionSchedule.NEVER:
+                continue
+            if sched is AuctionSchedule.PERIODIC and not periodic:
+                continue
+            if sched is AuctionSchedule.ON_TRIGGER and g not in triggered:
+                continue
+            if sched is AuctionSchedule.BOTH and not (periodic or g in triggered):
+                continue
+            out.append(g)
+        return out
+
+    # -- the step -----------------------------------------------------------------
+    def step(self, state: State) -> Decision:
+        """One sampling period of the hierarchical controller (see the module docstring)."""
+        opt = self.options
+        if state.step == 0:
+            self.reset()
+        poses = np.asarray(state.poses, dtype=float)
+        pos = poses[:, :2]
+        applied = np.asarray(state.controls, dtype=float)
+        speeds = np.abs(applied[:, 0])
+        events: list[dict[str, Any]] = []
+
+        # 1. joins (A23)
+        if self.previous_positions is not None:
+            self.graph, added = self.graph.joined(self.previous_positions, pos, self.groups, self.join_radius,
+                                                  opt.join_rule)
+            if len(added):
+                events.append({"kind": "graph.join", "edges": added.tolist()})
+        self.previous_positions = pos.copy()
+
+        # 2. goal swaps (A22)
+        self.slow_steps = np.where(speeds < opt.swaps.slow_speed, self.slow_steps + 1, 0)
+        swaps = find_swaps(pos, self.goals, self.groups, self.slow_steps, self.last_swap, state.step, opt.swaps)
+        if swaps:
+            self.goals = apply_swaps(self.goals, swaps)
+            for i, j in swaps:
+                self.last_swap[[i, j]] = state.step
+                self.slow_steps[[i, j]] = 0
+                events.append(swap_event(i, j, self.goals))
+
+        # 3. planner (Algorithm 1)
+        base = local_problems(self.scenario, poses, applied, self.u_prev, self.goals, connected_edges=self.graph.edges,
+                              qp_params=self.qp_params, neighbour_velocity=opt.neighbour_velocity)
+        plan = self.planner.update(state.step, pos, self.goals, speeds, self._probe(base), self._free)
+        events.extend(plan.events)
+        triggered = {e["group"] for e in plan.events if e["kind"] == "planner.trigger"}
+
+        # 4. QP(N~_i) for every agent
+        problems = [b.with_goal(plan.qp_goals[i]) for i, b in enumerate(base)]
+        controls, _solutions, records_t = solve_all(self.solver, problems, fallback=opt.fallback)
+        records = list(records_t)
+
+        # 5. auctions (Sec. III-C)
+        for g in self._auction_groups(state.step, triggered):
+            controls, records = self._auction(g, problems, controls, records, plan.qp_goals, events)
+
+        self.u_prev = controls.copy()
+        return Decision(
+            controls=controls,
+            goals=self.goals.copy(),
+            maintained_edges=self.graph.edges.copy(),
+            qp_status=tuple(r["status"] for r in records),
+            leaders=plan.leaders.copy(),
+            qp=tuple(records),
+            events=tuple(events),
+            columns={"temp_goal_x": plan.qp_goals[:, 0].copy(), "temp_goal_y": plan.qp_goals[:, 1].copy()},
+        )
+
+    def _auction(
+        self,
+        group: int,
+        problems: list[LocalProblem],
+        controls: np.ndarray,
+        records: list[Mapping[str, Any]],
+        qp_goals: np.ndarray,
+        events: list[dict[str, Any]],
+    ) -> tuple[np.ndarray, list[Mapping[str, Any]]]:
+        dt = self.scenario.params.dt
+        members = self.scenario.group_members(group).tolist()
+        adj = self.graph.adjacency
+        cache: dict[tuple[int, int], tuple[LocalProblem, LocalSolution, np.ndarray, bool]] = {}
+
+        def without(i: int, j: int) -> tuple[LocalProblem, LocalSolution | None, np.ndarray, bool]:
+            """QP(N~_i minus j): its problem, solution, the input applied, failed."""
+            pr = problems[i]
+            connected = pr.neighbour_ids[: pr.n_connected].tolist()
+            if j not in connected:  # j out of range: no constraint to drop (A12)
+                return pr, None, controls[i], False
+            if (i, j) not in cache:
+                sub = pr.without_connection(connected.index(j))
+                u, sol, failed = self._solve(sub)
+                cache[(i, j)] = (sub, sol, u, failed)
+            return cache[(i, j)]
+
+        def evaluate(i: int, j: int) -> tuple[float, float]:
+            _, _, u, _ = without(i, j)
+            nxt = integrate(problems[i].pose[None], u[None], dt)[0, :2]
+            return float(np.linalg.norm(nxt - qp_goals[i])), abs(float(u[0]))
+
+        d_now = {i: float(np.linalg.norm(problems[i].pose[:2] - qp_goals[i])) for i in members}
+        speed_with = {i: abs(float(controls[i, 0])) for i in members}
+        outcome = run_auction(adj, members, d_now, speed_with, evaluate, self.options.auction, group=group)
+        events.append(outcome.event())
+        if outcome.removed is None:
+            return controls, records
+        i, j = outcome.removed
+        self.graph = self.graph.without(i, j)
+        if self.options.apply_auction_now:
+            controls = controls.copy()
+            for a, b in ((i, j), (j, i)):
+                sub, sol, u, failed = without(a, b)
+                if sol is not None:
+                    controls[a] = u
+                    records[a] = qp_record(sub, sol, u, failed)
+        return controls, records
