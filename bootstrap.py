@@ -24,7 +24,10 @@ STAMP = VENV / ".installed"
 BIN = VENV / ("Scripts" if os.name == "nt" else "bin")
 PYTHON = BIN / ("python.exe" if os.name == "nt" else "python")
 
-MAIN_JOB = ["falsify", "simulate", "apartment", "--controller", "nominal", "--out", "runs/main", "--force"]
+# The default falsification campaign against the hierarchical controller:
+# every scenario family, every property, counterexamples confirmed by the
+# cvxpy reference.  Rerunning it resumes (or re-reports) runs/main.
+MAIN_JOB = ["falsify", "search", "--controller", "hierarchical", "--budget", "40", "--steps", "200", "--out", "runs/main"]
 TEST_JOB = ["pytest", "-n", "2", "-p", "no:cacheprovider"]
 
 

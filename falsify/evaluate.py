@@ -36,6 +36,7 @@ DEFAULT_PROPERTIES = (
     "input-bounds",
     "goals.permutation",
     "planner.tree",
+    "planner.trigger",
     "auction.single-removal",
 )
 

@@ -63,6 +63,9 @@ class Options:
     deadlock_window : float
         s; a deadlock is a stop at least this long while some agent is away
         from its goal (default 5.0).
+    trigger_window : float
+        s. A group stalled this long must see a planner trigger
+        (``planner.trigger``, default 5).
     livelock_window : float
         s; length of the livelock window (default 30.0).
     livelock_speed : float or None
@@ -113,6 +116,7 @@ class Options:
     speed_source: str = "controls"
     deadlock_speed: float = 1e-3
     deadlock_window: float = 5.0
+    trigger_window: float = 5.0
     livelock_window: float = 30.0
     livelock_speed: float | None = None
     livelock_progress: float = 0.05

@@ -23,9 +23,9 @@ from .defects import Defect, count_verdict
 from .events import PlannerAssign, parse_events
 from .options import Options
 from .tracedata import group_of
-from .verdict import Verdict
+from .verdict import Semantics, Verdict
 
-__all__ = ["check_planner_tree", "tree_problem"]
+__all__ = ["check_planner_tree", "check_planner_trigger", "tree_problem"]
 
 
 def tree_problem(members: list[int], parent: dict[int, int], root: int) -> str | None:
@@ -130,3 +130,58 @@ def check_planner_tree(trace, options: Options | None = None) -> Verdict:
                                                 f"leader ({len(assigns)} planner.assign events, "
                                                 f"{active_steps} steps in leader-follower mode)",
                          assign_events=len(assigns), leader_column=column is not None)
+
+
+def check_planner_trigger(trace, options: Options | None = None) -> Verdict:
+    """``planner.trigger``: Algorithm 1's trigger fires when the team stalls.
+
+    Whenever, for a whole window of ``trigger_window`` seconds, a group's mean
+    speed ``(1/n) sum_i |v_i|`` (recorded controls) stays below ``u_min``
+    while some member is away from its goal and no member follows a leader,
+    a ``planner.trigger`` event of that group must fall inside the window.
+
+    NOT_APPLICABLE without a ``leader`` column or without events (not a
+    trace of a planner).  Count-valued margin: -1 per stalled window with no
+    trigger.
+    """
+    from .motion import _away, _window
+
+    pid = "planner.trigger"
+    column = trace.columns.get("leader") if trace.columns else None
+    if column is None or trace.events is None:
+        return Verdict.not_applicable(pid, "no leader column or no events.jsonl: not a planner's trace", "count")
+    opts = Options.from_mapping(options)
+    k = trace.n_steps
+    window = _window(trace, opts.trigger_window)
+    if k < window:
+        return Verdict.not_applicable(pid, f"trace shorter than the {opts.trigger_window:g} s window", "count")
+    u_min = float(trace.scenario.params.u_min)
+    speeds = np.abs(np.asarray(trace.controls, float)[..., 0])
+    following = np.asarray(column, float)[:k] >= 0
+    away = _away(trace, opts)[:k]
+    triggers: dict[int, list[int]] = {}
+    for event in trace.events:
+        if event.get("kind") == "planner.trigger":
+            triggers.setdefault(int(event.get("group", -1)), []).append(int(event.get("step", -1)))
+    groups = group_of(trace)
+    t = np.asarray(trace.t, float)
+    defects, checked = [], 0
+    for g in trace.scenario.group_ids:
+        mem = np.flatnonzero(groups == g)
+        stalled = (speeds[:, mem].mean(axis=1) < u_min) & ~following[:, mem].any(axis=1) & away[:, mem].any(axis=1)
+        steps = sorted(triggers.get(int(g), []))
+        start = None
+        for j in range(k + 1):
+            if j < k and stalled[j]:
+                start = j if start is None else start
+                continue
+            if start is not None and j - start >= window:
+                checked += 1
+                if not any(start <= s < j for s in steps):
+                    defects.append(Defect(start, f"group {g} stalled (mean speed < u_min = {u_min:g} m/s) for "
+                                                 f"{(j - start) * float(np.median(np.diff(t))):.3g} s from step {start} "
+                                                 f"without a planner trigger", tuple(mem.tolist()), int(g),
+                                          t=float(t[start]), semantics=Semantics.WINDOW))
+            start = None
+    return count_verdict(pid, defects, checked, f"the planner triggered in every stalled window ({checked} windows)",
+                         window_steps=window)

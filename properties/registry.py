@@ -81,6 +81,8 @@ PROPERTIES: dict[str, Property] = {
            goals.check_swap_events),
         _p("planner.tree", "leader-follower assignments are trees rooted at the leader", "Algorithm 1, (2)", "count",
            planner.check_planner_tree),
+        _p("planner.trigger", "Algorithm 1 triggers whenever a group stalls away from its goals", "Algorithm 1",
+           "count", planner.check_planner_trigger),
         _p("auction.single-removal", "one edge per auction, from the winner's safe set; none outside auctions",
            "Sec. III-C", "count", auction.check_single_removal),
         _p("auction.safe-sets", "recorded safe sets match the definition", "Sec. III-C, ref. [8]", "count",

@@ -41,3 +41,24 @@ def test_cbf_with_a_flipped_sign_is_caught_where_the_faithful_one_is_not(tmp_pat
     assert broken
     smallest = min(broken, key=lambda c: c.scenario.n_agents)
     assert smallest.scenario.n_agents <= 2 and smallest.margin < 0
+
+
+QUALITY = dict(families=("facing-obstacle", "open-field"), budget=6, steps=200,
+               properties=("planner.trigger", "auction.single-removal", "connectivity.maintained"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("plugin,caught,max_agents", [
+    ("tests.falsify.broken_hierarchical:never_triggers", "planner.trigger", 1),
+    ("tests.falsify.broken_hierarchical:two_removals", "auction.single-removal", 3),
+])
+def test_broken_hierarchical_controllers_are_caught_and_shrunk(tmp_path, plugin, caught, max_agents) -> None:
+    found = _search(tmp_path, ControllerSpec(plugin), **QUALITY)
+    assert caught in {c.property for c in found}
+    smallest = min((c for c in found if c.property == caught), key=lambda c: c.scenario.n_agents)
+    assert smallest.scenario.n_agents <= max_agents
+
+
+@pytest.mark.slow
+def test_the_faithful_hierarchical_controller_passes_the_same_search(tmp_path) -> None:
+    assert not _search(tmp_path, ControllerSpec("hierarchical", FAST_SOLVER), **QUALITY)

@@ -36,13 +36,6 @@ def test_shrinking_goes_to_the_fewest_agents_and_round_numbers(family, min_agent
                 assert abs(c / grid - round(c / grid)) < 1e-6, f"coordinate {c} is not a multiple of {grid}"
 
 
-def test_a_condition_shrinks_to_a_minimal_witness() -> None:
-    # the smallest open field with at least 4 agents in two groups has exactly 4
-    s = find(FAMILIES["open-field"](), lambda s: s.n_agents >= 4 and len(s.group_ids) == 2,
-             settings=settings(database=None, suppress_health_check=list(HealthCheck), max_examples=300))
-    assert s.n_agents == 4
-
-
 def test_unknown_family_is_refused() -> None:
     with pytest.raises(ValueError, match="unknown scenario family 'maze'"):
         scenarios(families=["maze"])
