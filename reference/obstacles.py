@@ -15,6 +15,7 @@ from typing import Any, Mapping, Sequence, Union
 import numpy as np
 
 from .errors import ScenarioError
+from .fields import number, vector
 
 __all__ = ["Circle", "Box", "Polygon", "Obstacle", "obstacle_from_json", "closest_points", "distances"]
 
@@ -142,17 +143,7 @@ def _signed_area(v: np.ndarray) -> float:
 
 
 def _point(where: str, value: Any) -> tuple[float, float]:
-    if not isinstance(value, Sequence) or isinstance(value, str) or len(value) != 2:
-        raise ScenarioError(f"{where}: expected [x, y], got {value!r}")
-    return (_number(f"{where}[0]", value[0]), _number(f"{where}[1]", value[1]))
-
-
-def _number(where: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ScenarioError(f"{where}: expected a number, got {value!r}")
-    if not math.isfinite(value):
-        raise ScenarioError(f"{where}: expected a finite number, got {value!r}")
-    return float(value)
+    return vector(where, value, 2, "x, y")  # type: ignore[return-value]
 
 
 def obstacle_from_json(data: Any, where: str) -> Obstacle:
@@ -179,7 +170,7 @@ def obstacle_from_json(data: Any, where: str) -> Obstacle:
         raise ScenarioError(f"{where}.{extra[0]}: unknown field for a {kind}")
     if kind == "circle":
         center = _point(f"{where}.center", data["center"])
-        radius = _number(f"{where}.radius", data["radius"])
+        radius = number(f"{where}.radius", data["radius"])
         if radius <= 0:
             raise ScenarioError(f"{where}.radius: expected a positive radius, got {radius!r}")
         return Circle(center, radius)

@@ -8,11 +8,11 @@ assumption documented in ``docs/formalization.md``.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 from .errors import ScenarioError
+from .fields import number
 
 __all__ = ["Params"]
 
@@ -74,7 +74,7 @@ class Params:
         for name, value in self.gains.items():
             if not isinstance(name, str):
                 raise ScenarioError(f"params.gains: key {name!r} is not a string")
-            clean[name] = _check_finite(f"params.gains.{name}", value)
+            clean[name] = number(f"params.gains.{name}", value)
         object.__setattr__(self, "gains", dict(sorted(clean.items())))
 
     def gain(self, name: str, default: float) -> float:
@@ -109,20 +109,12 @@ class Params:
             elif name == "gains":
                 kwargs[name] = value
             else:
-                kwargs[name] = _check_finite(f"{where}.{name}", value)
+                kwargs[name] = number(f"{where}.{name}", value)
         return cls(**kwargs)
 
 
-def _check_finite(where: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ScenarioError(f"{where}: expected a number, got {value!r}")
-    if not math.isfinite(value):
-        raise ScenarioError(f"{where}: expected a finite number, got {value!r}")
-    return float(value)
-
-
 def _check_positive(where: str, value: Any) -> float:
-    value = _check_finite(where, value)
+    value = number(where, value)
     if value <= 0:
         raise ScenarioError(f"{where}: expected a positive number, got {value!r}")
     return value

@@ -9,7 +9,6 @@ at t = 0) so that nothing downstream ever sees an invalid start.
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -18,6 +17,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from .errors import ScenarioError
+from .fields import vector
 from .obstacles import Obstacle, distances, obstacle_from_json
 from .params import Params
 
@@ -176,20 +176,6 @@ def _unreached(points: np.ndarray, radius: float) -> list[int]:
     return np.flatnonzero(~seen).tolist()
 
 
-def _number(where: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ScenarioError(f"{where}: expected a number, got {value!r}")
-    if not math.isfinite(value):
-        raise ScenarioError(f"{where}: expected a finite number, got {value!r}")
-    return float(value)
-
-
-def _vector(where: str, value: Any, n: int, names: str) -> tuple[float, ...]:
-    if not isinstance(value, Sequence) or isinstance(value, str) or len(value) != n:
-        raise ScenarioError(f"{where}: expected [{names}], got {value!r}")
-    return tuple(_number(f"{where}[{k}]", v) for k, v in enumerate(value))
-
-
 def _agent_from_json(data: Any, where: str) -> Agent:
     if not isinstance(data, Mapping):
         raise ScenarioError(f"{where}: expected an object, got {type(data).__name__}")
@@ -202,8 +188,8 @@ def _agent_from_json(data: Any, where: str) -> Agent:
     group = data.get("group", 0)
     if isinstance(group, bool) or not isinstance(group, int) or group < 0:
         raise ScenarioError(f"{where}.group: expected a non-negative integer, got {group!r}")
-    start = _vector(f"{where}.start", data["start"], 3, "x, y, theta")
-    goal = _vector(f"{where}.goal", data["goal"], 2, "x, y")
+    start = vector(f"{where}.start", data["start"], 3, "x, y, theta")
+    goal = vector(f"{where}.goal", data["goal"], 2, "x, y")
     return Agent(start, goal, group)  # type: ignore[arg-type]
 
 
