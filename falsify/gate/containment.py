@@ -76,8 +76,11 @@ def _jsonable(x: Any) -> Any:
 
 
 def _decode_number(x: Any) -> Any:
-    if isinstance(x, dict) and "nonfinite" in x:
-        return float(x["nonfinite"])
+    """Undo ``_jsonable``'s encoding of NaN and infinities, recursively."""
+    if isinstance(x, dict):
+        if set(x) == {"nonfinite"}:
+            return float(x["nonfinite"])
+        return {k: _decode_number(v) for k, v in x.items()}
     if isinstance(x, list):
         return [_decode_number(v) for v in x]
     return x
@@ -116,6 +119,10 @@ def _serve_controller(conn: Connection) -> None:  # runs in the child
                         out[name] = np.asarray(value)
                 if getattr(d, "qp_status", None) is not None:
                     out["qp_status"] = [str(s) for s in d.qp_status]
+                if getattr(d, "qp", None) is not None:
+                    out["qp"] = [dict(r) for r in d.qp]
+                out["events"] = [dict(e) for e in getattr(d, "events", ())]
+                out["columns"] = {str(k): np.asarray(v, dtype=float) for k, v in dict(getattr(d, "columns", {})).items()}
                 _send(conn, {"ok": True, "decision": out})
             else:
                 _send(conn, {"ok": False, "error": f"unknown op {message['op']!r}"})
@@ -206,7 +213,7 @@ class ContainedController:
     def step(self, state: reference.State) -> reference.Decision:
         reply = self._child.call({"op": "step", "step": state.step, "t": state.t, "poses": state.poses,
                                   "controls": state.controls}, timeout=self.step_timeout, step=state.step)
-        d = {k: _decode_number(v) for k, v in reply["decision"].items()}
+        d = _decode_number(reply["decision"])
         try:
             controls = np.asarray(d["controls"], dtype=float)
         except (TypeError, ValueError):
@@ -228,8 +235,15 @@ class ContainedController:
         edges = np.asarray(d["maintained_edges"], dtype=int).reshape(-1, 2) if "maintained_edges" in d else None
         leaders = np.asarray(d["leaders"], dtype=int) if "leaders" in d else None
         status = tuple(d["qp_status"]) if "qp_status" in d else None
+        records = tuple(d["qp"]) if isinstance(d.get("qp"), list) else None
+        events = tuple(e for e in d.get("events", []) if isinstance(e, dict))
+        columns = {}
+        for name, values in dict(d.get("columns") or {}).items():
+            values = np.asarray(values, dtype=float)
+            if values.shape == (self.n,):
+                columns[name] = values
         return reference.Decision(controls=controls, goals=goals, maintained_edges=edges, leaders=leaders,
-                                  qp_status=status)
+                                  qp_status=status, qp=records, events=events, columns=columns)
 
     def close(self) -> None:
         self._child.close()

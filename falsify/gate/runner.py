@@ -325,6 +325,8 @@ def _differential_qp(solver: str, options: GateOptions, faults: list[Finding], s
         return CheckResult("differential.qp", (), (), (), "the solver could not be started")
     findings: list[Finding] = []
     count = [0]
+    arbitrated = [0]
+    arbiter = reference.make_solver("daqp")
 
     @settings(max_examples=10 * options.budget, database=None, deadline=None, phases=[Phase.generate],
               suppress_health_check=list(HealthCheck))
@@ -341,13 +343,22 @@ def _differential_qp(solver: str, options: GateOptions, faults: list[Finding], s
             faults.append(_fault_finding(exc.fault, case))
             return
         want = reference_solver.solve(problem)
-        if got.status is not want.status:
+        if got.status.ok != want.status.ok or (want.status.ok and np.abs(got.u - want.u).max() > options.tolerance):
+            # the reference itself can be inexact near a barrier: the exact
+            # arbiter decides who is wrong before anything is reported
+            exact = arbiter.solve(problem)
+            agrees = exact.status.ok == got.status.ok and (
+                not got.status.ok or float(np.abs(got.u - exact.u).max()) <= options.tolerance)
+            if agrees:
+                arbitrated[0] += 1
+                return
+        if got.status.ok != want.status.ok:
             findings.append(Finding("differential.qp", "status-mismatch", case,
                                     f"status {got.status.value} vs reference {want.status.value}", None,
                                     {"problem": problem.to_json()}))
             return
         if not want.status.ok:
-            return
+            return  # neither is solved: both agents fall back (A13)
         gap = float(np.abs(got.u - want.u).max())
         if gap > options.tolerance:
             findings.append(Finding("differential.qp", "u-mismatch", case,
@@ -365,7 +376,9 @@ def _differential_qp(solver: str, options: GateOptions, faults: list[Finding], s
         probe()
     finally:
         contained.close()
-    return CheckResult("differential.qp", tuple(f"qp/{i + 1}" for i in range(count[0])), tuple(findings))
+    return CheckResult("differential.qp", tuple(f"qp/{i + 1}" for i in range(count[0])), tuple(findings), (),
+                       f"{arbitrated[0]} disagreements with the reference settled by the exact arbiter in the "
+                       "implementation's favour")
 
 
 def _gate_traces(target: GateTarget, options: GateOptions, say) -> list[CheckResult]:

@@ -71,7 +71,10 @@ class Padding:
         def up(have: int, need: int) -> int:
             have, need = int(have), int(need)
             return have if need <= have else need + max(2, need // 4)
-        return Padding(up(self.obstacles, m), up(self.neighbours, n), up(self.connected, c),
+        neighbours = up(self.neighbours, n)
+        # connected neighbours are a subset of the neighbours' slots: the
+        # headroom must not give them more slots than there are neighbours
+        return Padding(up(self.obstacles, m), neighbours, min(up(self.connected, c), neighbours),
                        self.alpha_bounds or alpha_bounds)
 
 

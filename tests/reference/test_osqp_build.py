@@ -134,3 +134,22 @@ def test_settings_are_validated():
         OSQPBuildSolver(mode="parallel")
     with pytest.raises(ValueError, match="recover_with"):
         OSQPBuildSolver(recover_with="cvxpy")
+
+
+def test_padding_grown_for_connected_neighbours_never_exceeds_the_neighbour_slots():
+    """Regression (found by the gate): a persistent solver that first saw a
+    problem with 2 unconnected neighbours and then one with 4 connected
+    neighbours grew 6 connected slots for 4 neighbour slots and crashed."""
+    import json
+    from pathlib import Path
+
+    from reference.qp import LocalProblem
+    from reference.qp.osqp_assembly import Padding
+
+    grown = Padding(6, 4, 0, False).grown(0, 4, 4, False)
+    assert grown.connected <= grown.neighbours
+    sequence = json.loads((Path(__file__).parent / "data" / "osqp_padding_sequence.json").read_text())
+    solver = reference.make_solver("osqp")
+    for data in sequence:
+        solution = solver.solve(LocalProblem.from_json(data))
+        assert solution.status.ok or solution.status.value in ("infeasible", "inaccurate", "max_iter")
