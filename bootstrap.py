@@ -27,7 +27,8 @@ PYTHON = BIN / ("python.exe" if os.name == "nt" else "python")
 # The default falsification campaign against the hierarchical controller:
 # every scenario family, every property, counterexamples confirmed by the
 # cvxpy reference.  Rerunning it resumes (or re-reports) runs/main.
-MAIN_JOB = ["falsify", "search", "--controller", "hierarchical", "--budget", "40", "--steps", "200", "--out", "runs/main"]
+MAIN_JOB = ["falsify", "search", "--controller", "hierarchical", "--budget", "100", "--shard-size", "5", "--steps", "200",
+            "--out", "runs/main"]
 TEST_JOB = ["pytest", "-n", "2", "-p", "no:cacheprovider"]
 
 

@@ -106,8 +106,9 @@ def load_corpus(directory: str | Path = CORPUS_DIR) -> tuple[int, tuple[CorpusEn
 
 def record_outcomes(directory: str | Path = CORPUS_DIR, *, kinds: Sequence[str] = ("hierarchical", "cbfqp"),
                     solver: str = "cvxpy", property_ids: Sequence[str] = DEFAULT_PROPERTIES,
-                    progress=None) -> int:
-    """Re-run the reference on every entry and rewrite the recorded outcomes.
+                    progress=None, only_missing: bool = False) -> int:
+    """Re-run the reference on every entry (or, with ``only_missing``, on the
+    entries without outcomes) and rewrite the recorded outcomes.
 
     Returns the new corpus version (the old one plus one).
     """
@@ -117,6 +118,9 @@ def record_outcomes(directory: str | Path = CORPUS_DIR, *, kinds: Sequence[str] 
     version, entries = load_corpus(directory)
     items = []
     for n, entry in enumerate(entries):
+        if only_missing and entry.outcomes:
+            items.append(entry.to_json())
+            continue
         outcomes: dict[str, Any] = {}
         for kind in kinds:
             run = evaluate(entry.scenario, ControllerSpec(kind, solver), property_ids=property_ids, steps=entry.steps)
