@@ -44,19 +44,27 @@ def too_fast(scenario):
     return _FastBound(scenario)
 
 
-class _Stale(_Wrapper):
+class _Stale:
+    """Each robot sees its neighbours where they were two steps ago (a delayed
+    link), itself where it is: one reference controller per robot."""
+
     def __init__(self, scenario):
-        super().__init__(scenario)
+        self.inner = [_inner(scenario) for _ in range(scenario.n_agents)]
         self.history = []
 
     def step(self, state):
-        self.history.append(state.controls.copy())
-        stale = self.history[-3] if len(self.history) >= 3 else np.zeros_like(state.controls)
-        return self.inner.step(reference.State(state.step, state.t, state.poses, stale))
+        self.history.append(state.poses.copy())
+        stale = self.history[-3] if len(self.history) >= 3 else self.history[0]
+        controls = np.zeros((len(self.inner), 2))
+        for i, controller in enumerate(self.inner):
+            seen = stale.copy()
+            seen[i] = state.poses[i]
+            controls[i] = controller.step(reference.State(state.step, state.t, seen, state.controls)).controls[i]
+        return reference.Decision(controls=controls)
 
 
 def stale_neighbours(scenario):
-    """Neighbour controls from two steps ago instead of the last applied ones."""
+    """Neighbour states two steps old instead of the current ones."""
     return _Stale(scenario)
 
 

@@ -11,7 +11,7 @@ from .builders import scenario, trace
 IDS = (
     "safety.agents", "safety.obstacles", "connectivity.proximity", "connectivity.maintained",
     "connectivity.edge-range", "feasibility", "no-deadlock", "no-livelock", "goal-reaching", "input-bounds",
-    "dynamics.consistency", "goals.permutation", "goals.swap-events", "planner.tree", "auction.single-removal",
+    "dynamics.consistency", "goals.permutation", "goals.swap-events", "planner.tree", "planner.trigger", "auction.single-removal",
     "auction.safe-sets", "continuity",
 )
 
