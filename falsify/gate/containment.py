@@ -17,7 +17,7 @@ import traceback
 from dataclasses import dataclass
 from multiprocessing import get_context
 from multiprocessing.connection import Connection
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -96,8 +96,11 @@ def _error_text(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}{where}"
 
 
-def _serve_controller(conn: Connection) -> None:  # runs in the child
-    controller = None
+def _serve(conn: Connection, build: Callable[[dict], Any], answer: Callable[[Any, dict], dict]) -> None:
+    """The child's loop: ``init`` builds the implementation, every other
+    message is answered by ``answer``; anything the plug-in raises is sent
+    back as an error, never allowed to kill the loop silently."""
+    implementation = None
     while True:
         try:
             message = json.loads(conn.recv_bytes())
@@ -105,52 +108,56 @@ def _serve_controller(conn: Connection) -> None:  # runs in the child
             return
         try:
             if message["op"] == "init":
-                scenario = reference.scenario_from_json(message["scenario"])
-                controller = ControllerSpec.from_json(message["controller"]).build(scenario)
+                implementation = build(message)
                 _send(conn, {"ok": True})
-            elif message["op"] == "step":
-                state = reference.State(step=message["step"], t=message["t"], poses=np.asarray(message["poses"], float),
-                                        controls=np.asarray(message["controls"], float))
-                d = controller.step(state)
-                out = {"controls": np.asarray(d.controls, dtype=float)}
-                for name in ("goals", "maintained_edges", "leaders"):
-                    value = getattr(d, name, None)
-                    if value is not None:
-                        out[name] = np.asarray(value)
-                if getattr(d, "qp_status", None) is not None:
-                    out["qp_status"] = [str(s) for s in d.qp_status]
-                if getattr(d, "qp", None) is not None:
-                    out["qp"] = [dict(r) for r in d.qp]
-                out["events"] = [dict(e) for e in getattr(d, "events", ())]
-                out["columns"] = {str(k): np.asarray(v, dtype=float) for k, v in dict(getattr(d, "columns", {})).items()}
-                _send(conn, {"ok": True, "decision": out})
             else:
-                _send(conn, {"ok": False, "error": f"unknown op {message['op']!r}"})
+                _send(conn, {"ok": True, **answer(implementation, message)})
         except BaseException as exc:  # noqa: BLE001 - the plug-in may raise anything; report it
             _send(conn, {"ok": False, "error": _error_text(exc)})
 
 
-def _serve_solver(conn: Connection) -> None:  # runs in the child
+def _build_controller(message: dict) -> Any:
+    scenario = reference.scenario_from_json(message["scenario"])
+    return ControllerSpec.from_json(message["controller"]).build(scenario)
+
+
+def _controller_step(controller: Any, message: dict) -> dict:
+    state = reference.State(step=message["step"], t=message["t"], poses=np.asarray(message["poses"], float),
+                            controls=np.asarray(message["controls"], float))
+    d = controller.step(state)
+    out: dict[str, Any] = {"controls": np.asarray(d.controls, dtype=float)}
+    for name in ("goals", "maintained_edges", "leaders"):
+        value = getattr(d, name, None)
+        if value is not None:
+            out[name] = np.asarray(value)
+    if getattr(d, "qp_status", None) is not None:
+        out["qp_status"] = [str(s) for s in d.qp_status]
+    if getattr(d, "qp", None) is not None:
+        out["qp"] = [dict(r) for r in d.qp]
+    out["events"] = [dict(e) for e in getattr(d, "events", ())]
+    out["columns"] = {str(k): np.asarray(v, dtype=float) for k, v in dict(getattr(d, "columns", {})).items()}
+    return {"decision": out}
+
+
+def _build_solver(message: dict) -> Any:
     from ..controllers import load_factory
 
-    solver = None
-    while True:
-        try:
-            message = json.loads(conn.recv_bytes())
-        except EOFError:
-            return
-        try:
-            if message["op"] == "init":
-                name = message["solver"]
-                solver = load_factory(name)() if ":" in name else reference.make_solver(name)
-                _send(conn, {"ok": True})
-            else:
-                s = solver.solve(LocalProblem.from_json(message["problem"]))
-                _send(conn, {"ok": True, "solution": {"u": np.asarray(s.u, float), "status": s.status.value,
-                                                      "objective": float(s.objective),
-                                                      "z": None if s.z is None else np.asarray(s.z, float)}})
-        except BaseException as exc:  # noqa: BLE001
-            _send(conn, {"ok": False, "error": _error_text(exc)})
+    name = message["solver"]
+    return load_factory(name)() if ":" in name else reference.make_solver(name)
+
+
+def _solver_solve(solver: Any, message: dict) -> dict:
+    s = solver.solve(LocalProblem.from_json(message["problem"]))
+    return {"solution": {"u": np.asarray(s.u, float), "status": s.status.value, "objective": float(s.objective),
+                         "z": None if s.z is None else np.asarray(s.z, float)}}
+
+
+def _serve_controller(conn: Connection) -> None:  # runs in the child
+    _serve(conn, _build_controller, _controller_step)
+
+
+def _serve_solver(conn: Connection) -> None:  # runs in the child
+    _serve(conn, _build_solver, _solver_solve)
 
 
 class _Child:

@@ -317,6 +317,8 @@ def _differential_qp(solver: str, options: GateOptions, faults: list[Finding], s
     from ..qp_strategies import local_qp_problems
 
     say("differential.qp")
+    if options.budget < 1:
+        return CheckResult("differential.qp", (), (), (), "not run: --budget 0")
     reference_solver = reference.make_solver(options.reference_solver)
     try:
         contained = ContainedSolver(solver, timeout=options.step_timeout)
