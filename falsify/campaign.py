@@ -214,11 +214,8 @@ def counterexample_trace_files(cex: Counterexample, property_ids: Sequence[str])
     """
     run = evaluate(cex.scenario, cex.controller, property_ids=property_ids, steps=cex.steps, seed=cex.seed,
                    keep_trace=True)
-    if run.trace is None:
-        return None
-    verdicts = {v["property"]: {k: x for k, x in v.items() if k != "property"} for v in run.verdicts}
-    trace = run.trace
-    return reference.trace_files(reference.Trace(**{**trace.__dict__, "summary": {**trace.summary, "properties": verdicts}}))
+    trace = run.trace_with_verdicts()
+    return None if trace is None else reference.trace_files(trace)
 
 
 def _shard_path(out: Path, index: int) -> Path:

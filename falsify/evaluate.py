@@ -74,6 +74,14 @@ class Evaluation:
     def verdict(self, property_id: str) -> dict[str, Any] | None:
         return next((v for v in self.verdicts if v["property"] == property_id), None)
 
+    def trace_with_verdicts(self) -> reference.Trace | None:
+        """The kept trace with every verdict in its summary's ``properties``
+        object (as ``falsify check`` records them); None without a trace."""
+        if self.trace is None:
+            return None
+        verdicts = {v["property"]: {k: x for k, x in v.items() if k != "property"} for v in self.verdicts}
+        return reference.Trace(**{**self.trace.__dict__, "summary": {**self.trace.summary, "properties": verdicts}})
+
     def to_json(self) -> dict[str, Any]:
         return {
             "margins": {k: _finite(v) for k, v in self.margins.items()},

@@ -43,12 +43,9 @@ def run(args: argparse.Namespace) -> int:
     else:
         exact = "exactly" if margin == cex.margin else f"now {margin:.6g}"
         print(f"replayed margin {margin:.6g} ({exact})")
-        trace = run.trace
+        trace = run.trace_with_verdicts()
         assert trace is not None
-        verdicts = {v["property"]: v for v in run.verdicts}
-        summary = {**trace.summary, "properties": {k: {kk: vv for kk, vv in v.items() if kk != "property"}
-                                                    for k, v in verdicts.items()}}
-        reference.write_trace(reference.Trace(**{**trace.__dict__, "summary": summary}), out, force=args.force)
+        reference.write_trace(trace, out, force=args.force)
         print(f"trace written to {out}")
     print("REPRODUCED" if reproduced else "NOT REPRODUCED")
     return 1 if reproduced else 0

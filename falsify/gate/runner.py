@@ -45,6 +45,7 @@ from reference.atomic import write_json_atomic
 
 from ..campaign import draw_example
 from ..controllers import ControllerSpec
+from ..counterexample import tool_versions
 from ..errors import FalsifyError
 from ..evaluate import DEFAULT_PROPERTIES
 from ..strategies import FAMILIES
@@ -234,7 +235,7 @@ def run_gate(target: GateTarget, out: str | Path, options: GateOptions = GateOpt
         "checks": [c.to_json() for c in checks],
         "passed": all(c.passed for c in checks),
         "elapsed_s": time.perf_counter() - began,
-        "versions": __import__("falsify.counterexample", fromlist=["tool_versions"]).tool_versions(),
+        "versions": tool_versions(),
     }
     write_json_atomic(out / "summary.json", summary)
     return summary
