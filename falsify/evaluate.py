@@ -19,7 +19,7 @@ import reference
 
 from .controllers import ControllerSpec
 
-__all__ = ["FAULT", "DEFAULT_PROPERTIES", "Evaluation", "evaluate", "simulate_spec"]
+__all__ = ["FAULT", "CONTINUITY_SOLVER", "DEFAULT_PROPERTIES", "Evaluation", "evaluate", "simulate_spec"]
 
 FAULT = "controller.fault"
 # Properties the campaigns check by default: every claim of the paper that a
@@ -102,6 +102,24 @@ def simulate_spec(scenario: reference.Scenario, spec: ControllerSpec, *, steps: 
     return reference.simulate(scenario, controller, steps=steps, seed=seed, controller_name=spec.kind, solver=spec.solver)
 
 
+CONTINUITY_SOLVER = "daqp"
+"""The QP solver of the ``continuity`` probes when none is given: the exact
+arbiter, so that a jump of the solution map is not solver noise."""
+
+
+def _with_probe_solver(spec: ControllerSpec, property_ids: Sequence[str],
+                       options: Mapping[str, Any] | None) -> Mapping[str, Any] | None:
+    """``options`` with what ``continuity`` needs to rebuild the controller's QPs: a solver and A11."""
+    if "continuity" not in property_ids:
+        return options
+    merged = dict(options or {})
+    if merged.get("qp_solver") is None:
+        merged["qp_solver"] = reference.make_solver(CONTINUITY_SOLVER)
+    if "neighbour_velocity" in spec.options:
+        merged.setdefault("neighbour_velocity", spec.options["neighbour_velocity"])
+    return merged
+
+
 def evaluate(
     scenario: reference.Scenario,
     spec: ControllerSpec,
@@ -126,7 +144,7 @@ def evaluate(
             verdicts=({"property": FAULT, "verdict": "violated", "margin": -1.0, "message": message, "witness": None},),
             steps=0, wall_time=time.perf_counter() - began, error=message,
         )
-    verdicts = properties.check_trace(trace, ids=list(property_ids), options=options)
+    verdicts = properties.check_trace(trace, ids=list(property_ids), options=_with_probe_solver(spec, property_ids, options))
     margins: dict[str, float] = {}
     violated = []
     for v in verdicts:

@@ -7,7 +7,9 @@ Outcomes, the first that applies (a precedence, so every run has one):
 
 ``collided``
     Some sample has two agents closer than ``2 d_m`` or an agent closer than
-    ``d_m`` to an obstacle (Problem 1.1).
+    ``d_m`` to an obstacle (Problem 1.1), by more than :data:`SAFETY_SLACK`
+    (the properties' ``safety_slack``: QP controllers slide along the
+    barriers, 1e-10 m inside them, and that is not a collision).
 ``disconnected``
     Some sample has a group whose proximity graph (edges ``<= R_s``) is
     disconnected (Problem 1.2), i.e. the longest edge of the group's minimum
@@ -38,9 +40,13 @@ import shapely
 from scipy.sparse.csgraph import minimum_spanning_tree
 from scipy.spatial.distance import pdist, squareform
 
+import properties
 import reference
 
-__all__ = ["Outcome", "Margins", "margins", "classify", "stalled_steps"]
+__all__ = ["Outcome", "Margins", "SAFETY_SLACK", "margins", "classify", "stalled_steps"]
+
+SAFETY_SLACK = properties.Options().safety_slack
+"""m; how far inside a safety distance a sample may be before the run counts as collided."""
 
 
 class Outcome(str, enum.Enum):
@@ -140,7 +146,7 @@ def classify(trace: reference.Trace, found: Margins, *, window: int, capped: boo
         Whether the run was cut by a step or wall-time cap.
     """
     p = trace.scenario.params
-    if (found.agents is not None and found.agents < 0) or (found.obstacles is not None and found.obstacles < 0):
+    if any(m is not None and m < -SAFETY_SLACK for m in (found.agents, found.obstacles)):
         return Outcome.COLLIDED
     if found.connectivity is not None and found.connectivity < 0:
         return Outcome.DISCONNECTED

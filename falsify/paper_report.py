@@ -84,7 +84,7 @@ def environment() -> dict[str, Any]:
 
 _DEFINITIONS = """\
 Outcomes, from the trace at the samples (the first that applies):
-**collided** some sample has two agents closer than 2 d_m or an agent closer than d_m to an obstacle;
+**collided** some sample has two agents closer than 2 d_m or an agent closer than d_m to an obstacle, by more than 1 nm (the properties' safety_slack);
 **disconnected** some sample has a group whose proximity graph (edges <= R_s) is disconnected;
 **completed** every agent within goal_tolerance of its goal at the last sample;
 **deadlocked** not completed and the mean speed sum_i |v_i| / N stayed below u_min over the last

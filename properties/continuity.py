@@ -199,7 +199,9 @@ class Continuity:
                                       f"agent 0..{n - 1}) pair")
             return list(opts.continuity_points)
         rng = np.random.default_rng(opts.seed)
-        steps = np.sort(rng.choice(k_steps, size=min(opts.continuity_steps, k_steps), replace=False))
+        # step 0 always: it is the state a scenario generator places exactly
+        later = rng.choice(np.arange(1, k_steps), size=min(opts.continuity_steps, k_steps) - 1, replace=False)
+        steps = np.sort(np.r_[0, later].astype(int))
         out = []
         for k in steps:
             for i in np.sort(rng.choice(n, size=min(opts.continuity_agents, n), replace=False)):

@@ -11,10 +11,11 @@ from .families import (
     open_fields,
     perturbed_builtins,
     scenarios,
+    turn_arounds,
 )
 from .primitives import headings, lengths, points
 
 __all__ = [
     "FAMILIES", "antipodal_circles", "doorways", "family_names", "head_on_swaps", "headings", "lengths",
-    "obstacle_fields", "obstacles_facing", "open_fields", "perturbed_builtins", "points", "scenarios",
+    "obstacle_fields", "obstacles_facing", "open_fields", "perturbed_builtins", "points", "scenarios", "turn_arounds",
 ]

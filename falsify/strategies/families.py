@@ -27,6 +27,9 @@ Families:
     A wall with one gap between a cluster and its goals.
 ``facing-obstacle``
     Agents in a row facing a disc's centre, goals mirrored behind the disc.
+``turn-around``
+    Agents facing away from their goals, exactly or to within a few
+    milliradians: the heading error sits at its wrap-around, +-pi (A15).
 """
 
 from __future__ import annotations
@@ -54,6 +57,7 @@ __all__ = [
     "antipodal_circles",
     "doorways",
     "obstacles_facing",
+    "turn_arounds",
 ]
 
 DEFAULT_STEPS = 300
@@ -202,6 +206,21 @@ def obstacles_facing(draw, *, min_agents: int = 1, max_agents: int = 4, max_step
     return _build("facing-obstacle", agents, (Circle((1.2, 0.0), radius),), max_steps=max_steps)
 
 
+@st.composite
+def turn_arounds(draw, *, min_agents: int = 1, max_agents: int = 4, max_steps: int = DEFAULT_STEPS) -> Scenario:
+    """A cluster whose agents each face away from their goal, 1-3 m behind them, up to +-5 mrad off."""
+    n = draw(st.integers(min_agents, max_agents))
+    starts = draw(_cluster(n, spacing=lengths(min_value=0.3, max_value=0.6, resolution=0.05)))
+    agents = []
+    for x, y in starts:
+        bearing = draw(st.integers(0, 15)) * math.pi / 8
+        distance = draw(lengths(min_value=1.0, max_value=3.0, resolution=0.25))
+        goal = (round(x + distance * math.cos(bearing), 10), round(y + distance * math.sin(bearing), 10))
+        off = draw(st.integers(-10, 10)) * 0.0005          # shrinks toward the exact reversal
+        agents.append(Agent((x, y, float(reference.wrap_angle(_heading_to((x, y), goal) + math.pi + off))), goal, 0))
+    return _build("turn-around", agents, max_steps=max_steps)
+
+
 FAMILIES: dict[str, Callable[..., st.SearchStrategy[Scenario]]] = {
     "open-field": open_fields,
     "obstacle-field": obstacle_fields,
@@ -210,6 +229,7 @@ FAMILIES: dict[str, Callable[..., st.SearchStrategy[Scenario]]] = {
     "antipodal": antipodal_circles,
     "doorway": doorways,
     "facing-obstacle": obstacles_facing,
+    "turn-around": turn_arounds,
 }
 
 

@@ -59,6 +59,15 @@ class KKTResiduals:
         """Boolean (K,): every residual below its tolerance (NaN fails)."""
         return (self.primal <= tol.primal) & (self.dual <= tol.dual) & (self.complementarity <= tol.complementarity)
 
+    def updated(self, index: np.ndarray, other: "KKTResiduals") -> "KKTResiduals":
+        """These residuals with entries ``index`` replaced by ``other``'s (same order)."""
+        def put(mine: np.ndarray, theirs: np.ndarray) -> np.ndarray:
+            out = mine.copy()
+            out[index] = theirs
+            return out
+        return KKTResiduals(primal=put(self.primal, other.primal), dual=put(self.dual, other.dual),
+                            complementarity=put(self.complementarity, other.complementarity))
+
     def score(self, tol: KKTTolerances) -> np.ndarray:
         """max of residual / tolerance (K,): <= 1 exactly when :meth:`passed`."""
         return np.maximum.reduce([self.primal / tol.primal, self.dual / tol.dual,
@@ -87,9 +96,13 @@ def kkt_residuals(batch: QPBatch, z: np.ndarray, y: np.ndarray) -> KKTResiduals:
     pat = batch.pattern
     z = np.asarray(z, float)
     y = np.asarray(y, float)
-    Acsr = batch.A[:, pat.csr_perm]
-    Az = np.add.reduceat(Acsr * z[:, pat.col_of[pat.csr_perm]], pat.csr_indptr[:-1], axis=1)
-    row_norm = np.maximum.reduceat(np.abs(Acsr), pat.csr_indptr[:-1], axis=1)
+    K = batch.size
+    pad = np.zeros((K, 1))
+    A_rows = np.concatenate((batch.A, pad), axis=1)[:, pat.row_pos]          # (K, n_con, w)
+    Az = np.einsum("krw,krw->kr", A_rows, np.concatenate((z, pad), axis=1)[:, pat.row_col])
+    row_norm = np.abs(A_rows).max(axis=2)
+    # reduceat sums long columns pairwise: near-degenerate blocks have multipliers ~1e20 whose
+    # products cancel, and a sequential sum (bincount) loses the residual to rounding
     ATy = np.add.reduceat(batch.A * y[:, pat.row_of], pat.A_indptr[:-1], axis=1)
     rm, vm = batch.row_mask, batch.var_mask
     fin_l, fin_u = np.isfinite(batch.l), np.isfinite(batch.u)

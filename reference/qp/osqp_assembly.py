@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from typing import Sequence
 
 import numpy as np
@@ -122,6 +122,11 @@ class BlockPattern:
     row_local, row_count : ndarray of int, shape (R - 2,)
         Index of a CBF row inside its family and which count (0 = m,
         1 = n, 2 = c) makes it active (``row_local < count``).
+    row_pos, row_col : ndarray of int, shape (n_con, w)
+        The entries of every row (at most w = 4: v, omega, its alpha or
+        delta, in column order) as positions in the CSC data and columns;
+        shorter rows are padded with position ``nnz`` and column ``nz``
+        (point a zero-extended data and z there).
     """
 
     padding: Padding
@@ -149,6 +154,8 @@ class BlockPattern:
     row_kind: np.ndarray
     row_local: np.ndarray
     row_count: np.ndarray
+    row_pos: np.ndarray
+    row_col: np.ndarray
 
     @property
     def nnz(self) -> int:
@@ -205,6 +212,10 @@ def pattern_for(padding: Padding) -> BlockPattern:
     row_counts = np.bincount(row_of, minlength=n_con)
     assert (row_counts > 0).all() and (counts > 0).all()
     csr_indptr = np.r_[0, np.cumsum(row_counts)]
+    row_pos = np.full((n_con, int(row_counts.max())), nnz)
+    in_row = np.arange(row_pos.shape[1])[None, :] < row_counts[:, None]
+    row_pos[in_row] = csr_perm
+    row_col = np.where(in_row, col_of[np.minimum(row_pos, nnz - 1)], nz)
     pos_v = np.arange(R)
     pos_box_v = R
     pos_w = R + 1 + np.arange(len(theta_rows))
@@ -231,7 +242,7 @@ def pattern_for(padding: Padding) -> BlockPattern:
         pos_v=pos_v, pos_w=pos_w, pos_alpha=pos_alpha, pos_box_v=pos_box_v, pos_box_w=pos_box_w,
         pos_alpha_bound=pos_alpha_bound, pos_dp=pos_dp, pos_dt=pos_dt, theta_rows=theta_rows,
         template=template, row_slot=row_slot, row_sign=row_sign, row_kind=row_kind,
-        row_local=row_local, row_count=row_count,
+        row_local=row_local, row_count=row_count, row_pos=row_pos, row_col=row_col,
     )
 
 
@@ -275,6 +286,12 @@ class QPBatch:
     def size(self) -> int:
         return int(self.P.shape[0])
 
+    def take(self, index: np.ndarray | slice) -> "QPBatch":
+        """The blocks ``index`` (an index array or slice) as a batch of their own."""
+        return QPBatch(pattern=self.pattern, P=self.P[index], q=self.q[index], A=self.A[index], l=self.l[index],
+                       u=self.u[index], var_mask=self.var_mask[index], row_mask=self.row_mask[index],
+                       counts=self.counts[index])
+
     def dense(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Unpadded dense (Q diag, F, G, lo, hi) of problem ``k``.
 
@@ -294,12 +311,17 @@ class QPBatch:
 
     def alpha_rows(self, k: int) -> bool:
         """Whether block ``k`` has finite alpha bounds (A7), i.e. alpha bound rows."""
+        return bool(self._alpha_row_blocks[k])
+
+    @cached_property
+    def _alpha_row_blocks(self) -> np.ndarray:
+        """:meth:`alpha_rows` of every block, shape (K,)."""
         pat = self.pattern
         if not pat.padding.alpha_bounds:
-            return False
+            return np.zeros(self.size, bool)
         R = pat.n_rows
-        active = self.row_mask[k, R + 2:]
-        return bool(np.any(np.isfinite(self.l[k, R + 2:][active])) or np.any(np.isfinite(self.u[k, R + 2:][active])))
+        finite = np.isfinite(self.l[:, R + 2:]) | np.isfinite(self.u[:, R + 2:])
+        return (finite & self.row_mask[:, R + 2:]).any(axis=1)
 
     def spec_duals(self, k: int, y_pad: np.ndarray) -> np.ndarray:
         """Padded OSQP multipliers of block ``k`` -> the spec's dual vector.

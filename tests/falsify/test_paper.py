@@ -70,6 +70,9 @@ def test_outcomes_follow_their_definitions_and_precedence() -> None:
     assert found.connectivity == pytest.approx(1.7 - 2.0)
     assert classify(apart, found, window=window, capped=False) is Outcome.DISCONNECTED
     assert classify(apart, Margins(None, None, None), window=window, capped=False) is Outcome.TIMED_OUT
+    # sliding along a barrier 1e-10 m inside it (QP solver accuracy) is not a collision; 1e-8 m is
+    assert classify(apart, Margins(-1e-10, -1e-10, None), window=window, capped=False) is Outcome.TIMED_OUT
+    assert classify(apart, Margins(-1e-8, None, None), window=window, capped=False) is Outcome.COLLIDED
 
 
 # -- supervision of one run --------------------------------------------------------

@@ -49,3 +49,21 @@ def test_lengths_are_bounded_multiples() -> None:
         assert math.isclose(x / 0.05, round(x / 0.05), abs_tol=1e-9)
 
     check()
+
+
+def test_turn_around_agents_face_away_from_their_goals() -> None:
+    @settings(max_examples=30, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+    @given(FAMILIES["turn-around"]())
+    def check(scenario) -> None:
+        for a in scenario.agents:
+            away = math.atan2(a.goal[1] - a.start[1], a.goal[0] - a.start[0]) + math.pi
+            off = (a.start[2] - away + math.pi) % (2 * math.pi) - math.pi
+            assert abs(off) <= 0.005 + 1e-12
+
+    check()
+    smallest = find(FAMILIES["turn-around"](), lambda s: True,
+                    settings=settings(database=None, suppress_health_check=list(HealthCheck), max_examples=50))
+    a = smallest.agents[0]
+    assert smallest.n_agents == 1
+    assert math.isclose(abs((a.start[2] - math.atan2(a.goal[1], a.goal[0]) + 2 * math.pi) % (2 * math.pi)), math.pi,
+                        abs_tol=1e-9)                                   # shrinks to the exact reversal

@@ -103,3 +103,11 @@ def test_real_solver_on_a_cbfqp_trace(name, reproduction):
                                                                    continuity_random_directions=0))
     assert v.status is Status.HOLDS and v.details["base_failures"] == 0
     assert v.details["max_reproduction_error"] < reproduction  # the rebuilt problem is the one the controller solved
+
+
+def test_the_seeded_sample_always_contains_step_0():
+    tr = small_trace(n_steps=12)
+    for seed in range(5):
+        points = Continuity._points(tr, Options(seed=seed, continuity_steps=3, continuity_agents=1))
+        steps = [k for k, _i in points]
+        assert steps[0] == 0 and len(set(steps)) == 3 and max(steps) < 12

@@ -94,7 +94,7 @@ def test_solve_and_solve_many_and_both_modes_agree():
 
 
 def test_padding_grows_and_workspaces_persist():
-    solver = OSQPBuildSolver()
+    solver = OSQPBuildSolver(hot_start=False)     # every solve goes to the workspace
     p1 = head_on()
     solver.solve(p1)
     assert solver.stats["setups"] == 1

@@ -36,7 +36,8 @@ U_CVXPY = 1e-3
 OBJ_CVXPY = 1e-4
 DECISIVE = (SolveStatus.OPTIMAL, SolveStatus.INFEASIBLE)
 
-OSQP = OSQPBuildSolver()
+OSQP = OSQPBuildSolver()                      # shared: each example is hot-started from the last one's active set
+OSQP_COLD = OSQPBuildSolver(hot_start=False)  # ADMM (and the recovery) alone
 OSQP_BLOCK = OSQPBuildSolver(mode="block")
 ARBITER = DAQPArbiter()
 CVXPY = CvxpyReferenceSolver()
@@ -67,6 +68,7 @@ def _check_against_arbiter(problem, sol, exact):
 def test_osqp_build_matches_the_exact_arbiter(problem):
     exact = ARBITER.solve(problem)
     _check_against_arbiter(problem, OSQP.solve(problem), exact)
+    _check_against_arbiter(problem, OSQP_COLD.solve(problem), exact)
 
 
 @pytest.mark.xfail(strict=False, reason="open: hypothesis found a list on which the block-diagonal mode (not the "
