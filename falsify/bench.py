@@ -95,13 +95,16 @@ class TimingSolver:
         self.cpu: list[float] = []
         self.statuses: dict[str, int] = {}
         self.recovered = 0
+        self.hot_started = 0
         if callable(getattr(inner, "solve_many", None)):
             self.solve_many = self._solve_many
 
     def _record(self, solutions: Sequence[LocalSolution]) -> None:
         for s in solutions:
             self.statuses[s.status.value] = self.statuses.get(s.status.value, 0) + 1
-            self.recovered += bool(s.info.get("recovered_by")) if isinstance(s.info, dict) else 0
+            if isinstance(s.info, dict):
+                self.recovered += bool(s.info.get("recovered_by"))
+                self.hot_started += bool(s.info.get("hot_start"))
 
     def solve(self, problem: LocalProblem) -> LocalSolution:
         began, cpu = time.perf_counter(), time.thread_time()
@@ -168,6 +171,7 @@ class LoopResult:
     per_agent_step_cpu: QPTiming
     statuses: dict[str, int] = field(default_factory=dict)
     recovered: int = 0
+    hot_started: int = 0
 
 
 @dataclass(frozen=True)
@@ -258,7 +262,7 @@ def run_loop(scenario: reference.Scenario, controller: str, solver_name: str, st
     return LoopResult(scenario.name, controller, solver_name, n, trace.n_steps,
                       QPTiming.of(solver.times), QPTiming.of(np.asarray(ctrl.times) / n),
                       QPTiming.of(solver.cpu), QPTiming.of(np.asarray(ctrl.cpu) / n),
-                      dict(solver.statuses), solver.recovered)
+                      dict(solver.statuses), solver.recovered, solver.hot_started)
 
 
 def run_scaling(n_agents: int, steps: int) -> ScalingResult:
@@ -340,6 +344,8 @@ def render(result: BenchResult) -> str:
             q_ratio = ratio(ref.per_qp_cpu.median, r.per_qp_cpu.median) if ref else math.nan
             s_ratio = ratio(ref.per_agent_step_cpu.median, r.per_agent_step_cpu.median) if ref else math.nan
             st = ", ".join(f"{k} {v}" for k, v in sorted(r.statuses.items()))
+            if r.hot_started:
+                st += f" (hot-started {r.hot_started})"
             if r.recovered:
                 st += f" (recovered {r.recovered})"
             out.append(f"  {r.solver:<11} {r.steps:>5} {_us(r.per_qp.median)} {_us(r.per_qp.p90)} {_us(r.per_qp_cpu.median)} "

@@ -21,7 +21,7 @@ In per-agent mode each step starts with an *active-set hot start*
 solved exactly, in one batched linear solve, on the active set of its
 previous solution, and that answer is taken when it passes the KKT check
 below; OSQP runs only for the agents whose active set changed (in the
-built-in scenarios, 5-15 % of the agent-steps; ``stats["hot_starts"]``
+built-in scenarios, 6-24 % of the agent-QPs; ``stats["hot_starts"]``
 counts the others).
 
 Whatever OSQP's status says, a solution is OPTIMAL only if the KKT check of

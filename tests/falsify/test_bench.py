@@ -24,7 +24,7 @@ def test_help_lists_every_option(capsys):
 def test_tiny_run_prints_the_tables_and_writes_json(tmp_path, capsys):
     path = tmp_path / "bench.json"
     code = main(["bench", "--scenario", "apartment", "--controller", "cbfqp", "--solver", "cvxpy", "--solver", "osqp",
-                 "--solver", "osqp-naive", "--steps", "2", "--cvxpy-steps", "1", "--scaling", "24", "--json", str(path),
+                 "--solver", "osqp-naive", "--steps", "3", "--cvxpy-steps", "1", "--scaling", "24", "--json", str(path),
                  "--quiet"])
     assert code == 0
     out = capsys.readouterr().out
@@ -35,6 +35,9 @@ def test_tiny_run_prints_the_tables_and_writes_json(tmp_path, capsys):
     assert data["schema"] == "bench/1"
     assert {r["solver"] for r in data["loops"]} == {"cvxpy", "osqp", "osqp-naive"}
     assert data["scaling"][0]["agents"] == 24
+    loops = {r["solver"]: r for r in data["loops"]}
+    assert loops["osqp"]["hot_started"] > 0 and loops["osqp-naive"]["hot_started"] == 0
+    assert "hot-started" in out
     assert data["machine"]["nproc"] >= 1
 
 
