@@ -12,8 +12,13 @@ trusting a solver's status.  For ``min 1/2 z^T P z + q^T z`` s.t.
   how far z is from each row's half-space, in the units of z;
 - dual residual (stationarity) ``r_d = ||P z + q + A^T y||_inf``, absolute;
 - complementarity ``r_c = max_r |y_r| s_r`` where ``s_r`` is the slack of
-  the bound that the sign of ``y_r`` points to (``|y_r|`` itself when that
-  bound is infinite: a sign violation), in the units of the objective.
+  the bound that the sign of ``y_r`` points to, less ``active_width``
+  ``||A_r||_inf`` (``|y_r|`` itself when that bound is infinite: a sign
+  violation), in the units of the objective.  The primal check lets a row
+  be violated by ``active_width`` (in z units); by the same token a row
+  that slack short of its bound counts as active.  Without that, a row held
+  at its bound to rounding precision (slack ~1e-13) with a multiplier
+  ~1e6 -- agents touching, B ~ 0 -- fails for ever.
 
 Why these units: P is positive definite with smallest weight mu, and a
 point with these residuals is the exact optimum of the same QP with F
@@ -78,7 +83,8 @@ def _rowmax(x: np.ndarray, mask: np.ndarray) -> np.ndarray:
     return np.where(mask, x, 0.0).max(axis=1, initial=0.0)
 
 
-def kkt_residuals(batch: QPBatch, z: np.ndarray, y: np.ndarray) -> KKTResiduals:
+def kkt_residuals(batch: QPBatch, z: np.ndarray, y: np.ndarray, *,
+                  active_width: float = KKTTolerances().primal) -> KKTResiduals:
     """KKT residuals of every block of ``batch`` at primal ``z`` and dual ``y``.
 
     Parameters
@@ -88,6 +94,9 @@ def kkt_residuals(batch: QPBatch, z: np.ndarray, y: np.ndarray) -> KKTResiduals:
         Padded primal solutions.
     y : ndarray, shape (K, n_con)
         Padded multipliers (OSQP sign convention).
+    active_width : float
+        Slack (in units of z) within which a row counts as active for the
+        complementarity residual; the primal tolerance by default.
 
     Returns
     -------
@@ -114,8 +123,9 @@ def kkt_residuals(batch: QPBatch, z: np.ndarray, y: np.ndarray) -> KKTResiduals:
     dual = _rowmax(np.abs(stat), vm)
     y_up, y_lo = np.maximum(y, 0.0), np.maximum(-y, 0.0)
     with np.errstate(invalid="ignore"):
-        s_up = np.where(fin_u, y_up * np.abs(batch.u - Az), y_up)
-        s_lo = np.where(fin_l, y_lo * np.abs(Az - batch.l), y_lo)
+        width = active_width * row_norm
+        s_up = np.where(fin_u, y_up * np.maximum(np.abs(batch.u - Az) - width, 0.0), y_up)
+        s_lo = np.where(fin_l, y_lo * np.maximum(np.abs(Az - batch.l) - width, 0.0), y_lo)
     comp = _rowmax(np.maximum(s_up, s_lo), rm)
     nan = ~(np.isfinite(z).all(axis=1) & np.isfinite(y).all(axis=1))
     if nan.any():

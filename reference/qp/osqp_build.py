@@ -539,28 +539,46 @@ class OSQPBuildSolver:
     def _recover(self, batch: QPBatch, k: int, z0: np.ndarray, y0: np.ndarray, cert: np.ndarray | None):
         """An answer for block ``k`` that passes the KKT check, or None.
 
+        First the exact re-solve on the active set of ADMM's answer
+        (:mod:`reference.qp.hot_start`; ``"active-set"``); then
         ``recover_with="daqp"`` (default): the exact active-set method of the
         arbiter on the same padded block, at DAQP's default and at a tiny
         ``zero_tol`` (see :mod:`reference.qp.arbiter`), then the exact
         emptiness test (returns ``"infeasible"``); ``"osqp"``: OSQP again,
-        warm-started, at ``recover_eps``.
+        warm-started, at ``recover_eps``.  A candidate that misses the check
+        by rounding (multipliers ~1/B near a barrier boundary) is re-solved
+        once on its own active set.
         """
         one = batch.take(slice(k, k + 1))
+
+        def passes(z: np.ndarray, y: np.ndarray) -> bool:
+            return bool(kkt_residuals(one, z[None], y[None]).passed(self.settings.kkt)[0])
+
+        def accept(z: np.ndarray, y: np.ndarray, how: str):
+            if passes(z, y):
+                return z, y, how
+            zp, yp = solve_on_active_set(one, active_signs(y[None]))
+            return (zp[0], yp[0], f"{how}+active-set") if passes(zp[0], yp[0]) else None
+
+        if np.isfinite(y0).all():
+            zp, yp = solve_on_active_set(one, active_signs(y0[None]))
+            if passes(zp[0], yp[0]):
+                return zp[0], yp[0], "active-set"
         if self.settings.recover_with == "daqp":
             from .arbiter import daqp_block, reduced_block
 
             for zero_tol in (1e-11, 1e-16):
                 found = daqp_block(batch, k, zero_tol=zero_tol)
-                if found is not None and bool(kkt_residuals(one, found[0][None], found[1][None]).passed(self.settings.kkt)[0]):
-                    return found[0], found[1], "daqp"
+                if found is not None and (answer := accept(found[0], found[1], "daqp")) is not None:
+                    return answer
             for hard_ratio in (0.0, 1e-9):
                 red = reduced_block(batch, k, hard_ratio)
                 if red == "infeasible":
                     if hard_ratio == 0.0:        # with hard_ratio > 0 emptiness is an artefact
                         return "infeasible"
                     continue
-                if red is not None and bool(kkt_residuals(one, red[0][None], red[1][None]).passed(self.settings.kkt)[0]):
-                    return red[0], red[1], "reduced"
+                if red is not None and (answer := accept(red[0], red[1], "reduced")) is not None:
+                    return answer
             return None
         pat = batch.pattern
         ws = _Workspace(pat.P_matrix(batch.P[k]), batch.q[k], pat.A_matrix(batch.A[k]), batch.l[k], batch.u[k],
@@ -568,9 +586,7 @@ class OSQPBuildSolver:
         if np.isfinite(z0).all() and np.isfinite(y0).all() and np.abs(z0).max(initial=0) < 1e8:
             ws.warm_start(z0, y0)
         x, yy, _info_, _cert = ws.solve()
-        if bool(kkt_residuals(one, x[None], yy[None]).passed(self.settings.kkt)[0]):
-            return x, yy, "osqp"
-        return None
+        return accept(x, yy, "osqp")
 
     # -- status -----------------------------------------------------------------------------
 

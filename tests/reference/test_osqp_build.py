@@ -11,9 +11,12 @@ import numpy as np
 import pytest
 
 import reference
+from falsify.counterexample import Counterexample
+from falsify.evaluate import evaluate
 from reference.qp import local_problems
 from reference.qp.arbiter import DAQPArbiter
 from reference.qp.certificate import certify
+from reference.qp.cvxpy_ref import CvxpyReferenceSolver
 from reference.qp.osqp_build import OSQPBuildSolver
 from reference.qp.problem import LocalProblem, QPParams, SolveStatus
 from tests.reference.qp_cases import HEAD_ON_V, connectivity_edge, connectivity_edge_v, free_path, head_on, make_problem
@@ -73,6 +76,29 @@ def test_false_infeasibility_claim_is_recovered():
     assert exact.status is SolveStatus.OPTIMAL
     assert sol.status is SolveStatus.OPTIMAL
     assert np.abs(sol.u - exact.u).max() <= 1e-7
+
+
+def test_touching_agents_are_solved_exactly():
+    # from a campaign (3 agents on a circle, touching at 2 d_m: B ~ 0, multipliers ~3e5):
+    # ADMM, DAQP and the reduced method each missed the KKT check by rounding; one
+    # exact re-solve on the candidate's active set passes it
+    p = LocalProblem.from_json(json.loads((DATA / "osqp_touching_agents.json").read_text()))
+    exact = DAQPArbiter().solve(p)
+    sol = OSQPBuildSolver().solve(p)
+    ref = CvxpyReferenceSolver().solve(p)
+    assert exact.status is SolveStatus.OPTIMAL and sol.status is SolveStatus.OPTIMAL
+    assert np.abs(sol.u - exact.u).max() <= 1e-9
+    assert sol.info["recovered_by"].endswith("active-set")
+    assert ref.status is SolveStatus.OPTIMAL and np.abs(sol.u - ref.u).max() <= 1e-3
+
+
+def test_the_campaign_divergence_run_has_every_solve_certified():
+    # the closed loop the campaign flagged (160 of 600 solves INACCURATE where cvxpy certified all)
+    data = json.loads((DATA / "divergence-feasibility-38d518dbe2f5.json").read_text())
+    cex = Counterexample.from_json(data)
+    run = evaluate(cex.scenario, cex.controller, property_ids=("feasibility",), steps=cex.steps)
+    assert cex.controller.solver == "osqp"
+    assert run.violated == () and run.margins["feasibility"] == 1.0
 
 
 def test_solve_and_solve_many_and_both_modes_agree():
