@@ -209,7 +209,13 @@ class Continuity:
         return out
 
     @staticmethod
-    def _problem_factory(trace, opts: Options, k: int) -> Callable[[np.ndarray, int], Any]:
+    def problem_factory(trace, opts: Options, k: int) -> Callable[[np.ndarray, int], Any]:
+        """``make(delta, i)``: agent i's local QP (3) at step k with its pose moved by ``delta`` (x, y, theta).
+
+        Rebuilt from the trace as the probes do (module docstring): recorded
+        poses, previous controls, the temporary goal when recorded, the
+        maintained graph before the step's auction.
+        """
         from reference.qp.build import local_problems  # problem description, shared by every QP implementation
 
         n = trace.n_agents
@@ -239,7 +245,7 @@ class Continuity:
         return make
 
     def _probe_point(self, trace, opts: Options, solve, k: int, i: int, probes: list[_Probe], stats: dict) -> None:
-        make = self._problem_factory(trace, opts, k)
+        make = self.problem_factory(trace, opts, k)
 
         def u_at(delta: np.ndarray) -> tuple[np.ndarray | None, Any, Any]:
             problem = make(delta, i)

@@ -8,7 +8,7 @@ implementation's verdicts with these records: a property the reference keeps
 but the implementation violates is a regression; one the reference violates
 too is a known failure of the paper's controller, listed separately.
 
-``falsify corpus --record`` re-runs the reference and rewrites the outcomes
+:func:`record_outcomes` re-runs the reference and rewrites the outcomes
 (for maintainers, after a deliberate change of the reference).
 """
 

@@ -332,13 +332,14 @@ class OSQPBuildSolver:
         z, y, infos, times, certs = out
         checked = time.perf_counter()
         if hot is None:
-            res = kkt_residuals(batch, z, y)
+            res = self._residuals(batch, z, y)
         else:                              # only ADMM's answers still need the check
             todo = np.flatnonzero(~hot.accepted)
             res = hot.residuals
             if todo.size:
-                res = res.updated(todo, kkt_residuals(batch.take(todo), z[todo], y[todo]))
+                res = res.updated(todo, self._residuals(batch.take(todo), z[todo], y[todo]))
         passed = res.passed(self.settings.kkt)
+        passed_before_recovery = passed.copy()
         if self.settings.recover:
             for k in np.flatnonzero(~passed):
                 t0 = time.perf_counter()
@@ -355,8 +356,8 @@ class OSQPBuildSolver:
                     z[k], y[k], how = found
                     infos[k]["recovered_by"] = how
                     passed[k] = True
-            if not passed.all():
-                res = kkt_residuals(batch, z, y)
+            if (~passed_before_recovery).any():   # the info reports the residuals of the accepted answers
+                res = self._residuals(batch, z, y)
         finite = np.isfinite(z).all(axis=1)
         if self.settings.mode == "per-agent":
             for k in np.flatnonzero(finite & np.isfinite(y).all(axis=1)):
@@ -390,6 +391,10 @@ class OSQPBuildSolver:
             self._repad_last(old)
         return assemble(problems, self._assembly)
 
+    def _residuals(self, batch: QPBatch, z: np.ndarray, y: np.ndarray):
+        """KKT residuals, rows within the primal tolerance of a bound counting as active."""
+        return kkt_residuals(batch, z, y, active_width=self.settings.kkt.primal)
+
     def _repad_last(self, old: Padding) -> None:
         """Carry the stored solutions over from padding ``old`` to the grown assembly."""
         if not self._last:
@@ -419,7 +424,7 @@ class OSQPBuildSolver:
         y_last = np.zeros((batch.size, batch.pattern.n_con))
         y_last[known] = [entry[1] for entry in last if entry is not None]
         z, y = solve_on_active_set(batch, active_signs(y_last))
-        residuals = kkt_residuals(batch, z, y)
+        residuals = self._residuals(batch, z, y)
         accepted = known & residuals.passed(self.settings.kkt)
         self.stats["hot_starts"] += int(accepted.sum())
         return _HotStart(accepted=accepted, z=z, y=y, residuals=residuals)
@@ -552,7 +557,7 @@ class OSQPBuildSolver:
         one = batch.take(slice(k, k + 1))
 
         def passes(z: np.ndarray, y: np.ndarray) -> bool:
-            return bool(kkt_residuals(one, z[None], y[None]).passed(self.settings.kkt)[0])
+            return bool(self._residuals(one, z[None], y[None]).passed(self.settings.kkt)[0])
 
         def accept(z: np.ndarray, y: np.ndarray, how: str):
             if passes(z, y):
