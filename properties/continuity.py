@@ -31,6 +31,8 @@ solves); NOT_APPLICABLE without a solver.
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -99,6 +101,18 @@ def strict_complementarity(problem: Any, solution: Any, rows: Rows | None = None
     active = slack <= active_tol * scale
     weak = np.flatnonzero(active & (np.abs(y) <= dual_tol * (1.0 + float(np.abs(y).max(initial=0.0)))))
     return (len(weak) == 0), tuple(int(r) for r in weak)
+
+
+def _through_goal(pa: Any, pb: Any, width: float) -> bool:
+    """Whether the segment between the two problems' positions passes within ``width`` of their goal."""
+    try:
+        a, b = np.asarray(pa.pose, float)[:2], np.asarray(pb.pose, float)[:2]
+        goal = np.asarray(pa.goal, float)
+    except AttributeError:
+        return False
+    ab = b - a
+    t = float(np.clip(np.dot(goal - a, ab) / max(float(np.dot(ab, ab)), 1e-300), 0.0, 1.0))
+    return float(np.linalg.norm(a + t * ab - goal)) <= width + 1e-12
 
 
 @dataclass(frozen=True)
@@ -183,8 +197,10 @@ class Continuity:
                    f"u changes by {first.change:.4g} over {first.width:.3g}"
                    + ("" if sc_known else " (strict complementarity unknown)"))
             return Verdict(pid, Status.VIOLATED, margin, msg, witness(first), witness(worst), "1", len(jumps), stats)
+        at_goal = stats.get("jumps_at_goal", 0)
         msg = (f"no jump in {len(probes)} probes at {len(points)} (step, agent) points "
-               f"(largest change/threshold {worst.ratio:.3g})")
+               f"(largest change/threshold {worst.ratio:.3g})"
+               + (f"; {at_goal} on lines through the agent's goal, which Theorem 1 excludes" if at_goal else ""))
         return Verdict(pid, Status.HOLDS, margin, msg, witness(worst), witness(worst), "1", 0, stats)
 
     # -- helpers -----------------------------------------------------------------
@@ -298,6 +314,12 @@ class Continuity:
                 continue
             change = float(np.linalg.norm(ub - ua))
             threshold = max(opts.continuity_jump, opts.continuity_factor * lipschitz * (b - a))
+            if change > threshold and _through_goal(pa, pb, res):
+                # Theorem 1 excludes x_gi: eps_g has no limit there (A8), so a jump on a line
+                # through the goal is not a counterexample
+                stats["jumps_at_goal"] = stats.get("jumps_at_goal", 0) + 1
+                probes.append(_Probe(k, i, tuple(d), a, b - a, change, math.inf, (None, None)))
+                continue
             sc = (None, None)
             if change > threshold:
                 sc = (strict_complementarity(pa, sa, self._rows)[0], strict_complementarity(pb, sb, self._rows)[0])

@@ -57,3 +57,14 @@ def test_a_given_probe_solver_is_used():
     evaluate(_one_agent(0.0), ControllerSpec("cbfqp"), property_ids=("continuity",), steps=5,
              options={"qp_solver": solve})
     assert calls and set(calls) == {0}
+
+
+def test_a_jump_on_a_line_through_the_goal_is_excluded():
+    # from a campaign: agent 0 starts on its goal; moving it along x crosses x_g, where
+    # eps_g switches between 0 and pi -- a point Theorem 1 excludes
+    s = Scenario("at-goal", Params(max_steps=40), (Agent((0.0, 0.0, 0.0), (0.0, 0.0), 0),
+                                                   Agent((0.3, 0.0, 2.44685437739309), (0.0, 0.25), 0)), ())
+    run = evaluate(s, ControllerSpec("hierarchical"), property_ids=("continuity",), steps=40)
+    verdict = run.verdicts[0]
+    assert run.violated == ()
+    assert verdict["details"]["jumps_at_goal"] >= 1 and "Theorem 1 excludes" in verdict["message"]
