@@ -103,6 +103,26 @@ def strict_complementarity(problem: Any, solution: Any, rows: Rows | None = None
     return (len(weak) == 0), tuple(int(r) for r in weak)
 
 
+def _excluded_jump(pa: Any, pb: Any, width: float) -> str | None:
+    """Why a jump between problems ``pa`` and ``pb`` is outside Theorem 1's claim, or None.
+
+    ``"jumps_at_goal"``: the bracket passes through the agent's goal, which
+    the theorem excludes (eps_g has no limit there, A8).
+    ``"jumps_at_neighbour_change"``: the two sides have different neighbour
+    or obstacle sets (an agent or obstacle at the sensing radius); the
+    theorem is about one QP with fixed sets, and with ``R_c = R_s`` (A5) a
+    connected neighbour at the sensing radius is on the boundary of its
+    connectivity set, outside the interior the theorem speaks of.
+    """
+    if _through_goal(pa, pb, width):
+        return "jumps_at_goal"
+    sets = ("neighbour_ids", "obstacle_ids", "n_connected")
+    if all(hasattr(pa, a) and hasattr(pb, a) for a in sets) and any(
+            not np.array_equal(np.asarray(getattr(pa, a)), np.asarray(getattr(pb, a))) for a in sets):
+        return "jumps_at_neighbour_change"
+    return None
+
+
 def _through_goal(pa: Any, pb: Any, width: float) -> bool:
     """Whether the segment between the two problems' positions passes within ``width`` of their goal."""
     try:
@@ -197,10 +217,12 @@ class Continuity:
                    f"u changes by {first.change:.4g} over {first.width:.3g}"
                    + ("" if sc_known else " (strict complementarity unknown)"))
             return Verdict(pid, Status.VIOLATED, margin, msg, witness(first), witness(worst), "1", len(jumps), stats)
-        at_goal = stats.get("jumps_at_goal", 0)
+        at_goal, at_change = stats.get("jumps_at_goal", 0), stats.get("jumps_at_neighbour_change", 0)
         msg = (f"no jump in {len(probes)} probes at {len(points)} (step, agent) points "
                f"(largest change/threshold {worst.ratio:.3g})"
-               + (f"; {at_goal} on lines through the agent's goal, which Theorem 1 excludes" if at_goal else ""))
+               + (f"; {at_goal} on lines through the agent's goal" if at_goal else "")
+               + (f"; {at_change} where the neighbour or obstacle set changes" if at_change else "")
+               + ("; Theorem 1 excludes both" if at_goal or at_change else ""))
         return Verdict(pid, Status.HOLDS, margin, msg, witness(worst), witness(worst), "1", 0, stats)
 
     # -- helpers -----------------------------------------------------------------
@@ -314,10 +336,9 @@ class Continuity:
                 continue
             change = float(np.linalg.norm(ub - ua))
             threshold = max(opts.continuity_jump, opts.continuity_factor * lipschitz * (b - a))
-            if change > threshold and _through_goal(pa, pb, res):
-                # Theorem 1 excludes x_gi: eps_g has no limit there (A8), so a jump on a line
-                # through the goal is not a counterexample
-                stats["jumps_at_goal"] = stats.get("jumps_at_goal", 0) + 1
+            excluded = _excluded_jump(pa, pb, res) if change > threshold else None
+            if excluded is not None:
+                stats[excluded] = stats.get(excluded, 0) + 1
                 probes.append(_Probe(k, i, tuple(d), a, b - a, change, math.inf, (None, None)))
                 continue
             sc = (None, None)

@@ -111,3 +111,16 @@ def test_the_seeded_sample_always_contains_step_0():
         points = Continuity._points(tr, Options(seed=seed, continuity_steps=3, continuity_agents=1))
         steps = [k for k, _i in points]
         assert steps[0] == 0 and len(set(steps)) == 3 and max(steps) < 12
+
+
+def test_jumps_outside_theorem_1_are_told_apart():
+    from properties.continuity import _excluded_jump
+    from tests.reference.qp_cases import make_problem
+
+    with_neighbour = make_problem([0.0, 0.0, 0.0], [3.0, 0.0], neighbours=[[1.7, 0.0, 0.0]], n_connected=1)
+    alone = make_problem([-1e-6, 0.0, 0.0], [3.0, 0.0])
+    assert _excluded_jump(with_neighbour, alone, 1e-6) == "jumps_at_neighbour_change"
+    before, after = make_problem([-5e-7, 0.0, 0.0], [0.0, 0.0]), make_problem([5e-7, 0.0, 0.0], [0.0, 0.0])
+    assert _excluded_jump(before, after, 1e-6) == "jumps_at_goal"
+    left, right = make_problem([0.0, -5e-7, math.pi], [1.0, 0.0]), make_problem([0.0, 5e-7, math.pi], [1.0, 0.0])
+    assert _excluded_jump(left, right, 1e-6) is None              # the turn-around jump counts
