@@ -165,12 +165,12 @@ class DAQPArbiter:
                 x = r.x
                 duals = np.concatenate((r.y_rows, r.y_bounds[:2], r.y_bounds[2:-2] if batch.alpha_rows(0) else []))
             z_pad, y_pad = batch.padded_z(0, x), batch.padded_duals(0, duals)
-            res = kkt_residuals(batch, z_pad[None], y_pad[None], active_width=s.tolerances.primal)
+            res = kkt_residuals(batch, z_pad[None], y_pad[None])
             if not bool(res.passed(s.tolerances)[0]):
                 # near a barrier boundary (multipliers ~1/B) both methods can miss the check by
                 # rounding; one exact re-solve on the candidate's active set settles it
-                zp, yp = solve_on_active_set(batch, active_signs(y_pad[None]))
-                polished = kkt_residuals(batch, zp, yp, active_width=s.tolerances.primal)
+                zp, yp, held = solve_on_active_set(batch, active_signs(y_pad[None]))
+                polished = kkt_residuals(batch, zp, yp, held=held)
                 if float(polished.score(s.tolerances)[0]) < float(res.score(s.tolerances)[0]):
                     z_pad, y_pad, res = zp[0], yp[0], polished
                     x, duals = batch.spec_z(0, z_pad), batch.spec_duals(0, y_pad)

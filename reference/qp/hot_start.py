@@ -42,7 +42,7 @@ def active_signs(y: np.ndarray, threshold: float = ACTIVE_MULTIPLIER) -> np.ndar
     return np.where(y > threshold, 1, np.where(y < -threshold, -1, 0)).astype(np.int8)
 
 
-def solve_on_active_set(batch: QPBatch, signs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def solve_on_active_set(batch: QPBatch, signs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Primal and dual solutions of every block with the rows of ``signs`` held at their bounds.
 
     Parameters
@@ -61,6 +61,9 @@ def solve_on_active_set(batch: QPBatch, signs: np.ndarray) -> tuple[np.ndarray, 
         OSQP's sign convention, zero off the active set.  Blocks whose
         reduced system is singular (linearly dependent active rows) get NaN,
         which fails the KKT check.
+    held : ndarray of int8, shape (K, n_con)
+        The rows held at a bound (``signs`` where a row was held, else 0):
+        pass it to the KKT check (``kkt_residuals(..., held=held)``).
 
     Notes
     -----
@@ -78,7 +81,7 @@ def solve_on_active_set(batch: QPBatch, signs: np.ndarray) -> tuple[np.ndarray, 
     counts = active.sum(axis=1)
     width = int(counts.max(initial=0))
     if width == 0:
-        return z_free, y
+        return z_free, y, np.where(active, signs, 0).astype(np.int8)
     # the active rows of each block first, in row order; slots past the count are padding
     rows = np.argsort(~active, axis=1, kind="stable")[:, :width]
     held = np.arange(width)[None, :] < counts[:, None]
@@ -92,7 +95,7 @@ def solve_on_active_set(batch: QPBatch, signs: np.ndarray) -> tuple[np.ndarray, 
     y_s = _solve_batched(schur, rhs) * held
     z = z_free - p_inv * (y_s[:, None, :] @ A_s)[:, 0, :]
     y[blocks, rows] = y_s
-    return z, y
+    return z, y, np.where(active, signs, 0).astype(np.int8)
 
 
 def _rows_dense(batch: QPBatch, rows: np.ndarray, held: np.ndarray) -> np.ndarray:

@@ -12,13 +12,15 @@ trusting a solver's status.  For ``min 1/2 z^T P z + q^T z`` s.t.
   how far z is from each row's half-space, in the units of z;
 - dual residual (stationarity) ``r_d = ||P z + q + A^T y||_inf``, absolute;
 - complementarity ``r_c = max_r |y_r| s_r`` where ``s_r`` is the slack of
-  the bound that the sign of ``y_r`` points to, less ``active_width``
-  ``||A_r||_inf`` (``|y_r|`` itself when that bound is infinite: a sign
-  violation), in the units of the objective.  The primal check lets a row
-  be violated by ``active_width`` (in z units); by the same token a row
-  that slack short of its bound counts as active.  Without that, a row held
-  at its bound to rounding precision (slack ~1e-13) with a multiplier
-  ~1e6 -- agents touching, B ~ 0 -- fails for ever.
+  the bound that the sign of ``y_r`` points to (``|y_r|`` itself when that
+  bound is infinite: a sign violation), in the units of the objective.
+  Rows that a candidate was *computed* to hold at their bounds (``held``,
+  the exact active-set re-solve of :mod:`reference.qp.hot_start`) count as
+  active: their slack is the linear solve's error, ~1e-13, which the primal
+  and stationarity residuals already measure, and which multipliers ~1e6
+  -- agents touching, B ~ 0 -- would otherwise turn into a failure for
+  ever.  Nothing else gets that allowance: an ADMM answer 1e-9 short of a
+  bound with a large multiplier has alphas off by ``1e-9 / B``.
 
 Why these units: P is positive definite with smallest weight mu, and a
 point with these residuals is the exact optimum of the same QP with F
@@ -84,7 +86,7 @@ def _rowmax(x: np.ndarray, mask: np.ndarray) -> np.ndarray:
 
 
 def kkt_residuals(batch: QPBatch, z: np.ndarray, y: np.ndarray, *,
-                  active_width: float = KKTTolerances().primal) -> KKTResiduals:
+                  held: np.ndarray | None = None) -> KKTResiduals:
     """KKT residuals of every block of ``batch`` at primal ``z`` and dual ``y``.
 
     Parameters
@@ -94,9 +96,11 @@ def kkt_residuals(batch: QPBatch, z: np.ndarray, y: np.ndarray, *,
         Padded primal solutions.
     y : ndarray, shape (K, n_con)
         Padded multipliers (OSQP sign convention).
-    active_width : float
-        Slack (in units of z) within which a row counts as active for the
-        complementarity residual; the primal tolerance by default.
+    held : ndarray of int, shape (K, n_con), optional
+        Rows held at a bound by construction (module docstring): +1 at the
+        upper bound, -1 at the lower one, 0 not held; that bound's slack
+        counts as zero in the complementarity residual (a multiplier of the
+        wrong sign still fails).
 
     Returns
     -------
@@ -123,9 +127,11 @@ def kkt_residuals(batch: QPBatch, z: np.ndarray, y: np.ndarray, *,
     dual = _rowmax(np.abs(stat), vm)
     y_up, y_lo = np.maximum(y, 0.0), np.maximum(-y, 0.0)
     with np.errstate(invalid="ignore"):
-        width = active_width * row_norm
-        s_up = np.where(fin_u, y_up * np.maximum(np.abs(batch.u - Az) - width, 0.0), y_up)
-        s_lo = np.where(fin_l, y_lo * np.maximum(np.abs(Az - batch.l) - width, 0.0), y_lo)
+        slack_up, slack_lo = np.abs(batch.u - Az), np.abs(Az - batch.l)
+        if held is not None:
+            slack_up, slack_lo = np.where(held > 0, 0.0, slack_up), np.where(held < 0, 0.0, slack_lo)
+        s_up = np.where(fin_u, y_up * slack_up, y_up)
+        s_lo = np.where(fin_l, y_lo * slack_lo, y_lo)
     comp = _rowmax(np.maximum(s_up, s_lo), rm)
     nan = ~(np.isfinite(z).all(axis=1) & np.isfinite(y).all(axis=1))
     if nan.any():

@@ -480,7 +480,8 @@ def assemble(problems: Sequence[LocalProblem], padding: Padding) -> QPBatch:
     eps = np.where(zero, 0.0, _wrap(theta - np.arctan2(qy, qx)))
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         den = norm * np.where(is_point, norm, scale)      # 0 * inf (agent on a flat face) -> nan -> g = 0
-        inv = np.where((den > 0.0) & np.isfinite(den), 1.0 / den, 0.0)
+        inv = 1.0 / den                                   # a subnormal den overflows: inv = inf
+        inv = np.where((den > 0.0) & np.isfinite(inv), inv, 0.0)
     gx, gy = qy * inv, -qx * inv                          # g = perp(q) / (||q|| s)
     d_e = -(qx * cos_t + qy * sin_t)                      # d . e_i, d = -q
     ge = gx * cos_t + gy * sin_t                          # g . e_i

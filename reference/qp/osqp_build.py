@@ -211,11 +211,12 @@ _DUAL_INF, _DUAL_INF_INACC, _MAX_ITER, _TIME_LIMIT = 5, 6, 7, 8
 
 @dataclass(frozen=True, eq=False)
 class _HotStart:
-    """The hot start of one step: which blocks it solved, its (z, y) and their KKT residuals."""
+    """The hot start of one step: which blocks it solved, its (z, y), the rows it held and the KKT residuals."""
 
     accepted: np.ndarray
     z: np.ndarray
     y: np.ndarray
+    held: np.ndarray
     residuals: Any
 
 
@@ -332,14 +333,15 @@ class OSQPBuildSolver:
         z, y, infos, times, certs = out
         checked = time.perf_counter()
         if hot is None:
-            res = self._residuals(batch, z, y)
+            res = kkt_residuals(batch, z, y)
         else:                              # only ADMM's answers still need the check
             todo = np.flatnonzero(~hot.accepted)
             res = hot.residuals
             if todo.size:
-                res = res.updated(todo, self._residuals(batch.take(todo), z[todo], y[todo]))
+                res = res.updated(todo, kkt_residuals(batch.take(todo), z[todo], y[todo]))
         passed = res.passed(self.settings.kkt)
         passed_before_recovery = passed.copy()
+        held = np.zeros(batch.l.shape, np.int8) if hot is None else hot.held.copy()
         if self.settings.recover:
             for k in np.flatnonzero(~passed):
                 t0 = time.perf_counter()
@@ -353,11 +355,13 @@ class OSQPBuildSolver:
                     continue
                 infos[k]["recovered"] = found is not None
                 if found is not None:
-                    z[k], y[k], how = found
+                    z[k], y[k], how, rows = found
                     infos[k]["recovered_by"] = how
                     passed[k] = True
+                    if rows is not None:
+                        held[k] = rows
             if (~passed_before_recovery).any():   # the info reports the residuals of the accepted answers
-                res = self._residuals(batch, z, y)
+                res = kkt_residuals(batch, z, y, held=held)
         finite = np.isfinite(z).all(axis=1)
         if self.settings.mode == "per-agent":
             for k in np.flatnonzero(finite & np.isfinite(y).all(axis=1)):
@@ -391,10 +395,6 @@ class OSQPBuildSolver:
             self._repad_last(old)
         return assemble(problems, self._assembly)
 
-    def _residuals(self, batch: QPBatch, z: np.ndarray, y: np.ndarray):
-        """KKT residuals, rows within the primal tolerance of a bound counting as active."""
-        return kkt_residuals(batch, z, y, active_width=self.settings.kkt.primal)
-
     def _repad_last(self, old: Padding) -> None:
         """Carry the stored solutions over from padding ``old`` to the grown assembly."""
         if not self._last:
@@ -423,11 +423,11 @@ class OSQPBuildSolver:
             return None
         y_last = np.zeros((batch.size, batch.pattern.n_con))
         y_last[known] = [entry[1] for entry in last if entry is not None]
-        z, y = solve_on_active_set(batch, active_signs(y_last))
-        residuals = self._residuals(batch, z, y)
+        z, y, held = solve_on_active_set(batch, active_signs(y_last))
+        residuals = kkt_residuals(batch, z, y, held=held)
         accepted = known & residuals.passed(self.settings.kkt)
         self.stats["hot_starts"] += int(accepted.sum())
-        return _HotStart(accepted=accepted, z=z, y=y, residuals=residuals)
+        return _HotStart(accepted=accepted, z=z, y=y, held=np.where(accepted[:, None], held, 0).astype(np.int8), residuals=residuals)
 
     def _solve_agents(self, problems: Sequence[LocalProblem], batch: QPBatch, hot: "_HotStart | None"):
         K = batch.size
@@ -556,19 +556,19 @@ class OSQPBuildSolver:
         """
         one = batch.take(slice(k, k + 1))
 
-        def passes(z: np.ndarray, y: np.ndarray) -> bool:
-            return bool(self._residuals(one, z[None], y[None]).passed(self.settings.kkt)[0])
+        def passes(z: np.ndarray, y: np.ndarray, held: np.ndarray | None = None) -> bool:
+            return bool(kkt_residuals(one, z[None], y[None], held=held).passed(self.settings.kkt)[0])
+
+        def resolved(y: np.ndarray, how: str):
+            """The exact re-solve on ``y``'s active set, if it passes."""
+            zp, yp, held = solve_on_active_set(one, active_signs(y[None]))
+            return (zp[0], yp[0], how, held[0]) if passes(zp[0], yp[0], held) else None
 
         def accept(z: np.ndarray, y: np.ndarray, how: str):
-            if passes(z, y):
-                return z, y, how
-            zp, yp = solve_on_active_set(one, active_signs(y[None]))
-            return (zp[0], yp[0], f"{how}+active-set") if passes(zp[0], yp[0]) else None
+            return (z, y, how, None) if passes(z, y) else resolved(y, f"{how}+active-set")
 
-        if np.isfinite(y0).all():
-            zp, yp = solve_on_active_set(one, active_signs(y0[None]))
-            if passes(zp[0], yp[0]):
-                return zp[0], yp[0], "active-set"
+        if np.isfinite(y0).all() and (answer := resolved(y0, "active-set")) is not None:
+            return answer
         if self.settings.recover_with == "daqp":
             from .arbiter import daqp_block, reduced_block
 

@@ -42,19 +42,20 @@ def test_head_on_on_its_active_set_is_the_worked_answer():
     signs = active_signs(y[None])
     neighbour_row, clf_row = 0, batch.pattern.n_rows - 2
     assert signs[0, neighbour_row] == -1 and signs[0, clf_row] == 1
-    z, yy = solve_on_active_set(batch, signs)
+    z, yy, held = solve_on_active_set(batch, signs)
     assert z[0, 0] == pytest.approx(HEAD_ON_V, abs=1e-12)
-    assert bool(kkt_residuals(batch, z, yy).passed(KKT_CHECK)[0])
+    assert bool(kkt_residuals(batch, z, yy, held=held).passed(KKT_CHECK)[0])
     signs[0, neighbour_row] = 0                      # forget the neighbour: no longer optimal
-    z, yy = solve_on_active_set(batch, signs)
-    assert not bool(kkt_residuals(batch, z, yy).passed(KKT_CHECK)[0])
+    z, yy, held = solve_on_active_set(batch, signs)
+    assert not bool(kkt_residuals(batch, z, yy, held=held).passed(KKT_CHECK)[0])
 
 
 def test_a_wrong_guess_fails_the_kkt_check():
     problem = head_on()
     batch = _batch([problem])
-    z, y = solve_on_active_set(batch, np.zeros((1, batch.pattern.n_con), np.int8))   # "nothing active"
-    res = kkt_residuals(batch, z, y)
+    z, y, held = solve_on_active_set(batch, np.zeros((1, batch.pattern.n_con), np.int8))   # "nothing active"
+    assert not held.any()
+    res = kkt_residuals(batch, z, y, held=held)
     assert not bool(res.passed(KKT_CHECK)[0])
     assert res.primal[0] > 1e-3                  # the unconstrained optimum runs into the neighbour
 
@@ -65,9 +66,9 @@ def test_a_singular_reduced_system_gives_nan_in_its_block_only():
     batch.A[1, batch.pattern.pos_box_w] = 0.0           # block 1: omega's box row is all zero
     signs = np.zeros((2, batch.pattern.n_con), np.int8)
     signs[:, omega_box] = 1                               # ... and held at its bound
-    z, y = solve_on_active_set(batch, signs)
+    z, y, held = solve_on_active_set(batch, signs)
     assert np.isfinite(z[0]).all() and np.isnan(z[1]).all()
-    assert not bool(kkt_residuals(batch, z, y).passed(KKT_CHECK)[1])
+    assert not bool(kkt_residuals(batch, z, y, held=held).passed(KKT_CHECK)[1])
 
 
 @given(problems=st.lists(local_qp_problems(max_neighbours=6, max_obstacles=3), min_size=1, max_size=4))
@@ -76,8 +77,8 @@ def test_the_exact_active_set_gives_the_exact_solution(problems):
     exact = [_exact(batch, k, p) for k, p in enumerate(problems)]
     optimal = np.array([sol.status is SolveStatus.OPTIMAL for sol, _z, _y in exact])
     y = np.array([yy if ok else np.zeros(batch.pattern.n_con) for (_s, _z, yy), ok in zip(exact, optimal)])
-    z, yy = solve_on_active_set(batch, active_signs(y))
-    res = kkt_residuals(batch, z, yy)
+    z, yy, held = solve_on_active_set(batch, active_signs(y))
+    res = kkt_residuals(batch, z, yy, held=held)
     passed = res.passed(KKT_CHECK)
     for k, ((sol, _z, _y), ok) in enumerate(zip(exact, optimal)):
         note(f"block {k}: arbiter {sol.status} u={sol.u}; hot u={z[k, :2]} passed={passed[k]} "
