@@ -22,7 +22,13 @@ the QP plug-in protocol (``solve(problem) -> LocalSolution``):
    * L * width)`` over a segment of width <= ``continuity_resolution`` is a
    jump: a finding, reported with whether strict complementarity held on
    either side (from the solver's duals and the constraint rows, when they
-   can be had; "unknown" otherwise).
+   can be had; "unknown" otherwise) -- unless it lies where Theorem 1 makes
+   no claim: on a segment through the agent's goal, or where the two sides
+   have different neighbour or obstacle sets (counted in ``details`` as
+   ``jumps_at_goal`` and ``jumps_at_neighbour_change``).
+
+The sample always holds step 0, the state a scenario generator places
+exactly (a jump there is reproducible from the scenario alone).
 
 Margin (dimensionless): ``1 - max over probes of (change / threshold)``;
 negative exactly when a jump is found.  Cheap by design (a few hundred
@@ -222,7 +228,7 @@ class Continuity:
                f"(largest change/threshold {worst.ratio:.3g})"
                + (f"; {at_goal} on lines through the agent's goal" if at_goal else "")
                + (f"; {at_change} where the neighbour or obstacle set changes" if at_change else "")
-               + ("; Theorem 1 excludes both" if at_goal or at_change else ""))
+               + (" -- outside Theorem 1's claim" if at_goal or at_change else ""))
         return Verdict(pid, Status.HOLDS, margin, msg, witness(worst), witness(worst), "1", 0, stats)
 
     # -- helpers -----------------------------------------------------------------

@@ -83,7 +83,7 @@ class Options:
         it NOT_APPLICABLE.
     continuity_points : tuple of (step, agent)
         Where to probe; empty = a seeded sample of ``continuity_steps``
-        steps x ``continuity_agents`` agents.
+        steps (step 0 always among them) x ``continuity_agents`` agents.
     continuity_steps, continuity_agents : int
         Size of the sample (defaults 4 and 2).
     continuity_random_directions : int

@@ -13,7 +13,8 @@ OSQP's polishing solves once ADMM has guessed ``S``; Stellato et al., "OSQP:
 an operator splitting solver for quadratic programs", Math. Prog. Comp.
 2020, Sec. 4).  The pair ``(z, y)`` is the exact optimum exactly when it
 passes the KKT check of :mod:`reference.qp.kkt` (the other rows feasible,
-every multiplier of the right sign); the OSQP build accepts it only then
+every multiplier of the right sign; the held rows count as active, their
+slack being the linear solve's error); the OSQP build accepts it only then
 and hands every other block to ADMM.  The guess comes from the signs of
 the previous step's multipliers, in OSQP's convention (``y_r > 0``: upper
 bound active, ``y_r < 0``: lower bound active).
@@ -75,35 +76,36 @@ def solve_on_active_set(batch: QPBatch, signs: np.ndarray) -> tuple[np.ndarray, 
     signs = np.asarray(signs)
     bound = np.where(signs > 0, batch.u, np.where(signs < 0, batch.l, np.nan))
     active = (signs != 0) & np.isfinite(bound) & batch.row_mask
+    held = np.where(active, signs, 0).astype(np.int8)
     p_inv = 1.0 / batch.P
     z_free = -p_inv * batch.q
     y = np.zeros((K, pat.n_con))
     counts = active.sum(axis=1)
     width = int(counts.max(initial=0))
     if width == 0:
-        return z_free, y, np.where(active, signs, 0).astype(np.int8)
+        return z_free, y, held
     # the active rows of each block first, in row order; slots past the count are padding
     rows = np.argsort(~active, axis=1, kind="stable")[:, :width]
-    held = np.arange(width)[None, :] < counts[:, None]
+    in_use = np.arange(width)[None, :] < counts[:, None]
     blocks = np.arange(K)[:, None]
-    A_s = _rows_dense(batch, rows, held)                                   # (K, width, nz)
-    b_s = np.where(held, bound[blocks, rows], 0.0)
+    A_s = _rows_dense(batch, rows, in_use)                                 # (K, width, nz)
+    b_s = np.where(in_use, bound[blocks, rows], 0.0)
     schur = (A_s * p_inv[:, None, :]) @ A_s.transpose(0, 2, 1)           # A_S P^-1 A_S^T
     diag = np.arange(width)
-    schur[:, diag, diag] += ~held
+    schur[:, diag, diag] += ~in_use
     rhs = (A_s @ z_free[:, :, None])[:, :, 0] - b_s
-    y_s = _solve_batched(schur, rhs) * held
+    y_s = _solve_batched(schur, rhs) * in_use
     z = z_free - p_inv * (y_s[:, None, :] @ A_s)[:, 0, :]
     y[blocks, rows] = y_s
-    return z, y, np.where(active, signs, 0).astype(np.int8)
+    return z, y, held
 
 
-def _rows_dense(batch: QPBatch, rows: np.ndarray, held: np.ndarray) -> np.ndarray:
-    """Rows ``rows`` (K, width) of every block's A as dense (K, width, nz); unheld rows zero."""
+def _rows_dense(batch: QPBatch, rows: np.ndarray, in_use: np.ndarray) -> np.ndarray:
+    """Rows ``rows`` (K, width) of every block's A as dense (K, width, nz); slots not in use zero."""
     pat = batch.pattern
     K, width = rows.shape
     data = np.concatenate((batch.A, np.zeros((K, 1))), axis=1)
-    values = data[np.arange(K)[:, None, None], pat.row_pos[rows]] * held[:, :, None]
+    values = data[np.arange(K)[:, None, None], pat.row_pos[rows]] * in_use[:, :, None]
     out = np.zeros((K, width, pat.nz + 1))
     out[np.arange(K)[:, None, None], np.arange(width)[None, :, None], pat.row_col[rows]] = values
     return out[:, :, :pat.nz]

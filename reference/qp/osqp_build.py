@@ -49,8 +49,8 @@ from __future__ import annotations
 
 import math
 import time
-from types import MappingProxyType
 from dataclasses import dataclass, field, replace
+from types import MappingProxyType
 from typing import Any, Sequence
 
 import numpy as np
@@ -427,7 +427,8 @@ class OSQPBuildSolver:
         residuals = kkt_residuals(batch, z, y, held=held)
         accepted = known & residuals.passed(self.settings.kkt)
         self.stats["hot_starts"] += int(accepted.sum())
-        return _HotStart(accepted=accepted, z=z, y=y, held=np.where(accepted[:, None], held, 0).astype(np.int8), residuals=residuals)
+        held = np.where(accepted[:, None], held, 0).astype(np.int8)
+        return _HotStart(accepted=accepted, z=z, y=y, held=held, residuals=residuals)
 
     def _solve_agents(self, problems: Sequence[LocalProblem], batch: QPBatch, hot: "_HotStart | None"):
         K = batch.size

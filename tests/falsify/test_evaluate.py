@@ -67,4 +67,4 @@ def test_a_jump_on_a_line_through_the_goal_is_excluded():
     run = evaluate(s, ControllerSpec("hierarchical"), property_ids=("continuity",), steps=40)
     verdict = run.verdicts[0]
     assert run.violated == ()
-    assert verdict["details"]["jumps_at_goal"] >= 1 and "Theorem 1 excludes" in verdict["message"]
+    assert verdict["details"]["jumps_at_goal"] >= 1 and "outside Theorem 1's claim" in verdict["message"]
