@@ -91,7 +91,8 @@ class Options:
         (default 2).
     continuity_radius, continuity_resolution : float
         Probe radius and the bisection width at which a jump is judged
-        (defaults 1e-3 and 1e-6, in m and rad).
+        (defaults 1e-3 and 1e-8, in m and rad; 1e-8 tells a jump from a
+        steep slope, up to slopes of ~1e5).
     continuity_jump : float
         Smallest change of u (m/s, rad/s) that may count as a jump, above
         solver noise (default 1e-3).
@@ -127,7 +128,7 @@ class Options:
     continuity_agents: int = 2
     continuity_random_directions: int = 2
     continuity_radius: float = 1e-3
-    continuity_resolution: float = 1e-6
+    continuity_resolution: float = 1e-8
     continuity_jump: float = 1e-3
     continuity_factor: float = 100.0
     neighbour_velocity: str = "zero"
