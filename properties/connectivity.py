@@ -196,6 +196,38 @@ def _verdict(pid: str, facts_cache: _Facts, samples: list[_Finding], between: li
     return Verdict(pid, Status.HOLDS, worst.facts.margin, msg, worst.witness(), worst.witness(), "1", 0, details)
 
 
+def _between_samples(trace, opts: Options, facts: "_Facts", groups: np.ndarray, pairs, radius: float,
+                     w: np.ndarray, extra: dict, samples_connected, suffix: str) -> list[_Finding]:
+    """Findings of the pieces of each period between the crossings of ``radius``.
+
+    ``pairs`` = (ck, ci, cj): the candidate edges of each period; an edge is
+    present over the parts of its period where it is within ``radius``.
+    Every connected piece is a finding (it carries a margin); a disconnected
+    one only when ``samples_connected(k, g)`` says so, since otherwise the
+    findings at the samples already report the disconnection.  ``suffix``
+    ends each witness note.
+    """
+    ck, ci, cj = pairs
+    t = np.asarray(trace.t, float)
+    fixed_in, straddle, runs = _classify(trace, opts, ck, ci, cj, radius)
+    run_of = {int(q): runs[p] for p, q in enumerate(np.flatnonzero(straddle))}
+    crossing = _periods_with_crossings(ck, groups[ci], straddle)
+    extra["periods_with_crossings"] = len(crossing)
+    codes = facts.codes(ci, cj)
+    found = []
+    for k, g, idx in crossing:
+        fixed = np.unique(codes[idx[fixed_in[idx]]])
+        var_idx = idx[straddle[idx]]
+        mem = facts.members[g]
+        for a, b, on in _pieces(float(w[k]), [run_of[int(q)] for q in var_idx]):
+            f = facts.of_codes(g, np.unique(np.concatenate((fixed, codes[var_idx[on]]))))
+            if f.connected or samples_connected(k, g):
+                agents = tuple(int(mem[q]) for q in f.smallest_component)
+                note = _note(f, mem) + f" on [{t[k] + a:.9g}, {t[k] + b:.9g}] s{suffix}"
+                found.append(_Finding(k, 1, float(t[k] + 0.5 * (a + b)), g, f, agents, Semantics.BETWEEN_SAMPLES, note))
+    return found
+
+
 def check_proximity_connectivity(trace, options: Options | None = None) -> Verdict:
     """``connectivity.proximity``: each group's proximity graph (edges within R_s)
     is connected at every sample and, between samples, at every instant.
@@ -248,22 +280,8 @@ def check_proximity_connectivity(trace, options: Options | None = None) -> Verdi
         ck, ci, cj = pairs_within(pos[:-1], radius + 2.0 * vmax * float(w.max()))
         same = groups[ci] == groups[cj]
         ck, ci, cj = ck[same], ci[same], cj[same]
-        fixed_in, straddle, runs = _classify(trace, opts, ck, ci, cj, radius)
-        run_of = {int(q): runs[p] for p, q in enumerate(np.flatnonzero(straddle))}
-        crossing = _periods_with_crossings(ck, groups[ci], straddle)
-        extra["periods_with_crossings"] = len(crossing)
-        codes = facts.codes(ci, cj)
-        for k, g, idx in crossing:
-            fixed = np.sort(codes[idx[fixed_in[idx]]])
-            var_idx = idx[straddle[idx]]
-            mem = facts.members[g]
-            for a, b, on in _pieces(float(w[k]), [run_of[int(q)] for q in var_idx]):
-                f = facts.of_codes(g, np.sort(np.concatenate((fixed, codes[var_idx[on]]))))
-                if f.connected or (sample_ok[k, g] and sample_ok[k + 1, g]):
-                    mid = 0.5 * (a + b)
-                    agents = tuple(int(mem[q]) for q in f.smallest_component)
-                    note = _note(f, mem) + f" on [{t[k] + a:.9g}, {t[k] + b:.9g}] s"
-                    between.append(_Finding(k, 1, float(t[k] + mid), g, f, agents, Semantics.BETWEEN_SAMPLES, note))
+        between = _between_samples(trace, opts, facts, groups, (ck, ci, cj), radius, w, extra,
+                                   lambda k, g: bool(sample_ok[k, g] and sample_ok[k + 1, g]), "")
     return _verdict(pid, facts, samples, between, opts, extra, "proximity graph")
 
 
@@ -321,22 +339,8 @@ def check_maintained_connectivity(trace, options: Options | None = None) -> Verd
         allpairs = np.vstack(per_step) if per_step else np.empty((0, 2), dtype=int)
         ci, cj = allpairs[:, 0], allpairs[:, 1]
         w = periods(trace)
-        fixed_in, straddle, runs = _classify(trace, opts, ck, ci, cj, radius)
-        run_of = {int(q): runs[p] for p, q in enumerate(np.flatnonzero(straddle))}
-        crossing = _periods_with_crossings(ck, groups[ci], straddle)
-        extra["periods_with_crossings"] = len(crossing)
-        codes = facts.codes(ci, cj)
-        for k, g, idx in crossing:
-            fixed = np.unique(codes[idx[fixed_in[idx]]])
-            var_idx = idx[straddle[idx]]
-            mem = facts.members[g]
-            for a, b, on in _pieces(float(w[k]), [run_of[int(q)] for q in var_idx]):
-                f = facts.of_codes(g, np.unique(np.concatenate((fixed, codes[var_idx[on]]))))
-                if f.connected or sample_ok[(k, g)]:
-                    agents = tuple(int(mem[q]) for q in f.smallest_component)
-                    note = _note(f, mem) + f" on [{t[k] + a:.9g}, {t[k] + b:.9g}] s (maintained edges within R_s)"
-                    between.append(_Finding(k, 1, float(t[k] + 0.5 * (a + b)), g, f, agents,
-                                            Semantics.BETWEEN_SAMPLES, note))
+        between = _between_samples(trace, opts, facts, groups, (ck, ci, cj), radius, w, extra,
+                                   lambda k, g: sample_ok[(k, g)], " (maintained edges within R_s)")
     return _verdict(pid, facts, samples, between, opts, extra, "maintained graph")
 
 

@@ -20,8 +20,7 @@ def _named_files() -> list[Path]:
     names = sorted(set(re.findall(r"[a-z.-]+-[0-9a-f]{12}\.json", FINDINGS.read_text())))
     found = []
     for name in names:
-        candidates = [place / name for place in PLACES] + [PLACES[2] / f"divergence-{name}"]
-        existing = [c for c in candidates if c.exists()]
+        existing = [place / name for place in PLACES if (place / name).exists()]
         assert existing, f"docs/findings.md names {name}, which is in none of {[str(p) for p in PLACES]}"
         found.append(existing[0])
     return found
