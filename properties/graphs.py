@@ -18,23 +18,33 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 __all__ = [
-    "GraphFacts", "proximity_edges", "components", "reachable", "lambda2", "graph_facts",
+    "SEARCH_SLACK", "within", "GraphFacts", "proximity_edges", "components", "reachable", "lambda2", "graph_facts",
     "bottleneck", "bottlenecks", "subgraph_edges", "DENSE_LIMIT",
 ]
 
 DENSE_LIMIT = 200  # above this many nodes lambda2 uses a sparse shift-invert solve
+# k-d tree candidates are searched this much (relative) beyond a radius and then decided by ``within``
+SEARCH_SLACK = 1e-6
+
+
+def within(a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:
+    """The rule "within R_s" of Sec. II: ``||a - b|| <= radius``, the norm of the
+    coordinate difference in float64 (``numpy.linalg.norm``) -- not squared
+    distances against the squared radius, which differ at the boundary."""
+    return np.linalg.norm(np.asarray(a, dtype=float) - np.asarray(b, dtype=float), axis=-1) <= radius
 
 
 def proximity_edges(points: np.ndarray, radius: float) -> np.ndarray:
-    """Pairs (i < j) with ``||p_i - p_j|| <= radius`` (k-d tree), shape (E, 2)."""
+    """Pairs (i < j) with ``||p_i - p_j|| <= radius`` (:func:`within`), shape (E, 2)."""
     points = np.asarray(points, dtype=float)
     if len(points) < 2:
         return np.empty((0, 2), dtype=int)
-    pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
+    pairs = cKDTree(points).query_pairs(radius * (1 + SEARCH_SLACK) + 1e-12, output_type="ndarray")
     if len(pairs) == 0:
         return np.empty((0, 2), dtype=int)
     pairs = np.sort(pairs.astype(int), axis=1)
-    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+    pairs = pairs[within(points[pairs[:, 0]], points[pairs[:, 1]], radius)]
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))].reshape(-1, 2)
 
 
 def subgraph_edges(edges: np.ndarray, members: np.ndarray, n_total: int) -> np.ndarray:

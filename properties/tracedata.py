@@ -6,6 +6,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .arcs import arc_positions
+from .graphs import SEARCH_SLACK, within
 from .options import Options
 
 __all__ = ["periods", "arc_ends", "goal_tolerance", "period_speeds", "pairs_within", "group_of"]
@@ -67,11 +68,14 @@ def pairs_within(points: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndar
     scale = 2.0 * (spread + radius) + 1.0
     z = np.repeat(np.arange(k1, dtype=float) * scale, n)
     tree = cKDTree(np.column_stack((flat, z)))
-    pairs = tree.query_pairs(radius, output_type="ndarray")
+    # the tree's own arithmetic is not the rule: search a little wider, then decide by the rule
+    pairs = tree.query_pairs(radius * (1 + SEARCH_SLACK) + 1e-12, output_type="ndarray")
     if len(pairs) == 0:
         empty = np.empty(0, dtype=int)
         return empty, empty, empty
     a, b = np.minimum(pairs[:, 0], pairs[:, 1]), np.maximum(pairs[:, 0], pairs[:, 1])
+    keep = within(flat[a], flat[b], radius)
+    a, b = a[keep], b[keep]
     return a // n, a % n, b % n
 
 

@@ -26,6 +26,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from .decisions import DecisionKind, DecisionLog
 from .graphs import hop_neighbourhood, lambda2, reachable
 
 __all__ = [
@@ -37,6 +38,7 @@ __all__ = [
     "safe_neighbours",
     "local_lambda2",
     "select_and_bid",
+    "bid_uncertainty",
     "mutual_boost",
     "max_consensus",
     "run_auction",
@@ -179,6 +181,8 @@ def select_and_bid(
     speed_with: float,
     speed_without: Sequence[float],
     params: AuctionParams = AuctionParams(),
+    decisions: DecisionLog | None = None,
+    position_uncertainty: float = 0.0,
 ) -> AgentBid:
     """Selection (4a) and bid (4b) of one agent.
 
@@ -198,24 +202,58 @@ def select_and_bid(
     speed_without : sequence of float, length s
         ||p_dot_i|| under u*(N_i minus j) (m/s).
     params : AuctionParams
+    decisions : DecisionLog, optional
+        Takes the choice (4a) (kind ``auction.choice``), each score carrying
+        the uncertainty of its ``d_next``.
+    position_uncertainty : float
+        Uncertainty (m) of each ``d_next`` (QP accuracy times dt, A37).
 
     Returns
     -------
     AgentBid
         Ties in (4a) go to the smallest neighbour index.
     """
+    log = decisions or DecisionLog()
     safe = tuple(int(j) for j in safe)
     if not safe:
         return AgentBid(agent, (), None, -1.0)
     f = params.floor
-    scores = tuple(
-        float(l2) * (1.0 if d_now <= f and dn <= f else d_now / max(float(dn), f))
-        for l2, dn in zip(lambda2s, d_next)
-    )
-    best = max(range(len(safe)), key=lambda k: (scores[k], -safe[k]))
+    l2 = np.asarray(lambda2s, dtype=float)
+    dn = np.maximum(np.asarray(d_next, dtype=float), f)
+    at_goal = (d_now <= f) & (np.asarray(d_next, dtype=float) <= f)
+    scores = np.where(at_goal, l2, l2 * d_now / dn)
+    width = np.where(at_goal, 0.0, l2 * d_now * position_uncertainty / dn**2)
+    width = width + 0.5 * log.tolerances.state(float(np.max(np.abs(scores))))
+    order = sorted(range(len(safe)), key=lambda k: safe[k])  # ties to the smallest neighbour index
+    best_j = log.choose(DecisionKind.AUCTION_CHOICE, (agent,), "argmax", [safe[k] for k in order],
+                        scores[order], uncertainty=width[order], best="max")
+    best = safe.index(best_j)
     ratios = tuple(_ratio(float(s), speed_with, f, params.bid_cap) for s in speed_without)
     raw = max(ratios) if params.bid_ratio is BidRatio.MAX else ratios[best]
-    return AgentBid(agent, safe, safe[best], float(min(params.bid_cap, raw)), scores, ratios)
+    return AgentBid(agent, safe, best_j, float(min(params.bid_cap, raw)), tuple(float(x) for x in scores), ratios)
+
+
+def bid_uncertainty(bid: AgentBid, speed_with: float, speed_without: Sequence[float], qp_speed: float,
+                    params: AuctionParams) -> float:
+    """Half-width of the uncertainty of a bid (4b) before the boost K_i, when
+    every speed is known to ``qp_speed`` m/s (A37): the ratios of (4b)
+    evaluated at the corners of the speeds' intervals, floored and capped as
+    in (4b)."""
+    if bid.choice is None:
+        return 0.0
+    f, cap = params.floor, params.bid_cap
+
+    def interval(s: float) -> tuple[float, float]:
+        corners = [_ratio(max(a, 0.0), max(b, 0.0), f, cap)
+                   for a in (s - qp_speed, s + qp_speed) for b in (speed_with - qp_speed, speed_with + qp_speed)]
+        return min(min(corners), cap), min(max(corners), cap)
+
+    spans = [interval(float(s)) for s in speed_without]
+    if params.bid_ratio is BidRatio.MAX:
+        lo, hi = max(a for a, _ in spans), max(b for _, b in spans)
+    else:
+        lo, hi = spans[bid.safe.index(bid.choice)]
+    return float(max(hi - bid.bid, bid.bid - lo, 0.0))
 
 
 def mutual_boost(bids: Mapping[int, AgentBid], epsilon: float) -> dict[int, float]:
@@ -253,7 +291,7 @@ class ConsensusResult:
     winner: int | None
 
 
-def max_consensus(adj: Adjacency, values: Mapping[int, float], rounds: int) -> ConsensusResult:
+def max_consensus(adj: Adjacency, values: Mapping[int, float], rounds: int, top: int | None = None) -> ConsensusResult:
     """Max-consensus of Sec. III-C step 3 as synchronous message rounds.
 
     Every agent starts with its own key (b_i, -i); in each round it sends its
@@ -269,6 +307,9 @@ def max_consensus(adj: Adjacency, values: Mapping[int, float], rounds: int) -> C
     adj : adjacency sets
     values : mapping of agent to bid b_i
     rounds : int
+    top : int, optional
+        An agent whose key ranks above every other (the branch a near-tie of
+        the bids took, ``reference.decisions``); None: keys (b_i, -i).
 
     Returns
     -------
@@ -276,10 +317,10 @@ def max_consensus(adj: Adjacency, values: Mapping[int, float], rounds: int) -> C
     """
     nodes = sorted(values)
     member = set(nodes)
-    key = {v: (float(values[v]), -v) for v in nodes}
+    key = {v: (v == top, float(values[v]), -v) for v in nodes}
     for _ in range(rounds):
         key = {v: max([key[v], *(key[w] for w in adj[v] if w in member)]) for v in nodes}
-    beliefs = {v: -key[v][1] for v in nodes}
+    beliefs = {v: -key[v][2] for v in nodes}
     distinct = set(beliefs.values())
     agreed = len(distinct) <= 1
     winner = next(iter(distinct)) if agreed and distinct else None
@@ -342,6 +383,8 @@ def run_auction(
     params: AuctionParams = AuctionParams(),
     *,
     group: int = 0,
+    decisions: DecisionLog | None = None,
+    position_uncertainty: float = 0.0,
 ) -> AuctionOutcome:
     """Run the three steps of Sec. III-C for one group.
 
@@ -358,6 +401,11 @@ def run_auction(
     params : AuctionParams
     group : int
         Recorded in the event.
+    decisions : DecisionLog, optional
+        Takes the choices (4a), the winner among the bids (4b) and the
+        acceptance against ``min_bid`` (A37 near-ties).
+    position_uncertainty : float
+        Uncertainty (m) of each d_next (see :func:`select_and_bid`).
 
     Returns
     -------
@@ -366,23 +414,35 @@ def run_auction(
         neighbour, the winning bid is below ``params.min_bid`` or the
         consensus rounds did not reach agreement.
     """
+    log = decisions or DecisionLog()
     members = sorted(int(v) for v in members)
     bids: dict[int, AgentBid] = {}
+    widths: dict[int, float] = {}
     for i in members:
         safe = safe_neighbours(adj, i, params.safe_hops)
         outcomes = [evaluate(i, j) for j in safe]
+        speeds = [o[1] for o in outcomes]
         bids[i] = select_and_bid(
             i, safe, [local_lambda2(adj, i, j, params.local_hops) for j in safe], d_now[i],
-            [o[0] for o in outcomes], speed_with[i], [o[1] for o in outcomes], params,
+            [o[0] for o in outcomes], speed_with[i], speeds, params, log, position_uncertainty,
         )
+        widths[i] = bid_uncertainty(bids[i], speed_with[i], speeds, log.tolerances.qp_speed, params)
     final = mutual_boost(bids, params.epsilon)
     rounds = max(len(members) - 1, 0) if params.rounds is None else params.rounds
-    consensus = max_consensus(adj, final, rounds)
+    bidders = [i for i in members if bids[i].choice is not None]
+    top = None
+    if bidders:
+        uncertainty = [widths[i] * (1.0 + params.epsilon) + 0.5 * log.tolerances.state(final[i]) for i in bidders]
+        top = int(log.choose(DecisionKind.AUCTION_WINNER, (group,), "argmax", bidders, [final[i] for i in bidders],
+                             uncertainty=uncertainty, best="max"))
+    consensus = max_consensus(adj, final, rounds, top)
     winner = consensus.winner
     removed = None
-    if winner is not None and bids[winner].choice is not None and final[winner] >= params.min_bid:
+    accept = winner is not None and bids[winner].choice is not None and log.test(
+        DecisionKind.AUCTION_ACCEPT, (group,), "min_bid", final[winner], ">=", params.min_bid,
+        epsilon=widths[winner] * (1.0 + params.epsilon) + log.tolerances.state(params.min_bid), units="")
+    if accept:
         removed = (winner, int(bids[winner].choice))
     else:
         winner = None
     return AuctionOutcome(group, bids, final, consensus, winner, removed)
-

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from .controller import Decision, State
+from .decisions import DecisionLog
 from .errors import ControllerError
 from .qp.apply import FALLBACKS, solve_all
 from .qp.build import NEIGHBOUR_VELOCITIES, local_problems
@@ -72,14 +73,32 @@ class CBFQPController:
         self.qp_params = qp_params or QPParams.from_params(scenario.params)
         self._u_prev = np.zeros((scenario.n_agents, 2))
 
-    def step(self, state: State) -> Decision:
-        """Solve every agent's QP (3) at ``state`` and return the controls."""
+    def snapshot(self) -> np.ndarray:
+        """The state the next step depends on besides ``state``: u_prev."""
+        return self._u_prev.copy()
+
+    def restore(self, snapshot: np.ndarray) -> None:
+        self._u_prev = np.array(snapshot, dtype=float, copy=True)
+
+    def align(self, state: State) -> None:
+        """Take ``state.controls`` as every agent's last computed input u_prev."""
+        if state.step > 0:
+            self._u_prev = np.array(state.controls, dtype=float, copy=True)
+
+    def step(self, state: State, decisions: DecisionLog | None = None) -> Decision:
+        """Solve every agent's QP (3) at ``state`` and return the controls.
+
+        ``decisions`` takes the neighbour and obstacle tests (near-ties are
+        returned in ``Decision.decisions``).
+        """
+        log = decisions if decisions is not None else DecisionLog()
         if state.step == 0:
             self._u_prev = np.zeros((self.scenario.n_agents, 2))
         goals = self.scenario.goals
         problems = local_problems(
             self.scenario, state.poses, state.controls, self._u_prev, goals,
             connected_edges=None, qp_params=self.qp_params, neighbour_velocity=self.neighbour_velocity,
+            decisions=log,
         )
         controls, solutions, records = solve_all(self.solver, problems, fallback=self.fallback)
         self._u_prev = controls.copy()
@@ -88,4 +107,6 @@ class CBFQPController:
             goals=goals.copy(),
             qp=records,
             qp_status=tuple(s.status.value for s in solutions),
+            decisions=tuple(log.records),
+            problems=tuple(problems),
         )

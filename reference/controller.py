@@ -62,6 +62,12 @@ class Decision:
         JSON-serialisable planner / auction / goal-swap events of this step.
     columns : mapping of str to ndarray (N,)
         Extra per-agent columns for ``states.csv`` (e.g. temporary goals).
+    decisions : tuple of DecisionRecord
+        The step's discrete decisions that were near-ties or produced an
+        event, with their margins (``reference.decisions``; ``decisions.csv``).
+    problems : tuple of LocalProblem, optional
+        In memory only: the QP (3) instance each agent's control came from
+        (after any auction re-solve), for checks that re-solve it.
     """
 
     controls: np.ndarray
@@ -72,6 +78,8 @@ class Decision:
     qp: tuple[Mapping[str, Any], ...] | None = None
     events: tuple[Mapping[str, Any], ...] = field(default_factory=tuple)
     columns: Mapping[str, np.ndarray] = field(default_factory=dict)
+    decisions: tuple[Any, ...] = field(default_factory=tuple)
+    problems: tuple[Any, ...] | None = None
 
 
 @runtime_checkable

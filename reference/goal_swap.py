@@ -26,6 +26,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .decisions import DecisionKind, DecisionLog
+
 __all__ = ["SwapParams", "find_swaps", "apply_swaps", "swap_event"]
 
 
@@ -60,6 +62,7 @@ def find_swaps(
     last_swap: np.ndarray,
     step: int,
     params: SwapParams,
+    decisions: DecisionLog | None = None,
 ) -> list[tuple[int, int]]:
     """The pairs (i, j), i stuck due to j, that swap goals this step (A22).
 
@@ -75,6 +78,9 @@ def find_swaps(
         Step of each agent's last swap (a large negative number for never).
     step : int
     params : SwapParams
+    decisions : DecisionLog, optional
+        Takes every distance and angle test and the choice of the partner
+        (kind ``goal.swap``).
 
     Returns
     -------
@@ -84,20 +90,25 @@ def find_swaps(
     """
     if not params.enabled:
         return []
+    log = decisions or DecisionLog()
+    swap = DecisionKind.SWAP
     p = np.asarray(positions, dtype=float)[:, :2]
     goals = np.asarray(goals, dtype=float)
     n = len(p)
     to_goal = goals - p
     dist_goal = np.linalg.norm(to_goal, axis=1)
-    at_goal = dist_goal <= params.at_goal_radius
     ready = (step - np.asarray(last_swap)) >= params.cooldown
+    candidates = [i for i in range(n) if ready[i] and slow_steps[i] >= params.window]
+    if not candidates:
+        return []
+    at_goal = log.test_many(swap, np.arange(n)[:, None], "at_goal", dist_goal, "<=", params.at_goal_radius)
     used: set[int] = set()
     swaps: list[tuple[int, int]] = []
     cos_max = math.cos(params.block_angle)
-    for i in range(n):
-        if i in used or not ready[i] or slow_steps[i] < params.window or dist_goal[i] < params.stuck_radius:
+    for i in candidates:
+        if i in used or not log.test(swap, (i,), "stuck_far", dist_goal[i], ">=", params.stuck_radius):
             continue
-        best: tuple[float, int] | None = None
+        partners, reach = [], []
         for j in range(n):
             if j == i or j in used or not ready[j] or not at_goal[j]:
                 continue
@@ -105,15 +116,19 @@ def find_swaps(
                 continue
             d = p[j] - p[i]
             dn = float(np.linalg.norm(d))
-            if dn > params.block_distance or dn > dist_goal[i] + params.safety_margin or dn == 0.0:
+            if dn == 0.0 or not (log.test(swap, (i, j), "block_distance", dn, "<=", params.block_distance)
+                                 and log.test(swap, (i, j), "not_behind_goal", dn, "<=",
+                                              dist_goal[i] + params.safety_margin)):
                 continue
-            if float(d @ to_goal[i]) < cos_max * dn * dist_goal[i]:
+            if not log.test(swap, (i, j), "block_angle", float(d @ to_goal[i]), ">=", cos_max * dn * dist_goal[i],
+                            units="m^2"):
                 continue
-            if best is None or (dn, j) < best:
-                best = (dn, j)
-        if best is not None:
-            swaps.append((i, best[1]))
-            used.update((i, best[1]))
+            partners.append(j)
+            reach.append(dn)
+        if partners:
+            j = log.choose(swap, (i,), "partner", partners, reach, units="m")
+            swaps.append((i, int(j)))
+            used.update((i, int(j)))
     return swaps
 
 

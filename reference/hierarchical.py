@@ -27,19 +27,21 @@ import numpy as np
 
 from .auction import AuctionParams, BidRatio, run_auction
 from .controller import Decision, State
+from .decisions import DecisionKind, DecisionLog
 from .dynamics import integrate
 from .errors import ControllerError
 from .goal_swap import SwapParams, apply_swaps, find_swaps, swap_event
 from .maintained_graph import JoinRule, MaintainedGraph
 from .obstacles import distances
 from .params import Params
-from .planner import FollowTarget, LeaderPool, LeaderSpeed, Planner, PlannerParams, TieRule, TriggerSpeed
+from .planner import (FollowTarget, LeaderPool, LeaderSpeed, Planner, PlannerParams, PlannerSnapshot, TieRule,
+                      TriggerSpeed)
 from .qp.apply import FALLBACKS, qp_record, solve_all
 from .qp.build import NEIGHBOUR_VELOCITIES, local_problems
 from .qp.problem import LocalProblem, LocalQPSolver, LocalSolution, QPParams
 from .scenario import Scenario
 
-__all__ = ["AuctionSchedule", "ProbeHeading", "HierarchicalOptions", "HierarchicalController"]
+__all__ = ["AuctionSchedule", "ProbeHeading", "HierarchicalOptions", "HierarchicalSnapshot", "HierarchicalController"]
 
 
 class AuctionSchedule(enum.Enum):
@@ -209,6 +211,25 @@ def _convert(name: str, value: Any) -> Any:
     return float(value)
 
 
+@dataclass(frozen=True, eq=False)
+class HierarchicalSnapshot:
+    """The controller's state between two steps (:meth:`HierarchicalController.snapshot`)."""
+
+    graph: MaintainedGraph
+    goals: np.ndarray
+    planner: PlannerSnapshot
+    slow_steps: np.ndarray
+    last_swap: np.ndarray
+    previous_positions: np.ndarray | None
+    u_prev: np.ndarray
+
+    def discrete_key(self) -> tuple:
+        """What decides the controller's future discrete choices: the maintained
+        graph, the terminal goals, the planner's modes and the swap timers."""
+        return (self.graph.edges.tobytes(), self.goals.tobytes(), self.planner.discrete_key(),
+                self.slow_steps.tobytes(), self.last_swap.tobytes())
+
+
 def _resolve_solver(solver: Any) -> LocalQPSolver:
     if isinstance(solver, str):
         from .registry import make_solver
@@ -253,18 +274,41 @@ class HierarchicalController:
         self.extra_solves = 0
         self.reset()
 
-    def reset(self) -> None:
+    def reset(self, decisions: DecisionLog | None = None) -> None:
         """Back to t = 0: the initial maintained graph, the scenario's goals,
         every group FREE (called automatically at step 0)."""
         s = self.scenario
         n = s.n_agents
-        self.graph = MaintainedGraph.initial(s.starts, self.groups, s.params.sensing_radius)
+        self.graph = MaintainedGraph.initial(s.starts, self.groups, s.params.sensing_radius, decisions)
         self.goals = s.goals.copy()
         self.planner = Planner(self.groups, self.options.planner, self.options.seed)
         self.slow_steps = np.zeros(n, dtype=int)
         self.last_swap = np.full(n, -(10**9), dtype=int)
         self.previous_positions: np.ndarray | None = None
         self.u_prev = np.zeros((n, 2))
+
+    # -- step-wise conformance ------------------------------------------------------
+    def snapshot(self) -> HierarchicalSnapshot:
+        """A copy of everything the next step depends on besides the state."""
+        prev = None if self.previous_positions is None else self.previous_positions.copy()
+        return HierarchicalSnapshot(self.graph, self.goals.copy(), self.planner.snapshot(), self.slow_steps.copy(),
+                                    self.last_swap.copy(), prev, self.u_prev.copy())
+
+    def restore(self, snapshot: HierarchicalSnapshot) -> None:
+        """Back to ``snapshot`` (taken from this controller)."""
+        self.graph = snapshot.graph
+        self.goals = snapshot.goals.copy()
+        self.planner.restore(snapshot.planner)
+        self.slow_steps = snapshot.slow_steps.copy()
+        self.last_swap = snapshot.last_swap.copy()
+        self.previous_positions = None if snapshot.previous_positions is None else snapshot.previous_positions.copy()
+        self.u_prev = snapshot.u_prev.copy()
+
+    def align(self, state: State) -> None:
+        """Take ``state.controls`` (another implementation's applied controls) as
+        every agent's last computed input u_prev of (3a)."""
+        if state.step > 0:
+            self.u_prev = np.array(state.controls, dtype=float, copy=True)
 
     # -- QP helpers ---------------------------------------------------------------
     def _solve(self, problem: LocalProblem) -> tuple[np.ndarray, LocalSolution, bool]:
@@ -292,7 +336,7 @@ class HierarchicalController:
 
         return probe
 
-    def _free(self, origin: np.ndarray, points: np.ndarray) -> np.ndarray:
+    def _free(self, origin: np.ndarray, points: np.ndarray, agent: int = 0, log: DecisionLog | None = None) -> np.ndarray:
         """Circle points admissible as temporary goals (A21): at least
         ``probe_clearance`` from every obstacle, and in line of sight from
         ``origin`` (the segment, sampled every <= d_m, stays d_m clear of
@@ -307,11 +351,19 @@ class HierarchicalController:
         n = max(2, int(math.ceil(length / d_m)))
         frac = np.linspace(0.0, 1.0, n + 1)[1:]
         samples = origin + frac[:, None, None] * (points - origin)[None]  # (n, K, 2)
+        log = log or DecisionLog()
+        clearance = np.full(len(points), np.inf)
+        sight = np.full(len(points), np.inf)  # least slack of the segment's samples, over the obstacles
         for obstacle in self.scenario.obstacles:
-            ok &= distances(obstacle, points) >= self.options.probe_clearance
+            clearance = np.minimum(clearance, distances(obstacle, points))
             here = float(distances(obstacle, origin[None])[0])
             d = distances(obstacle, samples.reshape(-1, 2)).reshape(samples.shape[:2])
-            ok &= np.all(d >= min(d_m, here), axis=0)
+            sight = np.minimum(sight, d.min(axis=0) - min(d_m, here))
+        subjects = np.column_stack((np.full(len(points), agent), np.arange(len(points))))
+        ok &= log.test_many(DecisionKind.TEMP_GOAL, subjects, "probe_clearance", clearance, ">=",
+                            self.options.probe_clearance)
+        ok &= log.test_many(DecisionKind.TEMP_GOAL, subjects, "line_of_sight", sight, ">=", 0.0,
+                            epsilon=log.tolerances.state(d_m))
         return ok
 
     def _auction_groups(self, step: int, triggered: set[int]) -> list[int]:
@@ -331,11 +383,16 @@ class HierarchicalController:
         return out
 
     # -- the step -----------------------------------------------------------------
-    def step(self, state: State) -> Decision:
-        """One sampling period of the hierarchical controller (see the module docstring)."""
+    def step(self, state: State, decisions: DecisionLog | None = None) -> Decision:
+        """One sampling period of the hierarchical controller (see the module docstring).
+
+        ``decisions`` takes every discrete decision of the step (a fresh log
+        by default); its records are returned in ``Decision.decisions``.
+        """
         opt = self.options
+        log = decisions if decisions is not None else DecisionLog()
         if state.step == 0:
-            self.reset()
+            self.reset(log)
         poses = np.asarray(state.poses, dtype=float)
         pos = poses[:, :2]
         applied = np.asarray(state.controls, dtype=float)
@@ -345,14 +402,16 @@ class HierarchicalController:
         # 1. joins (A23)
         if self.previous_positions is not None:
             self.graph, added = self.graph.joined(self.previous_positions, pos, self.groups, self.join_radius,
-                                                  opt.join_rule)
+                                                  opt.join_rule, log)
             if len(added):
                 events.append({"kind": "graph.join", "edges": added.tolist()})
         self.previous_positions = pos.copy()
 
         # 2. goal swaps (A22)
-        self.slow_steps = np.where(speeds < opt.swaps.slow_speed, self.slow_steps + 1, 0)
-        swaps = find_swaps(pos, self.goals, self.groups, self.slow_steps, self.last_swap, state.step, opt.swaps)
+        slow = log.test_many(DecisionKind.SWAP, np.arange(len(speeds))[:, None], "slow", speeds, "<",
+                             opt.swaps.slow_speed, units="m/s")
+        self.slow_steps = np.where(slow, self.slow_steps + 1, 0)
+        swaps = find_swaps(pos, self.goals, self.groups, self.slow_steps, self.last_swap, state.step, opt.swaps, log)
         if swaps:
             self.goals = apply_swaps(self.goals, swaps)
             for i, j in swaps:
@@ -362,8 +421,9 @@ class HierarchicalController:
 
         # 3. planner (Algorithm 1)
         base = local_problems(self.scenario, poses, applied, self.u_prev, self.goals, connected_edges=self.graph.edges,
-                              qp_params=self.qp_params, neighbour_velocity=opt.neighbour_velocity)
-        plan = self.planner.update(state.step, pos, self.goals, speeds, self._probe(base), self._free)
+                              qp_params=self.qp_params, neighbour_velocity=opt.neighbour_velocity, decisions=log)
+        plan = self.planner.update(state.step, pos, self.goals, speeds, self._probe(base),
+                                   lambda origin, points, agent: self._free(origin, points, agent, log), log)
         events.extend(plan.events)
         triggered = {e["group"] for e in plan.events if e["kind"] == "planner.trigger"}
 
@@ -371,10 +431,12 @@ class HierarchicalController:
         problems = [b.with_goal(plan.qp_goals[i]) for i, b in enumerate(base)]
         controls, _solutions, records_t = solve_all(self.solver, problems, fallback=opt.fallback)
         records = list(records_t)
+        final_problems = list(problems)
 
         # 5. auctions (Sec. III-C)
         for g in self._auction_groups(state.step, triggered):
-            controls, records = self._auction(g, problems, controls, records, plan.qp_goals, events)
+            controls, records = self._auction(g, problems, controls, records, plan.qp_goals, events, log,
+                                              final_problems)
 
         self.u_prev = controls.copy()
         return Decision(
@@ -386,6 +448,8 @@ class HierarchicalController:
             qp=tuple(records),
             events=tuple(events),
             columns={"temp_goal_x": plan.qp_goals[:, 0].copy(), "temp_goal_y": plan.qp_goals[:, 1].copy()},
+            decisions=tuple(log.records),
+            problems=tuple(final_problems),
         )
 
     def _auction(
@@ -396,6 +460,8 @@ class HierarchicalController:
         records: list[Mapping[str, Any]],
         qp_goals: np.ndarray,
         events: list[dict[str, Any]],
+        log: DecisionLog,
+        final_problems: list[LocalProblem],
     ) -> tuple[np.ndarray, list[Mapping[str, Any]]]:
         dt = self.scenario.params.dt
         members = self.scenario.group_members(group).tolist()
@@ -421,7 +487,9 @@ class HierarchicalController:
 
         d_now = {i: float(np.linalg.norm(problems[i].pose[:2] - qp_goals[i])) for i in members}
         speed_with = {i: abs(float(controls[i, 0])) for i in members}
-        outcome = run_auction(adj, members, d_now, speed_with, evaluate, self.options.auction, group=group)
+        # one-step distances carry the QP speed accuracy over one period (A37)
+        outcome = run_auction(adj, members, d_now, speed_with, evaluate, self.options.auction, group=group,
+                              decisions=log, position_uncertainty=2 * dt * log.tolerances.qp_speed)
         events.append(outcome.event())
         if outcome.removed is None:
             return controls, records
@@ -434,4 +502,5 @@ class HierarchicalController:
                 if sol is not None:
                     controls[a] = u
                     records[a] = qp_record(sub, sol, u, failed)
+                    final_problems[a] = sub
         return controls, records

@@ -13,9 +13,10 @@ import enum
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
+from .decisions import DecisionKind, DecisionLog
 from .graphs import adjacency, normalize_edges
+from .proximity import distance, pairs_within
 
 __all__ = ["JoinRule", "MaintainedGraph", "proximity_edges"]
 
@@ -32,8 +33,10 @@ class JoinRule(enum.Enum):
     NEVER = "never"
 
 
-def proximity_edges(positions: np.ndarray, groups: np.ndarray, radius: float) -> np.ndarray:
-    """Same-group pairs (i < j) with ``||p_i - p_j|| <= radius``.
+def proximity_edges(positions: np.ndarray, groups: np.ndarray, radius: float,
+                    decisions: DecisionLog | None = None, test: str = "initial") -> np.ndarray:
+    """Same-group pairs (i < j) with ``||p_i - p_j|| <= radius`` (the rule of
+    :mod:`reference.proximity`).
 
     Parameters
     ----------
@@ -41,17 +44,22 @@ def proximity_edges(positions: np.ndarray, groups: np.ndarray, radius: float) ->
     groups : ndarray of int, shape (N,)
     radius : float
         m.
+    decisions : DecisionLog, optional
+        Takes each pair's test near ``radius`` (kind ``graph.join``, ``test``).
 
     Returns
     -------
     ndarray of int, shape (E, 2)
     """
-    p = np.asarray(positions, dtype=float)[:, :2]
-    if len(p) < 2:
-        return np.empty((0, 2), dtype=int)
-    pairs = np.array(sorted(cKDTree(p).query_pairs(r=radius)), dtype=int).reshape(-1, 2)
-    same = groups[pairs[:, 0]] == groups[pairs[:, 1]]
-    return normalize_edges(pairs[same])
+    eps = 0.0 if decisions is None else decisions.tolerances.state(radius)
+    pairs, dist = pairs_within(positions, radius, slack=eps)
+    same = np.asarray(groups)[pairs[:, 0]] == np.asarray(groups)[pairs[:, 1]]
+    pairs, dist = pairs[same], dist[same]
+    if decisions is None:
+        keep = dist <= radius
+    else:
+        keep = decisions.test_many(DecisionKind.JOIN, pairs, test, dist, "<=", radius)
+    return normalize_edges(pairs[keep])
 
 
 @dataclass(frozen=True)
@@ -78,9 +86,10 @@ class MaintainedGraph:
         object.__setattr__(self, "edges", e)
 
     @classmethod
-    def initial(cls, positions: np.ndarray, groups: np.ndarray, radius: float) -> "MaintainedGraph":
+    def initial(cls, positions: np.ndarray, groups: np.ndarray, radius: float,
+                decisions: DecisionLog | None = None) -> "MaintainedGraph":
         """Each group's proximity graph (pairs within ``radius`` = R_s) at t = 0."""
-        return cls(len(positions), proximity_edges(positions, np.asarray(groups), radius))
+        return cls(len(positions), proximity_edges(positions, np.asarray(groups), radius, decisions, "initial"))
 
     @property
     def adjacency(self) -> list[frozenset[int]]:
@@ -111,6 +120,7 @@ class MaintainedGraph:
         groups: np.ndarray,
         join_radius: float,
         rule: JoinRule = JoinRule.CROSSING,
+        decisions: DecisionLog | None = None,
     ) -> tuple["MaintainedGraph", np.ndarray]:
         """The graph after the join rule (A23) between two samples.
 
@@ -123,6 +133,9 @@ class MaintainedGraph:
             A same-group pair joins when its distance was > ``join_radius``
             at t_{k-1} and is <= ``join_radius`` at t_k (rule CROSSING).
         rule : JoinRule
+        decisions : DecisionLog, optional
+            Takes both tests of a pair (``within`` at t_k, ``was_far`` at
+            t_{k-1}) where they are near-ties.
 
         Returns
         -------
@@ -132,11 +145,15 @@ class MaintainedGraph:
         """
         if rule is JoinRule.NEVER:
             return self, np.empty((0, 2), dtype=int)
-        near = proximity_edges(current, groups, join_radius)
+        near = proximity_edges(current, groups, join_radius, decisions, "within")
         if not len(near):
             return self, np.empty((0, 2), dtype=int)
         prev = np.asarray(previous, dtype=float)[:, :2]
-        was_far = np.linalg.norm(prev[near[:, 0]] - prev[near[:, 1]], axis=1) > join_radius
+        before = distance(prev[near[:, 0]], prev[near[:, 1]])
+        if decisions is None:
+            was_far = before > join_radius
+        else:
+            was_far = decisions.test_many(DecisionKind.JOIN, near, "was_far", before, ">", join_radius)
         candidates = near[was_far]
         if not len(candidates):
             return self, np.empty((0, 2), dtype=int)

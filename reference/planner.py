@@ -23,6 +23,8 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from .decisions import DecisionKind, DecisionLog, TieTolerances
+
 __all__ = [
     "GroupMode",
     "LeaderSpeed",
@@ -43,11 +45,12 @@ __all__ = [
     "circle_probes",
     "best_probe",
     "assign",
+    "PlannerSnapshot",
     "Planner",
 ]
 
 SpeedProbe = Callable[[int, np.ndarray], float]
-FreeSpace = Callable[[np.ndarray, np.ndarray], np.ndarray]
+FreeSpace = Callable[[np.ndarray, np.ndarray, int], np.ndarray]
 
 
 class GroupMode(enum.Enum):
@@ -209,7 +212,8 @@ def group_mean_speed(speeds: np.ndarray, members: Sequence[int]) -> float:
 
 
 def choose_leader(
-    members: Sequence[int], dist: np.ndarray, speed: np.ndarray, floor: float, pool: Sequence[int] | None = None
+    members: Sequence[int], dist: np.ndarray, speed: np.ndarray, floor: float, pool: Sequence[int] | None = None,
+    decisions: DecisionLog | None = None, group: int = 0,
 ) -> int:
     """The leader by (1): argmin_i ||p_i - p_gi|| / ||p_dot_i|_{p_gi,temp}||.
 
@@ -223,17 +227,30 @@ def choose_leader(
     floor : float
     pool : sequence of int, optional
         Candidates (default ``members``).
+    decisions : DecisionLog, optional
+        Takes the argmin (kind ``planner.leader``); each ratio carries the
+        uncertainty of its QP speed (``TieTolerances.qp_speed``).
+    group : int
+        Subject of the decision.
 
     Returns
     -------
     int
         Ties go to the smallest index.
     """
-    pool = list(members if pool is None or not len(pool) else pool)
-    return min(pool, key=lambda i: (float(dist[i]) / max(float(speed[i]), floor), i))
+    log = decisions or DecisionLog()
+    pool = sorted(int(i) for i in (members if pool is None or not len(pool) else pool))
+    e = log.tolerances.qp_speed
+    d = np.array([float(dist[i]) for i in pool])
+    s = np.array([float(speed[i]) for i in pool])
+    ratio = d / np.maximum(s, floor)
+    spread = 0.5 * (d / np.maximum(s - e, floor) - d / np.maximum(s + e, floor))
+    width = spread + 0.5 * log.tolerances.state(float(ratio.min()))
+    return int(log.choose(DecisionKind.LEADER, (group,), "argmin", pool, ratio, uncertainty=width, units="s"))
 
 
-def follower_tree(positions: np.ndarray, members: Sequence[int], leader: int) -> tuple[tuple[int, ...], dict[int, int]]:
+def follower_tree(positions: np.ndarray, members: Sequence[int], leader: int,
+                  decisions: DecisionLog | None = None, group: int = 0) -> tuple[tuple[int, ...], dict[int, int]]:
     """Followers by (2) and each follower's leader.
 
     follow_k = argmin_{j not assigned} min_{i assigned} ||p_i - p_j||, its
@@ -245,6 +262,10 @@ def follower_tree(positions: np.ndarray, members: Sequence[int], leader: int) ->
     positions : ndarray, shape (N, 2) or (N, 3)
     members : sequence of int
     leader : int
+    decisions : DecisionLog, optional
+        Takes each (follow_k, lead_k) as one choice (kind
+        ``planner.follower``, subject (group, k)).
+    group : int
 
     Returns
     -------
@@ -254,25 +275,25 @@ def follower_tree(positions: np.ndarray, members: Sequence[int], leader: int) ->
         A tree rooted at ``leader`` spanning ``members``.  Ties go to the
         smallest (distance, follower, leader).
     """
+    log = decisions or DecisionLog()
     p = np.asarray(positions, dtype=float)[:, :2]
     members = sorted(int(v) for v in members)
     if leader not in members:
         raise ValueError(f"leader {leader} is not a member of the group {members}")
     assigned = [leader]
     rest = [v for v in members if v != leader]
-    best = {j: (float(np.linalg.norm(p[j] - p[leader])), leader) for j in rest}
     order: list[int] = []
     parents: dict[int, int] = {}
+    k = 0
     while rest:
-        j = min(rest, key=lambda v: (best[v][0], v, best[v][1]))
+        k += 1
+        options = [(j, a) for j in rest for a in sorted(assigned)]  # the tie-break order (follower, leader)
+        lengths = [float(np.linalg.norm(p[j] - p[a])) for j, a in options]
+        j, a = log.choose(DecisionKind.FOLLOWER, (group, k), "argmin", options, lengths, units="m")
         order.append(j)
-        parents[j] = best[j][1]
+        parents[j] = a
         rest.remove(j)
         assigned.append(j)
-        for v in rest:
-            d = float(np.linalg.norm(p[v] - p[j]))
-            if (d, j) < best[v]:
-                best[v] = (d, j)
     return tuple(order), parents
 
 
@@ -283,20 +304,39 @@ def circle_probes(center: np.ndarray, radius: float, n: int) -> np.ndarray:
 
 
 def best_probe(
-    points: np.ndarray, speeds: np.ndarray, goal: np.ndarray, tie: float, rng: np.random.Generator | None = None
+    points: np.ndarray, speeds: np.ndarray, goal: np.ndarray, tie: float, rng: np.random.Generator | None = None,
+    decisions: DecisionLog | None = None, agent: int = 0, indices: Sequence[int] | None = None,
 ) -> int:
     """argmax over probes of the QP speed (Sec. III-A.2).
 
     Ties within ``tie`` m/s go to the probe closest to ``goal`` (the leader's
     terminal goal), then the lowest index -- or, when ``rng`` is given, to a
     uniformly drawn tied probe.
+
+    Parameters
+    ----------
+    decisions : DecisionLog, optional
+        Takes "probe k is tied with the fastest" (kind ``planner.temp_goal``,
+        subject (agent, k), epsilon twice the QP speed accuracy) and the
+        choice among the tied probes (subject (agent,)).
+    agent : int
+    indices : sequence of int, optional
+        The circle index of each point (subjects and options); default 0..K-1.
     """
+    log = decisions or DecisionLog()
     speeds = np.asarray(speeds, dtype=float)
-    top = np.flatnonzero(speeds >= speeds.max() - tie)
+    index = np.arange(len(speeds)) if indices is None else np.asarray(indices, dtype=int)
+    subjects = np.column_stack((np.full(len(index), agent), index))
+    tied = log.test_many(DecisionKind.TEMP_GOAL, subjects, "probe_tied", speeds, ">=", float(speeds.max()) - tie,
+                         epsilon=2 * log.tolerances.qp_speed, units="m/s")
+    top = np.flatnonzero(tied)
+    if not len(top):  # every probe forced out of the tie: the fastest stays
+        top = np.array([int(np.argmax(speeds))])
     if rng is not None:
         return int(top[rng.integers(len(top))])
     d = np.linalg.norm(np.asarray(points)[top] - np.asarray(goal)[:2], axis=1)
-    return int(top[np.lexsort((top, d))[0]])
+    chosen = log.choose(DecisionKind.TEMP_GOAL, (agent,), "probe", index[top].tolist(), d, units="m")
+    return int(np.flatnonzero(index == chosen)[0])
 
 
 @dataclass(frozen=True)
@@ -354,6 +394,7 @@ def assign(
     step: int = 0,
     free: FreeSpace | None = None,
     rng: np.random.Generator | None = None,
+    decisions: DecisionLog | None = None,
 ) -> Assignment:
     """The body of Algorithm 1 for one group (after the trigger).
 
@@ -374,58 +415,68 @@ def assign(
         QP speed |v*| of the agent under that goal.
     params : PlannerParams
     step : int
-    free : callable(origin (2,), points (K, 2)) -> bool mask (K,), optional
+    free : callable(origin (2,), points (K, 2), agent) -> bool mask (K,), optional
         Which circle points around ``origin`` may be temporary goals (A21:
         clear of the obstacles and in line of sight); inadmissible points
         are not probed.  When no point is admissible, all are.
+    decisions : DecisionLog, optional
+        Takes every test and choice of Algorithm 1's body.
 
     Returns
     -------
     Assignment
     """
+    log = decisions or DecisionLog()
+    temp_goal = DecisionKind.TEMP_GOAL
     p = np.asarray(positions, dtype=float)[:, :2]
     members = sorted(int(v) for v in members)
     dist = np.linalg.norm(p - terminal_goals, axis=1)
-    circles: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    circles: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
-    def circle(i: int) -> tuple[np.ndarray, np.ndarray]:
+    def circle(i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Admissible probe points around agent i, their circle indices and QP speeds."""
         if i not in circles:
             pts = circle_probes(p[i], params.circle_radius, params.directions)
+            index = np.arange(len(pts))
             if free is not None:
-                ok = np.asarray(free(p[i], pts), dtype=bool)
-                pts = pts[ok] if ok.any() else pts
-            circles[i] = (pts, np.array([abs(float(probe(i, q))) for q in pts]))
+                ok = np.asarray(free(p[i], pts, i), dtype=bool)
+                if ok.any():
+                    pts, index = pts[ok], index[ok]
+            circles[i] = (pts, index, np.array([abs(float(probe(i, q))) for q in pts]))
         return circles[i]
 
     speed = np.zeros(len(p))
     for i in members:
         if params.leader_speed is LeaderSpeed.CIRCLE:
-            speed[i] = float(circle(i)[1].max())
+            speed[i] = float(circle(i)[2].max())
         else:
             speed[i] = abs(float(probe(i, goals_in_force[i])))
     pool = members
     if params.leader_pool is LeaderPool.AWAY:
-        pool = [i for i in members if dist[i] >= params.d_min] or members
-    lead = choose_leader(members, dist, speed, params.speed_floor, pool)
-    order, parents = follower_tree(p, members, lead)
+        pool = [i for i in members if log.test(DecisionKind.LEADER, (i,), "pool_far", dist[i], ">=", params.d_min)]
+        pool = pool or members
+    lead = choose_leader(members, dist, speed, params.speed_floor, pool, log, group)
+    order, parents = follower_tree(p, members, lead, log, group)
     temp: dict[int, tuple[float, float]] = {}
     for k in order:
-        if dist[k] >= params.d_min:
+        if log.test(temp_goal, (k,), "follower_far", dist[k], ">=", params.d_min):
             q = p[parents[k]]
             temp[k] = (float(q[0]), float(q[1]))
     leader_goal = None
-    if abs(float(measured_speeds[lead])) < params.u_min and dist[lead] >= params.d_min:
-        pts, sp = circle(lead)
+    leader_far = log.test(temp_goal, (lead,), "leader_far", dist[lead], ">=", params.d_min)
+    if log.test(temp_goal, (lead,), "leader_slow", abs(float(measured_speeds[lead])), "<", params.u_min,
+                units="m/s") and leader_far:
+        pts, index, sp = circle(lead)
         if params.tie_rule is TieRule.RANDOM and rng is None:
             raise ValueError("tie_rule RANDOM needs a numpy.random.Generator")
         k = best_probe(pts, sp, terminal_goals[lead], params.speed_tie,
-                       rng if params.tie_rule is TieRule.RANDOM else None)
+                       rng if params.tie_rule is TieRule.RANDOM else None, log, lead, index)
         q = pts[k]
         leader_goal = (float(q[0]), float(q[1]))
         temp[lead] = leader_goal
     return Assignment(
         group=group, leader=lead, step=step, order=order, parents=parents, temp_goals=temp,
-        leader_goal=leader_goal, leader_far=bool(dist[lead] >= params.d_min),
+        leader_goal=leader_goal, leader_far=leader_far,
         speeds={i: float(speed[i]) for i in members},
     )
 
@@ -463,6 +514,25 @@ class PlanStep:
     events: tuple[dict[str, Any], ...]
 
 
+@dataclass(frozen=True)
+class PlannerSnapshot:
+    """The planner's state between two steps (see :meth:`Planner.snapshot`)."""
+
+    states: Mapping[int, GroupState]
+    history: tuple[np.ndarray, ...]
+    rng_state: Mapping[str, Any]
+
+    def discrete_key(self) -> tuple:
+        """What decides the planner's future discrete choices (modes, trees, goals)."""
+        out = []
+        for g, s in sorted(self.states.items()):
+            a = s.assignment
+            tree = None if a is None else (a.leader, tuple(sorted(a.parents.items())), a.leader_goal,
+                                           tuple(sorted(a.temp_goals.items())), a.leader_far)
+            out.append((g, s.mode.value, s.slow_steps, s.mode_steps, tree))
+        return tuple(out)
+
+
 class Planner:
     """Algorithm 1 for every group, with the mode rules of A19-A20.
 
@@ -484,24 +554,40 @@ class Planner:
         self.states = {g: GroupState(g) for g in self.group_ids}
         self.history: list[np.ndarray] = []  # positions of the last trigger_window + 1 steps
 
-    def _end_reason(self, s: GroupState, p: np.ndarray, goals: np.ndarray) -> EndReason | None:
+    def snapshot(self) -> PlannerSnapshot:
+        """A copy of the state the next ``update`` depends on."""
+        return PlannerSnapshot(dict(self.states), tuple(self.history), self.rng.bit_generator.state)
+
+    def restore(self, snapshot: PlannerSnapshot) -> None:
+        """Back to ``snapshot`` (taken from a planner of the same groups and parameters)."""
+        self.states = dict(snapshot.states)
+        self.history = list(snapshot.history)
+        self.rng.bit_generator.state = snapshot.rng_state
+
+    def _end_reason(self, s: GroupState, p: np.ndarray, goals: np.ndarray, log: DecisionLog) -> EndReason | None:
         a = s.assignment
         assert a is not None
+        end = DecisionKind.MODE_END
         members = self.members[s.group]
         dist = np.linalg.norm(p[members] - goals[members], axis=1)
-        if np.all(dist < self.params.d_min):
+        near = log.test_many(end, np.asarray(members)[:, None], "at_goal", dist, "<", self.params.d_min)
+        if np.all(near):
             return EndReason.GROUP_AT_GOALS
         if a.leader_goal is not None:
-            if np.linalg.norm(p[a.leader] - np.asarray(a.leader_goal)) <= self.params.reach_radius:
+            gap = float(np.linalg.norm(p[a.leader] - np.asarray(a.leader_goal)))
+            if log.test(end, (a.leader,), "temp_goal_reached", gap, "<=", self.params.reach_radius):
                 return EndReason.TEMP_GOAL_REACHED
-        elif a.leader_far and np.linalg.norm(p[a.leader] - goals[a.leader]) < self.params.d_min:
+        elif a.leader_far and log.test(end, (a.leader,), "goal_reached", float(np.linalg.norm(p[a.leader] - goals[a.leader])),
+                                       "<", self.params.d_min):
             return EndReason.GOAL_REACHED
         if s.mode_steps >= self.params.max_mode_steps:
             return EndReason.TIMEOUT
         return None
 
-    def goals_in_force(self, positions: np.ndarray, terminal_goals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def goals_in_force(self, positions: np.ndarray, terminal_goals: np.ndarray,
+                       decisions: DecisionLog | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The QP goals and leaders implied by the current modes (no state change)."""
+        log = decisions or DecisionLog()
         p = np.asarray(positions, dtype=float)[:, :2]
         goals = np.array(terminal_goals, dtype=float, copy=True)
         leaders = np.full(len(p), -1, dtype=int)
@@ -514,7 +600,8 @@ class Planner:
             for k, parent in a.parents.items():
                 leaders[k] = parent
                 if self.params.follow is FollowTarget.TRACK:
-                    if np.linalg.norm(p[k] - terminal_goals[k]) >= self.params.d_min:
+                    far = float(np.linalg.norm(p[k] - terminal_goals[k]))
+                    if log.test(DecisionKind.TEMP_GOAL, (k,), "follower_far", far, ">=", self.params.d_min):
                         goals[k] = _stand_off(p[k], p[parent], self.params.follow_standoff)
                 elif k in a.temp_goals:
                     goals[k] = _stand_off(p[k], np.asarray(a.temp_goals[k]), self.params.follow_standoff)
@@ -528,6 +615,7 @@ class Planner:
         measured_speeds: np.ndarray,
         probe: SpeedProbe,
         free: FreeSpace | None = None,
+        decisions: DecisionLog | None = None,
     ) -> PlanStep:
         """Advance every group by one step.
 
@@ -543,11 +631,15 @@ class Planner:
             QP speed of an agent under a goal; called only on a trigger.
         free : callable, optional
             Admissible temporary goals (see :func:`assign`).
+        decisions : DecisionLog, optional
+            Takes every test and choice of the step (trigger, mode end,
+            assignment).
 
         Returns
         -------
         PlanStep
         """
+        log = decisions or DecisionLog()
         prm = self.params
         p = np.asarray(positions, dtype=float)[:, :2]
         goals = np.asarray(terminal_goals, dtype=float)
@@ -556,39 +648,43 @@ class Planner:
             s = self.states[g]
             if s.mode is GroupMode.LEADER_FOLLOWER:
                 s = replace(s, mode_steps=s.mode_steps + 1)
-                reason = self._end_reason(s, p, goals)
+                reason = self._end_reason(s, p, goals, log)
                 if reason is not None:
                     events.append({"kind": "planner.end", "group": int(g), "reason": reason.value})
                     s = replace(s, mode=GroupMode.FREE, mode_steps=0, assignment=None, slow_steps=0)
             self.states[g] = s
-        in_force, _ = self.goals_in_force(p, goals)
+        in_force, _ = self.goals_in_force(p, goals, log)
         self.history = [*self.history[-prm.trigger_window:], p.copy()]
         for g in self.group_ids:
             s = self.states[g]
             members = self.members[g]
-            done = bool(np.all(np.linalg.norm(p[members] - goals[members], axis=1) <= prm.goal_tolerance))
+            at_goal = log.test_many(DecisionKind.TRIGGER, np.asarray(members)[:, None], "at_goal",
+                                    np.linalg.norm(p[members] - goals[members], axis=1), "<=", prm.goal_tolerance)
+            done = bool(np.all(at_goal))
             if prm.trigger_speed is TriggerSpeed.NET:
                 # net speed over the window since the last trigger (slow_steps counts steps of history)
                 w = min(s.slow_steps, prm.trigger_window, len(self.history) - 1)
                 mean = (float(np.mean(np.linalg.norm(p[members] - self.history[-1 - w][members], axis=1)))
                         / (w * prm.dt)) if w > 0 else math.inf
                 slow = s.slow_steps + 1 if not done else 0
-                fire = w >= prm.trigger_window and mean < prm.u_min
+                fire = w >= prm.trigger_window and log.test(DecisionKind.TRIGGER, (g,), "mean_speed", mean, "<",
+                                                            prm.u_min, units="m/s")
                 speeds_used = (np.linalg.norm(p - self.history[-1 - w], axis=1) / (w * prm.dt)
                                if w > 0 else measured_speeds)
             else:
                 speeds_used = measured_speeds
                 mean = group_mean_speed(measured_speeds, members)
-                slow = s.slow_steps + 1 if (mean < prm.u_min and not done) else 0
+                below = log.test(DecisionKind.TRIGGER, (g,), "mean_speed", mean, "<", prm.u_min, units="m/s")
+                slow = s.slow_steps + 1 if (below and not done) else 0
                 fire = slow >= prm.trigger_window
             s = replace(s, slow_steps=slow)
             if step >= prm.trigger_grace and fire:
                 events.append({"kind": "planner.trigger", "group": int(g), "mean_speed": _finite(mean)})
-                a = assign(g, members, p, goals, in_force, speeds_used, probe, prm, step, free, self.rng)
+                a = assign(g, members, p, goals, in_force, speeds_used, probe, prm, step, free, self.rng, log)
                 events.append(a.event())
                 s = GroupState(g, GroupMode.LEADER_FOLLOWER, 0, 0, a)
             self.states[g] = s
-        qp_goals, leaders = self.goals_in_force(p, goals)
+        qp_goals, leaders = self.goals_in_force(p, goals, log)
         modes = tuple(self.states[g].mode for g in self.group_ids)
         return PlanStep(qp_goals, leaders, modes, tuple(events))
 

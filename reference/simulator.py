@@ -87,6 +87,7 @@ def simulate(
     edges: list[np.ndarray | None] = []
     qp_rows: list[dict[str, Any]] = []
     events: list[dict[str, Any]] = []
+    decisions: list[dict[str, Any]] = []
     columns: dict[str, list[np.ndarray]] = {}
     step_times: list[float] = []
     last = np.zeros((n, 2))
@@ -107,6 +108,8 @@ def simulate(
             qp_rows.append({"step": k, **record})
         for event in decision.events:
             events.append({"step": k, **event})
+        for record in decision.decisions:
+            decisions.append({"step": k, **(record.to_json() if hasattr(record, "to_json") else dict(record))})
         extra = dict(decision.columns)
         if decision.leaders is not None:
             extra["leader"] = np.asarray(decision.leaders)
@@ -136,6 +139,7 @@ def simulate(
         edges=recorded_edges,
         qp=pd.DataFrame(qp_rows) if qp_rows else None,
         events=tuple(events),
+        decisions=tuple(decisions),
         columns={name: np.stack(values) for name, values in columns.items()},
         step_times=np.asarray(step_times),
     )

@@ -50,6 +50,10 @@ class Trace:
         One row per QP solve (``step``, ``agent``, ``status``, ...).
     events : tuple of dict, or None
         Planner, auction and goal-swap events; None if not recorded.
+    decisions : tuple of dict, or None
+        Discrete decisions with their margins (``decisions.jsonl``: near-ties
+        and the decisions behind events, ``reference.decisions``); None if
+        not recorded.
     columns : mapping of str to ndarray (K + 1, N)
         Extra numeric per-agent columns of ``states.csv`` (e.g. ``leader``).
     summary : dict
@@ -66,6 +70,7 @@ class Trace:
     edges: tuple[np.ndarray, ...] | None = None
     qp: pd.DataFrame | None = None
     events: tuple[dict[str, Any], ...] | None = None
+    decisions: tuple[dict[str, Any], ...] | None = None
     columns: Mapping[str, np.ndarray] = field(default_factory=dict)
     summary: dict[str, Any] = field(default_factory=dict)
     step_times: np.ndarray | None = None
@@ -124,6 +129,8 @@ def trace_files(trace: Trace) -> dict[str, str]:
         files["qp.csv"] = trace.qp.to_csv(index=False)
     if trace.events is not None:
         files["events.jsonl"] = "".join(json.dumps(event, allow_nan=False) + "\n" for event in trace.events)
+    if trace.decisions is not None:
+        files["decisions.jsonl"] = "".join(json.dumps(d, allow_nan=False) + "\n" for d in trace.decisions)
     files["summary.json"] = json.dumps(trace.summary, indent=2, allow_nan=False) + "\n"
     return files
 
@@ -300,21 +307,10 @@ def read_trace(directory: str | Path) -> Trace:
         if missing:
             raise TraceError(f"{qp_path}: missing column(s) {', '.join(missing)}")
 
-    events = None
-    events_path = directory / "events.jsonl"
-    if events_path.exists():
-        items = []
-        for lineno, line in enumerate(events_path.read_text(encoding="utf-8").splitlines(), 1):
-            if not line.strip():
-                continue
-            try:
-                item = json.loads(line)
-            except json.JSONDecodeError as exc:
-                raise TraceError(f"{events_path}: line {lineno}: not JSON ({exc.msg})") from None
-            if not isinstance(item, dict):
-                raise TraceError(f"{events_path}: line {lineno}: expected a JSON object")
-            items.append(item)
-        events = tuple(items)
+    events = _read_jsonl(directory / "events.jsonl")
+    decisions = _read_jsonl(directory / "decisions.jsonl")
+    if decisions is not None:
+        _check_decisions(directory / "decisions.jsonl", decisions, k1 - 1)
 
     summary: dict[str, Any] = {}
     summary_path = directory / "summary.json"
@@ -325,5 +321,53 @@ def read_trace(directory: str | Path) -> Trace:
 
     return Trace(
         scenario=scenario, t=t, poses=poses, controls=controls, goals=goals,
-        edges=edges, qp=qp, events=events, columns=extra, summary=summary,
+        edges=edges, qp=qp, events=events, decisions=decisions, columns=extra, summary=summary,
     )
+
+
+def _read_jsonl(path: Path) -> tuple[dict[str, Any], ...] | None:
+    """The JSON objects of a ``.jsonl`` file, one per non-empty line; None when absent."""
+    if not path.exists():
+        return None
+    items = []
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise TraceError(f"{path}: cannot read ({exc})") from None
+    for lineno, line in enumerate(text.splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            item = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise TraceError(f"{path}: line {lineno}: not JSON ({exc.msg})") from None
+        if not isinstance(item, dict):
+            raise TraceError(f"{path}: line {lineno}: expected a JSON object")
+        items.append(item)
+    return tuple(items)
+
+
+_DECISION_KEYS = ("step", "kind", "subject", "test", "chosen", "margin", "epsilon")
+
+
+def _check_decisions(path: Path, items: tuple[dict[str, Any], ...], last_step: int) -> None:
+    """Every decision record names its step, kind, subject, test, choice and margin."""
+    from .decisions import DecisionKind
+
+    kinds = {k.value for k in DecisionKind}
+    for lineno, item in enumerate(items, 1):
+        missing = [k for k in _DECISION_KEYS if k not in item]
+        if missing:
+            raise TraceError(f"{path}: record {lineno}: missing {', '.join(missing)}")
+        step = item["step"]
+        if isinstance(step, bool) or not isinstance(step, int) or not 0 <= step <= last_step:
+            raise TraceError(f"{path}: record {lineno}: step {step!r} outside 0..{last_step}")
+        if item["kind"] not in kinds:
+            raise TraceError(f"{path}: record {lineno}: kind {item['kind']!r} is not one of {', '.join(sorted(kinds))}")
+        subject = item["subject"]
+        if not isinstance(subject, list) or not all(isinstance(x, int) and not isinstance(x, bool) for x in subject):
+            raise TraceError(f"{path}: record {lineno}: subject must be a list of integers, got {subject!r}")
+        for name in ("margin", "epsilon"):
+            value = item[name]
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))):
+                raise TraceError(f"{path}: record {lineno}: {name} must be a number or null, got {value!r}")

@@ -16,6 +16,7 @@ from scipy.spatial import cKDTree
 
 import reference
 from reference.obstacles import distances as obstacle_distances
+from reference.proximity import pairs_within
 
 __all__ = ["TraceSeries", "trace_series", "pose_at", "proximity_edges", "MAX_LAMBDA2_ENTRIES"]
 
@@ -83,10 +84,8 @@ def pose_at(trace: reference.Trace, step: int | None, t: float | None) -> np.nda
 
 
 def proximity_edges(scenario: reference.Scenario, positions: np.ndarray) -> np.ndarray:
-    """Same-group pairs within R_s, shape (E, 2), i < j."""
-    pairs = cKDTree(positions).query_pairs(scenario.params.sensing_radius, output_type="ndarray")
-    if len(pairs) == 0:
-        return np.zeros((0, 2), dtype=int)
+    """Same-group pairs within R_s (the rule of ``reference.proximity``), shape (E, 2), i < j."""
+    pairs, _ = pairs_within(positions, scenario.params.sensing_radius)
     groups = scenario.groups
     return pairs[groups[pairs[:, 0]] == groups[pairs[:, 1]]]
 

@@ -75,13 +75,15 @@ def run(args: argparse.Namespace) -> int:
         if check["findings"]:
             line += f", {len(check['findings'])} findings"
         if check["known"]:
-            line += f", {len(check['known'])} known failures of the reference too"
+            line += f", {len(check['known'])} known (shared by the reference, or on a conforming trajectory)"
         if check["note"]:
             line += f"  ({check['note']})"
         print(line)
         for finding in check["findings"][:5]:
             step = "" if finding["step"] is None else f" step {finding['step']}"
             print(f"    {finding['name']} in {finding['case']}{step}: {finding['message']}")
+        for finding in check["known"][:3]:
+            print(f"    known: {finding['name']} in {finding['case']}: {finding['message']}")
     write_report(args.out)
     print(("PASSED" if summary["passed"] else "FAILED") + f"  (summary in {args.out / 'summary.json'})")
     return 0 if summary["passed"] else 1

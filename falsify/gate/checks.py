@@ -16,10 +16,10 @@ class Finding:
     Attributes
     ----------
     check : str
-        ``corpus``, ``differential.closed-loop``, ``differential.qp``,
-        ``properties`` or ``containment``.
+        ``corpus``, ``conformance``, ``differential.closed-loop``,
+        ``differential.qp``, ``properties`` or ``containment``.
     name : str
-        What failed: a property id, ``control-mismatch``, a fault kind, ...
+        What failed: a property id, ``nonconforming``, a fault kind, ...
     case : str
         The corpus entry or generated case.
     message : str
@@ -48,6 +48,7 @@ class CheckResult:
     findings: tuple[Finding, ...] = ()
     known: tuple[Finding, ...] = ()
     note: str = ""
+    info: tuple[tuple[str, str], ...] = ()  #: (case, what the check found there) for cases without findings
 
     @property
     def passed(self) -> bool:
@@ -56,4 +57,4 @@ class CheckResult:
     def to_json(self) -> dict[str, Any]:
         return {"name": self.name, "verdict": "pass" if self.passed else "fail", "cases": list(self.cases),
                 "findings": [f.to_json() for f in self.findings], "known": [f.to_json() for f in self.known],
-                "note": self.note}
+                "note": self.note, "info": {case: text for case, text in self.info}}

@@ -135,6 +135,7 @@ def _controller_step(controller: Any, message: dict) -> dict:
     if getattr(d, "qp", None) is not None:
         out["qp"] = [dict(r) for r in d.qp]
     out["events"] = [dict(e) for e in getattr(d, "events", ())]
+    out["decisions"] = [r.to_json() if hasattr(r, "to_json") else dict(r) for r in getattr(d, "decisions", ())]
     out["columns"] = {str(k): np.asarray(v, dtype=float) for k, v in dict(getattr(d, "columns", {})).items()}
     return {"decision": out}
 
@@ -244,13 +245,15 @@ class ContainedController:
         status = tuple(d["qp_status"]) if "qp_status" in d else None
         records = tuple(d["qp"]) if isinstance(d.get("qp"), list) else None
         events = tuple(e for e in d.get("events", []) if isinstance(e, dict))
+        decisions = tuple(r for r in d.get("decisions", []) if isinstance(r, dict))
         columns = {}
         for name, values in dict(d.get("columns") or {}).items():
             values = np.asarray(values, dtype=float)
             if values.shape == (self.n,):
                 columns[name] = values
         return reference.Decision(controls=controls, goals=goals, maintained_edges=edges, leaders=leaders,
-                                  qp_status=status, qp=records, events=events, columns=columns)
+                                  qp_status=status, qp=records, events=events, columns=columns,
+                                  decisions=decisions)
 
     def close(self) -> None:
         self._child.close()

@@ -1,6 +1,6 @@
 """``falsify gate``: regression-gate another implementation against the reference.
 
-Targets (DESIGN.md §4 plug-ins):
+Targets (``docs/gate.md``):
 
 ``controller``
     a closed-loop implementation (built-in name or ``module:factory``);
@@ -14,16 +14,24 @@ Checks, each with its own verdict:
 
 ``corpus``
     the shipped regression corpus: a property the reference keeps (recorded
-    outcome) but the implementation violates is a regression;
+    outcome) but the implementation violates is a regression, unless the
+    implementation's trajectory conforms (then it is the specification's);
+``conformance``
+    the deciding differential check: along the implementation's trajectory
+    the reference, fed its states and kept in step with its discrete state,
+    makes the same decision at every step up to near-ties
+    (``falsify.conformance``); the first step that does not conform is a
+    finding;
 ``differential.closed-loop``
-    at every state the implementation visits, the reference controller's
-    controls at that state (a shadow run) agree within ``tolerance``;
+    information only: where the implementation's closed loop and the
+    reference's own closed loop part ways on the generated scenarios;
 ``differential.qp``
-    (solver targets) generated local problems: same status, u within
-    ``tolerance``, and the implementation's solution passes the certificate;
+    (solver targets) random local problems and the closed-loop states met
+    along the gated trajectories: same status, u within ``tolerance``, and
+    the implementation's solution passes the certificate;
 ``properties``
     generated scenarios: a property the reference satisfies on the scenario
-    but the implementation violates;
+    but the implementation violates on a trajectory that does not conform;
 ``containment``
     the implementation raised, returned NaN, infinities or wrong shapes,
     exceeded the per-step time limit or died -- with the case and step.
@@ -31,7 +39,6 @@ Checks, each with its own verdict:
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,8 +49,10 @@ import numpy as np
 import properties
 import reference
 from reference.atomic import write_json_atomic
+from reference.qp import LocalProblem
 
 from ..campaign import draw_example
+from ..conformance import ConformanceOptions, ConformanceReport, ConformanceStatus, check_conformance
 from ..controllers import ControllerSpec
 from ..counterexample import tool_versions
 from ..errors import FalsifyError
@@ -51,7 +60,9 @@ from ..evaluate import DEFAULT_PROPERTIES
 from ..strategies import FAMILIES
 from .checks import CheckResult, Finding
 from .containment import ContainedController, ContainedFault, ContainedSolver
-from .corpus import CORPUS_DIR, CorpusEntry, load_corpus
+from .corpus import CORPUS_DIR, load_corpus
+from .qp_check import diagnose_rows, differential_qp, sample_problems
+from .regressions import bounds_finding, compare_verdicts, conformance_finding
 
 __all__ = ["GateTarget", "GateOptions", "run_gate"]
 
@@ -60,6 +71,8 @@ SCHEMA = "gate/1"
 # structural invariants, but not goal reaching or deadlock, whose outcome
 # legitimately depends on tie-breaking far from the reference's states.
 GATE_PROPERTIES = tuple(p for p in DEFAULT_PROPERTIES if p not in ("goal-reaching", "no-deadlock"))
+# closed-loop QP instances handed to differential.qp per unit of budget
+_STATES_PER_BUDGET = 10
 
 
 @dataclass(frozen=True)
@@ -119,51 +132,24 @@ class GateOptions:
     property_ids: tuple[str, ...] = GATE_PROPERTIES
 
 
-class _Shadow:
-    """Drives the implementation and, at each state it visits, asks the
-    reference what it would do; records the differences."""
-
-    def __init__(self, implementation: ContainedController, shadow: reference.Controller | None) -> None:
-        self.implementation = implementation
-        self.shadow = shadow
-        self.diffs: list[float] = []
-        self.first_mismatch: tuple[int, int, list[float], list[float]] | None = None
-        self.tolerance = math.inf
-
-    def step(self, state: reference.State) -> reference.Decision:
-        decision = self.implementation.step(state)
-        if self.shadow is not None:
-            ref = np.asarray(self.shadow.step(state).controls, dtype=float)
-            gap = np.abs(decision.controls - ref).max(axis=1)
-            self.diffs.append(float(gap.max()))
-            if self.first_mismatch is None and gap.max() > self.tolerance:
-                a = int(np.argmax(gap))
-                self.first_mismatch = (state.step, a, decision.controls[a].tolist(), ref[a].tolist())
-        return decision
-
-
 @dataclass
 class _Run:
     trace: reference.Trace | None
     fault: Any = None
     raw_controls: np.ndarray | None = None
-    diffs: list[float] = field(default_factory=list)
-    first_mismatch: Any = None
 
 
-def _run_contained(spec: ControllerSpec, scenario: reference.Scenario, steps: int | None, options: GateOptions,
-                   shadow: reference.Controller | None) -> _Run:
+def _run_contained(spec: ControllerSpec, scenario: reference.Scenario, steps: int | None,
+                   options: GateOptions) -> _Run:
     try:
         contained = ContainedController(spec, scenario, step_timeout=options.step_timeout)
     except ContainedFault as exc:
         return _Run(None, exc.fault)
-    driver = _Shadow(contained, shadow)
-    driver.tolerance = options.tolerance
     try:
-        trace = reference.simulate(scenario, driver, steps=steps, controller_name=spec.kind, solver=spec.solver)
-        return _Run(trace, None, np.asarray(contained.raw_controls), driver.diffs, driver.first_mismatch)
+        trace = reference.simulate(scenario, contained, steps=steps, controller_name=spec.kind, solver=spec.solver)
+        return _Run(trace, None, np.asarray(contained.raw_controls))
     except ContainedFault as exc:
-        return _Run(None, exc.fault, None, driver.diffs, driver.first_mismatch)
+        return _Run(None, exc.fault)
     finally:
         contained.close()
 
@@ -172,35 +158,80 @@ def _verdicts(trace: reference.Trace, ids: Sequence[str]) -> dict[str, propertie
     return {v.property_id: v for v in properties.check_trace(trace, ids=list(ids))}
 
 
-def _raw_bounds_finding(run: _Run, scenario: reference.Scenario, case: str, check: str) -> Finding | None:
-    """The simulator clips controls; the gate also judges what was asked for."""
-    if run.raw_controls is None or not len(run.raw_controls):
-        return None
-    p = scenario.params
-    excess = np.maximum(np.abs(run.raw_controls[..., 0]) - p.v_max, np.abs(run.raw_controls[..., 1]) - p.omega_max)
-    k, a = np.unravel_index(np.argmax(excess), excess.shape)
-    if excess[k, a] <= 1e-9:
-        return None
-    return Finding(check, "input-bounds", case, f"agent {a} asked for (v, omega) = {run.raw_controls[k, a].tolist()} "
-                   f"beyond the bounds ({p.v_max}, {p.omega_max})", int(k))
-
-
-def _compare(impl: dict[str, properties.Verdict], ref_verdict: Callable[[str], str | None], check: str, case: str,
-             ids: Sequence[str]) -> tuple[list[Finding], list[Finding]]:
-    findings, known = [], []
-    for pid in ids:
-        v = impl.get(pid)
-        if v is None or v.status is not properties.Status.VIOLATED:
-            continue
-        witness = v.witness.step if v.witness is not None else None
-        finding = Finding(check, pid, case, f"{v.message} (margin {v.margin:.4g} {v.units})", witness,
-                          {"margin": v.margin})
-        (known if ref_verdict(pid) == "violated" else findings).append(finding)
-    return findings, known
-
-
 def _fault_finding(fault, case: str) -> Finding:
     return Finding("containment", fault.kind.value, case, fault.message, fault.step, {"agent": fault.agent})
+
+
+@dataclass
+class _Ledger:
+    """What the checks of one gate run collect across cases."""
+
+    options: GateOptions
+    say: Callable[[str], None]
+    solver: str | None = None  # the gated QP solver, for row diagnoses
+    faults: list[Finding] = field(default_factory=list)
+    cases_run: list[str] = field(default_factory=list)
+    conformance_cases: list[str] = field(default_factory=list)
+    nonconforming: list[Finding] = field(default_factory=list)
+    inconclusive: list[Finding] = field(default_factory=list)
+    conforming: list[tuple[str, str]] = field(default_factory=list)
+    problems: list[Any] = field(default_factory=list)
+    first_steps: list[int] = field(default_factory=list)
+
+    @property
+    def reference(self) -> ControllerSpec:
+        return ControllerSpec(self.options.reference_kind, self.options.reference_solver)
+
+    def conform(self, case: str, trace: reference.Trace) -> ConformanceReport:
+        """Check ``trace`` step by step against the reference; record the verdict."""
+        self.conformance_cases.append(case)
+
+        def keep(step: int, decision: reference.Decision) -> None:
+            if decision.problems is not None:
+                self.problems.extend(p for p in decision.problems if p is not None)
+
+        report = check_conformance(trace, self.reference, ConformanceOptions(tolerance=self.options.tolerance),
+                                   on_step=keep if self.solver else None)
+        if report.status is ConformanceStatus.NONCONFORMING:
+            rows = self._rows(report)
+            self.nonconforming.append(conformance_finding(report, case, rows))
+            self.first_steps.append(report.first.step)
+        elif report.status is ConformanceStatus.INCONCLUSIVE:
+            self.inconclusive.append(Finding("conformance", "inconclusive", case, report.describe(),
+                                             None if report.first is None else report.first.step))
+        else:
+            self.conforming.append((case, report.describe()))
+        return report
+
+    def _rows(self, report: ConformanceReport) -> list[str]:
+        """For a gated QP solver: the rows of the reference's QP instance at the
+        non-conforming step in which the solver's answer differs from the exact one."""
+        problem_json = report.first.problem if report.first is not None else None
+        if self.solver is None or problem_json is None:
+            return []
+        problem = LocalProblem.from_json(problem_json)
+        try:
+            contained = ContainedSolver(self.solver, timeout=self.options.step_timeout)
+        except ContainedFault:
+            return []
+        try:
+            got = contained.solve(problem)
+        except ContainedFault:
+            return []
+        finally:
+            contained.close()
+        exact = reference.make_solver("daqp").solve(problem)
+        return diagnose_rows(problem, got.z, exact.z)
+
+    def conformance_check(self) -> CheckResult:
+        note = f"{len(self.conforming)} of {len(self.conformance_cases)} trajectories conform"
+        if self.inconclusive:
+            note += f", {len(self.inconclusive)} inconclusive (listed as known)"
+        if len(self.first_steps) >= 2 and all(k == 0 for k in self.first_steps):
+            note += (f"; every non-conforming case departs at step 0: does the implementation implement the "
+                     f"reference controller '{self.options.reference_kind}'? (set it with --reference)")
+        return CheckResult("conformance", tuple(self.conformance_cases), tuple(self.nonconforming),
+                           tuple(self.inconclusive), note, tuple(self.conforming))
 
 
 def run_gate(target: GateTarget, out: str | Path, options: GateOptions = GateOptions(),
@@ -212,19 +243,23 @@ def run_gate(target: GateTarget, out: str | Path, options: GateOptions = GateOpt
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     began = time.perf_counter()
-    say = progress or (lambda message: None)
+    ledger = _Ledger(options, progress or (lambda message: None), target.name if target.kind == "solver" else None)
     checks: list[CheckResult] = []
-    faults: list[Finding] = []
-    cases_run: list[str] = []
     if target.kind == "traces":
-        checks.extend(_gate_traces(target, options, say))
+        checks.extend(_gate_traces(target, ledger))
+        checks.append(ledger.conformance_check())
     else:
         impl = target.implementation(options.reference_kind)
+        corpus = _gate_corpus(impl, ledger)
+        generated, closed_loop = _gate_generated(impl, ledger)
+        checks.extend([corpus, ledger.conformance_check(), closed_loop, generated])
         if target.kind == "solver":
-            checks.append(_differential_qp(target.name, options, faults, say))
-        corpus, differential = _corpus_and_differential(impl, options, faults, cases_run, say)
-        checks.extend([corpus, differential, _generated_properties(impl, options, faults, cases_run, say)])
-    checks.append(CheckResult("containment", tuple(cases_run), tuple(faults)))
+            states = sample_problems(ledger.problems, _STATES_PER_BUDGET * options.budget, options.seed)
+            checks.insert(0, differential_qp(target.name, states, budget=options.budget, seed=options.seed,
+                                             reference_solver=options.reference_solver, tolerance=options.tolerance,
+                                             timeout=options.step_timeout, faults=ledger.faults,
+                                             fault_finding=_fault_finding, say=ledger.say))
+    checks.append(CheckResult("containment", tuple(ledger.cases_run), tuple(ledger.faults)))
     summary = {
         "schema": SCHEMA,
         "kind": "gate",
@@ -241,180 +276,103 @@ def run_gate(target: GateTarget, out: str | Path, options: GateOptions = GateOpt
     return summary
 
 
-def _corpus_and_differential(impl: ControllerSpec, options: GateOptions, faults: list[Finding], cases_run: list[str],
-                             say) -> tuple[CheckResult, CheckResult]:
+@dataclass
+class _CaseResult:
+    trace: reference.Trace | None = None
+    reference_trace: reference.Trace | None = None
+    findings: list[Finding] = field(default_factory=list)
+    known: list[Finding] = field(default_factory=list)
+
+
+def _gate_case(impl: ControllerSpec, scenario: reference.Scenario, steps: int | None, case: str, check: str,
+               ledger: _Ledger, ref_verdict: Callable[[str], str | None] | None) -> _CaseResult:
+    """Run one case contained, check its conformance, and judge its property
+    violations; ``ref_verdict`` None: the reference's closed loop is run for them."""
+    options = ledger.options
+    ledger.say(case)
+    ledger.cases_run.append(case)
+    run = _run_contained(impl, scenario, steps, options)
+    if run.fault is not None:
+        ledger.faults.append(_fault_finding(run.fault, case))
+    if run.trace is None:
+        return _CaseResult()
+    result = _CaseResult(run.trace)
+    report = ledger.conform(case, run.trace)
+    result.findings = [f for f in [bounds_finding(run.raw_controls, scenario, case, check)] if f is not None]
+    if ref_verdict is None:
+        result.reference_trace = reference.simulate(scenario, ledger.reference.build(scenario),
+                                                    steps=run.trace.n_steps, stop_at_goal=False)
+        ref = _verdicts(result.reference_trace, options.property_ids)
+        ref_verdict = lambda pid: ref[pid].status.value if pid in ref else None  # noqa: E731
+    f, result.known = compare_verdicts(_verdicts(run.trace, options.property_ids), ref_verdict, check, case,
+                                       options.property_ids, report)
+    result.findings += f
+    return result
+
+
+def _gate_corpus(impl: ControllerSpec, ledger: _Ledger) -> CheckResult:
+    options = ledger.options
     version, entries = load_corpus(options.corpus_dir)
-    ref_spec = ControllerSpec(options.reference_kind, options.reference_solver)
-    findings, known, mismatches, cases = [], [], [], []
-    widest = 0.0
+    findings, known, cases = [], [], []
     for entry in entries:
         case = f"corpus/{entry.id}"
-        say(case)
         cases.append(case)
-        cases_run.append(case)
         # corpus entries keep their own length: the recorded outcomes are for it
-        run = _run_contained(impl, entry.scenario, entry.steps, options, ref_spec.build(entry.scenario))
-        if run.fault is not None:
-            faults.append(_fault_finding(run.fault, case))
-        if run.first_mismatch is not None:
-            k, a, got, want = run.first_mismatch
-            mismatches.append(Finding("differential.closed-loop", "control-mismatch", case,
-                                      f"agent {a}: implementation {np.round(got, 6).tolist()} vs reference "
-                                      f"{np.round(want, 6).tolist()} (tolerance {options.tolerance:g})", k,
-                                      {"max_difference": max(run.diffs)}))
-        widest = max([widest, *run.diffs])
-        if run.trace is None:
-            continue
-        bound = _raw_bounds_finding(run, entry.scenario, case, "corpus")
-        if bound is not None:
-            findings.append(bound)
-        f, k = _compare(_verdicts(run.trace, options.property_ids),
-                        lambda pid, e=entry: e.reference_verdict(options.reference_kind, pid), "corpus", case,
-                        options.property_ids)
-        findings += f
-        known += k
-    corpus = CheckResult("corpus", tuple(cases), tuple(findings), tuple(known), f"corpus version {version}")
-    differential = CheckResult("differential.closed-loop", tuple(cases), tuple(mismatches), (),
-                               f"largest control difference {widest:.3g} (tolerance {options.tolerance:g})")
-    return corpus, differential
+        result = _gate_case(impl, entry.scenario, entry.steps, case, "corpus", ledger,
+                            lambda pid, e=entry: e.reference_verdict(options.reference_kind, pid))
+        findings += result.findings
+        known += result.known
+    return CheckResult("corpus", tuple(cases), tuple(findings), tuple(known), f"corpus version {version}")
 
 
-def _generated_properties(impl: ControllerSpec, options: GateOptions, faults: list[Finding], cases_run: list[str],
-                          say) -> CheckResult:
-    ref_spec = ControllerSpec(options.reference_kind, options.reference_solver)
+def _departure(trace: reference.Trace, ref_trace: reference.Trace, tol: float = 1e-6) -> int | None:
+    """First sample at which the two closed loops' positions differ by more than ``tol`` m."""
+    k = min(len(trace.poses), len(ref_trace.poses))
+    gap = np.abs(trace.poses[:k, :, :2] - ref_trace.poses[:k, :, :2]).max(axis=(1, 2))
+    over = np.flatnonzero(gap > tol)
+    return int(over[0]) if over.size else None
+
+
+def _gate_generated(impl: ControllerSpec, ledger: _Ledger) -> tuple[CheckResult, CheckResult]:
+    options = ledger.options
     seeds = np.random.SeedSequence(options.seed).generate_state(max(options.budget, 1), dtype=np.uint32)
     kwargs = {} if options.steps is None else {"max_steps": options.steps}
-    findings, known, cases = [], [], []
+    findings, known, cases, apart = [], [], [], []
     for k in range(options.budget):
         family = options.families[k % len(options.families)]
         scenario = draw_example(FAMILIES[family](**kwargs), int(seeds[k]))
         case = f"generated/{family}/{k}"
-        say(case)
         cases.append(case)
-        cases_run.append(case)
-        run = _run_contained(impl, scenario, None, options, None)
-        if run.fault is not None:
-            faults.append(_fault_finding(run.fault, case))
-            continue
-        assert run.trace is not None
-        bound = _raw_bounds_finding(run, scenario, case, "properties")
-        if bound is not None:
-            findings.append(bound)
-        ref_trace = reference.simulate(scenario, ref_spec.build(scenario))
-        ref = _verdicts(ref_trace, options.property_ids)
-        f, kn = _compare(_verdicts(run.trace, options.property_ids),
-                         lambda pid: ref[pid].status.value if pid in ref else None, "properties", case,
-                         options.property_ids)
-        findings += f
-        known += kn
-    return CheckResult("properties", tuple(cases), tuple(findings), tuple(known))
+        result = _gate_case(impl, scenario, None, case, "properties", ledger, None)
+        findings += result.findings
+        known += result.known
+        if result.trace is not None and result.reference_trace is not None:
+            step = _departure(result.trace, result.reference_trace)
+            apart.append((case, "same trajectory as the reference's own closed loop (to 1e-6 m)" if step is None
+                          else f"parts from the reference's own closed loop at step {step}"))
+    same = sum(1 for _, text in apart if text.startswith("same"))
+    closed_loop = CheckResult("differential.closed-loop", tuple(c for c, _ in apart), (), (),
+                              f"information only: {same} of {len(apart)} generated cases follow the reference's own "
+                              "closed loop; conformance decides", tuple(apart))
+    return CheckResult("properties", tuple(cases), tuple(findings), tuple(known)), closed_loop
 
 
-def _differential_qp(solver: str, options: GateOptions, faults: list[Finding], say) -> CheckResult:
-    from hypothesis import HealthCheck, Phase, given, seed, settings
-
-    from reference.qp.certificate import certify
-
-    from ..qp_strategies import local_qp_problems
-
-    say("differential.qp")
-    if options.budget < 1:
-        return CheckResult("differential.qp", (), (), (), "not run: --budget 0")
-    reference_solver = reference.make_solver(options.reference_solver)
-    try:
-        contained = ContainedSolver(solver, timeout=options.step_timeout)
-    except ContainedFault as exc:
-        faults.append(_fault_finding(exc.fault, "differential.qp"))
-        return CheckResult("differential.qp", (), (), (), "the solver could not be started")
-    findings: list[Finding] = []
-    count = [0]
-    arbitrated = [0]
-    arbiter = reference.make_solver("daqp")
-
-    @settings(max_examples=10 * options.budget, database=None, deadline=None, phases=[Phase.generate],
-              suppress_health_check=list(HealthCheck))
-    @seed(options.seed)
-    @given(local_qp_problems())
-    def probe(problem) -> None:
-        count[0] += 1
-        case = f"qp/{count[0]}"
-        if len(findings) >= 10:
-            return
-        try:
-            got = contained.solve(problem)
-        except ContainedFault as exc:
-            faults.append(_fault_finding(exc.fault, case))
-            return
-        want = reference_solver.solve(problem)
-        if got.status.ok != want.status.ok or (want.status.ok and np.abs(got.u - want.u).max() > options.tolerance):
-            # the reference itself can be inexact near a barrier: the exact
-            # arbiter decides who is wrong before anything is reported
-            exact = arbiter.solve(problem)
-            agrees = exact.status.ok == got.status.ok and (
-                not got.status.ok or float(np.abs(got.u - exact.u).max()) <= options.tolerance)
-            if agrees:
-                arbitrated[0] += 1
-                return
-        if got.status.ok != want.status.ok:
-            findings.append(Finding("differential.qp", "status-mismatch", case,
-                                    f"status {got.status.value} vs reference {want.status.value}", None,
-                                    {"problem": problem.to_json()}))
-            return
-        if not want.status.ok:
-            return  # neither is solved: both agents fall back (A13)
-        gap = float(np.abs(got.u - want.u).max())
-        if gap > options.tolerance:
-            findings.append(Finding("differential.qp", "u-mismatch", case,
-                                    f"u {got.u.tolist()} vs reference {want.u.tolist()} (|du| {gap:.3g})", None,
-                                    {"problem": problem.to_json()}))
-            return
-        if got.z is not None:
-            cert = certify(problem, got)
-            if not cert.ok:
-                findings.append(Finding("differential.qp", "certificate", case,
-                                        f"solution fails the certificate check ({cert})", None,
-                                        {"problem": problem.to_json()}))
-
-    try:
-        probe()
-    finally:
-        contained.close()
-    return CheckResult("differential.qp", tuple(f"qp/{i + 1}" for i in range(count[0])), tuple(findings), (),
-                       f"{arbitrated[0]} disagreements with the reference settled by the exact arbiter in the "
-                       "implementation's favour")
-
-
-def _gate_traces(target: GateTarget, options: GateOptions, say) -> list[CheckResult]:
-    findings, known, mismatches, cases = [], [], [], []
-    widest = 0.0
+def _gate_traces(target: GateTarget, ledger: _Ledger) -> list[CheckResult]:
+    options = ledger.options
+    findings, known, cases = [], [], []
     for directory in target.traces:
         case = f"traces/{Path(directory).name}"
-        say(case)
+        ledger.say(case)
         cases.append(case)
         trace = reference.read_trace(directory)  # bad input: TraceError, exit 2
         scenario = trace.scenario
-        ref_spec = ControllerSpec(options.reference_kind, options.reference_solver)
-        shadow = ref_spec.build(scenario)
-        for k in range(trace.n_steps):
-            state = reference.State(k, float(trace.t[k]), trace.poses[k],
-                                    trace.controls[k - 1] if k else np.zeros((scenario.n_agents, 2)))
-            ref = np.asarray(shadow.step(state).controls)
-            want = reference.clip_controls(ref, scenario.params.v_max, scenario.params.omega_max)
-            gap = np.abs(trace.controls[k] - want).max(axis=1)
-            widest = max(widest, float(gap.max()))
-            if gap.max() > options.tolerance:
-                a = int(np.argmax(gap))
-                mismatches.append(Finding("differential.closed-loop", "control-mismatch", case,
-                                          f"agent {a}: recorded {trace.controls[k, a].tolist()} vs reference "
-                                          f"{want[a].tolist()}", k))
-                break
-        ref_trace = reference.simulate(scenario, ref_spec.build(scenario), steps=trace.n_steps, stop_at_goal=False)
+        report = ledger.conform(case, trace)
+        ref_trace = reference.simulate(scenario, ledger.reference.build(scenario), steps=trace.n_steps,
+                                       stop_at_goal=False)
         ref = _verdicts(ref_trace, options.property_ids)
-        f, kn = _compare(_verdicts(trace, options.property_ids),
-                         lambda pid: ref[pid].status.value if pid in ref else None, "properties", case,
-                         options.property_ids)
+        f, kn = compare_verdicts(_verdicts(trace, options.property_ids),
+                                 lambda pid: ref[pid].status.value if pid in ref else None, "properties", case,
+                                 options.property_ids, report)
         findings += f
         known += kn
-    return [CheckResult("properties", tuple(cases), tuple(findings), tuple(known)),
-            CheckResult("differential.closed-loop", tuple(cases), tuple(mismatches), (),
-                        f"largest control difference {widest:.3g} (tolerance {options.tolerance:g})")]
+    return [CheckResult("properties", tuple(cases), tuple(findings), tuple(known))]

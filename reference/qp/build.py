@@ -3,14 +3,17 @@ obstacle geometry each agent sees.
 
 This is problem *description* (sensing), shared by every QP implementation;
 constraint rows are not built here.  Neighbour search uses a k-d tree, so a
-step costs O(N log N), not O(N^2) (DESIGN.md §5).
+step costs O(N log N), not O(N^2); "within R_s" is the one rule of
+:mod:`reference.proximity`, and every pair or obstacle within its epsilon
+of R_s is a near-tie of the step's :class:`reference.decisions.DecisionLog`.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
+from ..decisions import DecisionKind, DecisionLog
+from ..proximity import pairs_within
 from ..scenario import Scenario
 from .problem import LocalProblem, QPParams
 
@@ -19,7 +22,7 @@ __all__ = ["NEIGHBOUR_VELOCITIES", "neighbour_sets", "obstacle_features", "local
 NEIGHBOUR_VELOCITIES = ("previous", "zero")
 
 
-def neighbour_sets(poses: np.ndarray, radius: float) -> list[np.ndarray]:
+def neighbour_sets(poses: np.ndarray, radius: float, decisions: DecisionLog | None = None) -> list[np.ndarray]:
     """For each agent, the sorted indices of the other agents within ``radius``.
 
     Parameters
@@ -27,14 +30,23 @@ def neighbour_sets(poses: np.ndarray, radius: float) -> list[np.ndarray]:
     poses : ndarray, shape (N, 3) or (N, 2)
     radius : float
         R_s (m); ``||p_i - p_j|| <= R_s`` makes j a neighbour (Sec. II).
+    decisions : DecisionLog, optional
+        Takes the test of each pair near R_s (kind ``neighbour``, subject
+        (i, j), i < j); the relation is symmetric, so one decision serves
+        both agents' sets.
     """
     points = np.asarray(poses, dtype=float)[:, :2]
-    tree = cKDTree(points)
-    out = []
-    for i, nbrs in enumerate(tree.query_ball_point(points, r=radius)):
-        nbrs = np.asarray(sorted(nbrs), dtype=int)
-        out.append(nbrs[nbrs != i])
-    return out
+    eps = 0.0 if decisions is None else decisions.tolerances.state(radius)
+    pairs, dist = pairs_within(points, radius, slack=eps)
+    if decisions is None:
+        keep = dist <= radius
+    else:
+        keep = decisions.test_many(DecisionKind.NEIGHBOUR, pairs, "within", dist, "<=", radius)
+    out: list[list[int]] = [[] for _ in range(len(points))]
+    for i, j in pairs[keep]:
+        out[i].append(int(j))
+        out[j].append(int(i))
+    return [np.asarray(sorted(nb), dtype=int) for nb in out]
 
 
 def obstacle_features(scenario: Scenario, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -65,6 +77,7 @@ def local_problems(
     connected_edges: np.ndarray | None = None,
     qp_params: QPParams | None = None,
     neighbour_velocity: str = "zero",
+    decisions: DecisionLog | None = None,
 ) -> list[LocalProblem]:
     """The QP (3) instance of every agent at one step.
 
@@ -87,6 +100,8 @@ def local_problems(
     neighbour_velocity : {"previous", "zero"}
         A11: neighbours' controls for dB/dx_j x_j' -- their last applied
         controls, or zero (neighbours treated as standing still).
+    decisions : DecisionLog, optional
+        Takes the "within R_s" tests of neighbours and obstacles (near-ties).
 
     Returns
     -------
@@ -98,7 +113,7 @@ def local_problems(
     poses = np.asarray(poses, dtype=float)
     n = len(poses)
     radius = scenario.params.sensing_radius
-    sets = neighbour_sets(poses, radius)
+    sets = neighbour_sets(poses, radius, decisions)
     groups = scenario.groups
     if connected_edges is None:
         partners = [set(nb[groups[nb] == groups[i]].tolist()) for i, nb in enumerate(sets)]
@@ -108,13 +123,14 @@ def local_problems(
             partners[i].add(int(j))
             partners[j].add(int(i))
     ob_points, ob_curv, ob_dist = obstacle_features(scenario, poses)
+    in_range = _obstacles_in_range(ob_dist, radius, decisions)
     velocities = np.zeros_like(neighbour_controls) if neighbour_velocity == "zero" else np.asarray(neighbour_controls, float)
     problems = []
     for i in range(n):
         nb = sets[i]
         is_conn = np.array([j in partners[i] for j in nb], dtype=bool)
         ordered = np.r_[nb[is_conn], nb[~is_conn]].astype(int)
-        obs = np.flatnonzero(ob_dist[:, i] <= radius) if len(scenario.obstacles) else np.empty(0, int)
+        obs = np.flatnonzero(in_range[:, i])
         problems.append(
             LocalProblem(
                 agent=i,
@@ -132,3 +148,14 @@ def local_problems(
             )
         )
     return problems
+
+
+def _obstacles_in_range(dist: np.ndarray, radius: float, decisions: DecisionLog | None) -> np.ndarray:
+    """M_i of every agent: obstacle l is in agent i's range when dist(p_i, O_l) <= R_s
+    (Sec. II), shape (M, N) of bool."""
+    if decisions is None or not dist.size:
+        return dist <= radius
+    m, n = dist.shape
+    subjects = np.column_stack((np.tile(np.arange(n), m), np.repeat(np.arange(m), n)))  # (i, l)
+    flat = decisions.test_many(DecisionKind.OBSTACLE, subjects, "within", dist.ravel(), "<=", radius)
+    return flat.reshape(m, n)

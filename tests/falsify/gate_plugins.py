@@ -146,3 +146,48 @@ def wrong_sign_solver():
 
 def faithful_solver():
     return reference.make_solver(SOLVER)
+
+
+def faithful_hierarchical(scenario):
+    """The hierarchical controller with the OSQP build, its decisions returned
+    unchanged through the plug-in interface: must pass a hierarchical gate."""
+    return reference.make_controller("hierarchical", scenario, solver="osqp")
+
+
+def rounding_the_other_way(scenario):
+    """The hierarchical controller taking the other branch at every near-tie
+    of "within R_s" (as a squared-distance test does at the boundary): an
+    execution of the specification."""
+    from reference.decisions import DecisionKind
+
+    from tests.falsify.branch_candidates import Contrarian
+
+    return Contrarian(scenario, solver="osqp", kinds=[DecisionKind.NEIGHBOUR])
+
+
+class _FlippedRow:
+    """The OSQP build with one assembly bug: the v coefficient of the agent-distance
+    barrier row (3d) of neighbour slot 1 has the wrong sign."""
+
+    def __init__(self):
+        from reference.qp.osqp_build import OSQPBuildSolver
+
+        class Flipped(OSQPBuildSolver):
+            def _assemble(self, problems):
+                batch = super()._assemble(problems)
+                pattern = batch.pattern
+                row = 2 * pattern.padding.obstacles + 1  # (3d), neighbour slot 1
+                batch.A[:, pattern.pos_v[row]] *= -1.0
+                return batch
+
+        self.inner = Flipped()
+
+    def solve(self, problem):
+        return self.inner.solve(problem)
+
+    def solve_many(self, problems):
+        return self.inner.solve_many(problems)
+
+
+def flipped_row_solver():
+    return _FlippedRow()

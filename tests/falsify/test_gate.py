@@ -4,6 +4,7 @@ with the right finding, the faithful one passes."""
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -17,27 +18,38 @@ FALSIFY = [sys.executable, "-m", "falsify"]
 CORPUS = Path(__file__).resolve().parents[2] / "falsify" / "corpus"
 
 
-@pytest.fixture(scope="module")
-def small_corpus(tmp_path_factory) -> Path:
-    """Two entries of the shipped corpus, 30 steps long, with the reference's
-    outcomes recorded afresh (CBF-QP with the OSQP build, the fastest solver)."""
+def _sub_corpus(d: Path, ids: tuple[str, ...], steps: int, kinds: tuple[str, ...]) -> Path:
+    """Entries ``ids`` of the shipped corpus, ``steps`` long, with the reference's
+    outcomes recorded afresh with the OSQP build (the fastest solver)."""
     from falsify.gate import record_outcomes
 
-    d = tmp_path_factory.mktemp("corpus")
-    (d / "edge_cases").mkdir(parents=True)
     manifest = json.loads((CORPUS / "manifest.json").read_text())
-    keep = [e for e in manifest["entries"] if e["id"] in ("edge-head-on-boundary", "edge-stretched-chain")]
+    keep = [e for e in manifest["entries"] if e["id"] in ids]
     for e in keep:
-        shutil.copy(CORPUS / e["source"], d / e["source"])
-        e["outcomes"], e["steps"] = {}, 30
+        if not e["source"].startswith("builtin:"):
+            (d / e["source"]).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy(CORPUS / e["source"], d / e["source"])
+        e["outcomes"], e["steps"] = {}, steps
     (d / "manifest.json").write_text(json.dumps({**manifest, "entries": keep}))
-    record_outcomes(d, kinds=("cbfqp",), solver="osqp")
+    record_outcomes(d, kinds=kinds, solver="osqp")
     return d
 
 
-def gate(tmp_path, corpus, *args, steps=30, budget=1):
+@pytest.fixture(scope="module")
+def small_corpus(tmp_path_factory) -> Path:
+    return _sub_corpus(tmp_path_factory.mktemp("corpus"), ("edge-head-on-boundary", "edge-stretched-chain"), 30,
+                       ("cbfqp",))
+
+
+@pytest.fixture(scope="module")
+def crowded_corpus(tmp_path_factory) -> Path:
+    """Agents packed together from the start (the built-in apartment's clump): every barrier row is live."""
+    return _sub_corpus(tmp_path_factory.mktemp("crowded"), ("builtin-apartment",), 10, ("cbfqp",))
+
+
+def gate(tmp_path, corpus, *args, steps=30, budget=1, reference_kind="cbfqp"):
     out = tmp_path / "gate"
-    cmd = [*FALSIFY, "gate", *args, "--reference", "cbfqp", "--reference-solver", "osqp", "--steps", str(steps),
+    cmd = [*FALSIFY, "gate", *args, "--reference", reference_kind, "--reference-solver", "osqp", "--steps", str(steps),
            "--budget", str(budget), "--step-timeout", "5", "--family", "head-on", "--corpus", str(corpus),
            "--out", str(out), "--quiet"]
     env = {"GATE_TEST_SOLVER": "osqp"}
@@ -63,7 +75,7 @@ def _findings(summary) -> set[tuple[str, str]]:
 
 BROKEN = [
     ("too_fast", ("corpus", "input-bounds")),
-    ("stale_neighbours", ("differential.closed-loop", "control-mismatch")),
+    ("stale_neighbours", ("conformance", "nonconforming")),
     ("duplicate_goal", ("corpus", "goals.permutation")),
     ("rare_crash", ("containment", "raised")),
     ("hang", ("containment", "timeout")),
@@ -86,8 +98,11 @@ def test_faithful_plugin_passes(tmp_path, small_corpus) -> None:
     result, summary = gate(tmp_path, small_corpus, "--controller", "tests.falsify.gate_plugins:faithful")
     assert result.returncode == 0, (result.stdout, _findings(summary))
     assert summary["passed"]
-    diff = next(c for c in summary["checks"] if c["name"] == "differential.closed-loop")
-    assert "largest control difference 0 " in diff["note"]
+    conformance = next(c for c in summary["checks"] if c["name"] == "conformance")
+    assert conformance["note"].startswith("3 of 3 trajectories conform")
+    gaps = [float(re.search(r"largest control difference ([0-9.e+-]+)\)", text).group(1))
+            for text in conformance["info"].values()]
+    assert len(gaps) == 3 and max(gaps) < 1e-9
 
 
 @pytest.mark.slow
@@ -125,6 +140,45 @@ def test_the_example_package_passes_the_gate(tmp_path, small_corpus) -> None:
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=900, env=env)
     assert result.returncode == 0, result.stdout
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["passed"] and {c["name"] for c in summary["checks"]} >= {"corpus", "differential.closed-loop",
+    assert summary["passed"] and {c["name"] for c in summary["checks"]} >= {"corpus", "conformance",
                                                                              "properties", "containment"}
     assert (out / "junit.xml").exists()
+
+
+@pytest.fixture(scope="module")
+def chain_corpus(tmp_path_factory) -> Path:
+    """The stretched chain alone, 300 steps, hierarchical outcomes recorded with the OSQP build."""
+    return _sub_corpus(tmp_path_factory.mktemp("chain"), ("edge-stretched-chain",), 300, ("hierarchical",))
+
+
+@pytest.mark.slow
+def test_an_assembly_bug_is_caught_with_the_step_and_the_row(tmp_path, crowded_corpus) -> None:
+    result, summary = gate(tmp_path, crowded_corpus, "--solver", "tests.falsify.gate_plugins:flipped_row_solver",
+                           steps=10)
+    assert result.returncode == 1
+    conformance = next(c for c in summary["checks"] if c["name"] == "conformance")
+    finding = conformance["findings"][0]
+    assert finding["name"] == "nonconforming" and isinstance(finding["step"], int)
+    assert any(row.startswith("3d[1]") for row in finding["details"]["rows"]), finding["details"]["rows"]
+    qp = next(c for c in summary["checks"] if c["name"] == "differential.qp")
+    assert any(f["case"].startswith("closed-loop/") for f in qp["findings"])
+
+
+@pytest.mark.slow
+def test_the_hierarchical_controller_through_the_plugin_interface_passes(tmp_path, chain_corpus) -> None:
+    result, summary = gate(tmp_path, chain_corpus, "--controller", "tests.falsify.gate_plugins:faithful_hierarchical",
+                           budget=0, reference_kind="hierarchical")
+    assert result.returncode == 0, (result.stdout, _findings(summary))
+
+
+@pytest.mark.slow
+def test_a_violation_through_a_near_tie_is_known_not_a_failure(tmp_path, chain_corpus) -> None:
+    result, summary = gate(tmp_path, chain_corpus, "--controller", "tests.falsify.gate_plugins:rounding_the_other_way",
+                           budget=0, reference_kind="hierarchical")
+    assert result.returncode == 0, (result.stdout, _findings(summary))
+    corpus = next(c for c in summary["checks"] if c["name"] == "corpus")
+    known = {f["name"]: f for f in corpus["known"]}
+    assert "connectivity.proximity" in known
+    assert "violation through a near-tie at step" in known["connectivity.proximity"]["message"]
+    conformance = next(c for c in summary["checks"] if c["name"] == "conformance")
+    assert "through 1 near-tie(s)" in conformance["info"]["corpus/edge-stretched-chain"]

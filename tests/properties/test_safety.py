@@ -111,7 +111,7 @@ def test_many_agents_agree_with_brute_force(seed):
     for kk in range(k):
         q = arc_positions(tr.poses[kk][None], tr.controls[kk][None], ss[:, None])  # (S, N, 2)
         dense = min(dense, np.linalg.norm(q[:, iu[0]] - q[:, iu[1]], axis=-1).min())
-    assert full.margin <= dense - 0.2 + 1e-12
+    assert full.margin <= dense - 0.2 + EXACT.distance_tolerance  # certified to the stated tolerance
     assert full.margin == pytest.approx(dense - 0.2, abs=3e-5)
 
 

@@ -158,7 +158,7 @@ def test_inadmissible_circle_points_are_never_chosen():
     def probe(i, goal):
         return 0.3 if goal[1] > p[i][1] + 0.5 else 0.1
 
-    free = lambda origin, pts: pts[:, 1] < 0.5  # everything up there is inside an obstacle
+    free = lambda origin, pts, agent: pts[:, 1] < 0.5  # everything up there is inside an obstacle
     a = assign(0, range(4), p, goals, goals, np.zeros(4), probe, PlannerParams(), free=free)
     assert a.leader_goal is not None and a.leader_goal[1] < 0.5
 
