@@ -154,9 +154,9 @@ def quick_config() -> PaperConfig:
 def full_config() -> PaperConfig:
     """The default configuration: every scenario and method to ``params.max_steps``,
     except MPC, capped at 600 steps and 30 minutes of wall time per run."""
-    budgets = {(s, m): Budget(steps=600, wall=1800.0) for s in reference.builtin_names() for m in ("mpc10", "mpc20")}
+    budgets = {(s, m): Budget(steps=600, wall=1800.0) for s in reference.PAPER_SCENARIOS for m in ("mpc10", "mpc20")}
     return PaperConfig(
-        scenarios=reference.builtin_names(),
+        scenarios=reference.PAPER_SCENARIOS,
         methods=tuple(m.key for m in METHODS),
         budgets=budgets,
         default_budget=Budget(),

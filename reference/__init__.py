@@ -4,7 +4,7 @@ Data flows one way: a :class:`Scenario` is simulated in closed loop with a
 controller into a :class:`Trace`, which the ``properties`` package checks.
 """
 
-from .builtin import BUILTIN_SCENARIOS, builtin_names, builtin_scenario
+from .builtin import BUILTIN_SCENARIOS, PAPER_SCENARIOS, builtin_names, builtin_scenario
 from .cbfqp import CBFQPController
 from .controller import Controller, ControllerFactory, Decision, State
 from .dynamics import arc, clip_controls, integrate, wrap_angle
@@ -73,8 +73,8 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Agent", "BUILTIN_SCENARIOS", "Box", "CBFQPController", "Circle", "Controller", "ControllerError", "ControllerFactory",
-    "DEFAULT_SOLVER", "Decision", "HierarchicalController", "ModelError", "NominalController", "Obstacle", "Params", "Polygon",
-    "SCHEMA", "STATE_COLUMNS", "Scenario", "ScenarioError", "State", "Trace", "TraceError", "arc",
+    "DEFAULT_SOLVER", "Decision", "HierarchicalController", "ModelError", "NominalController", "Obstacle", "PAPER_SCENARIOS",
+    "Params", "Polygon", "SCHEMA", "STATE_COLUMNS", "Scenario", "ScenarioError", "State", "Trace", "TraceError", "arc",
     "builtin_names", "builtin_scenario", "clip_controls", "controller_names", "holds_trace", "integrate",
     "load_scenario", "make_controller", "make_solver", "read_trace", "register_controller", "register_solver",
     "save_scenario", "scenario_from_json", "simulate", "solver_names", "summarize", "trace_files", "update_summary",

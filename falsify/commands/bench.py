@@ -27,8 +27,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"short loops (about a minute on 2 cores): {QUICK['steps']} steps per loop, "
                              f"{QUICK['cvxpy_steps']} for cvxpy, scaling steps {QUICK['scaling_steps']}")
     parser.add_argument("--scenario", action="append", metavar="NAME", choices=reference.builtin_names(),
-                        help="built-in scenario to time (repeatable; default: all of "
-                             f"{', '.join(reference.builtin_names())})")
+                        help="built-in scenario to time (repeatable; default: the paper's "
+                             f"{', '.join(reference.PAPER_SCENARIOS)})")
     parser.add_argument("--solver", action="append", metavar="NAME", choices=list(bench.BENCH_SOLVERS),
                         help=f"solver to time (repeatable; default: all of {', '.join(bench.BENCH_SOLVERS)})")
     parser.add_argument("--controller", action="append", metavar="NAME",
@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
         bar.update(done, now=what)
 
     try:
-        result = bench.run_bench(scenarios=args.scenario or reference.builtin_names(), controllers=controllers,
+        result = bench.run_bench(scenarios=args.scenario or reference.PAPER_SCENARIOS, controllers=controllers,
                                  solvers=args.solver or list(bench.BENCH_SOLVERS), steps=steps, cvxpy_steps=cvxpy_steps,
                                  scaling=scaling, scaling_steps=scaling_steps, progress=progress)
     finally:

@@ -38,7 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("paper-results"), metavar="DIR",
                         help="directory for paper.md, paper.json, paper.csv and the figures (default: paper-results)")
     parser.add_argument("--scenarios", metavar="LIST",
-                        help=f"comma-separated built-in scenarios (default: all of {', '.join(reference.builtin_names())})")
+                        help="comma-separated built-in scenarios (default: the paper's "
+                             f"{', '.join(reference.PAPER_SCENARIOS)}; known: {', '.join(reference.builtin_names())})")
     parser.add_argument("--methods", metavar="LIST", help=f"comma-separated methods (default: all of {keys})")
     parser.add_argument("--steps", type=int, metavar="N", help="step cap of every run")
     parser.add_argument("--wall", type=float, metavar="S", help="wall-time cap of every run (s)")

@@ -18,9 +18,10 @@ def run(args: argparse.Namespace) -> int:
     if args.show:
         print(reference.builtin_scenario(args.show).dumps())
         return 0
-    print(f"{'name':<12} {'agents':>6} {'groups':>6} {'obstacles':>9}  description")
+    width = max(len(name) for name in ("name", *reference.builtin_names()))
+    print(f"{'name':<{width}} {'agents':>6} {'groups':>6} {'obstacles':>9}  description")
     for name in reference.builtin_names():
         s = reference.builtin_scenario(name)
         doc = (reference.BUILTIN_SCENARIOS[name].__doc__ or "").strip().splitlines()[0]
-        print(f"{name:<12} {s.n_agents:>6} {len(s.group_ids):>6} {len(s.obstacles):>9}  {doc}")
+        print(f"{name:<{width}} {s.n_agents:>6} {len(s.group_ids):>6} {len(s.obstacles):>9}  {doc}")
     return 0

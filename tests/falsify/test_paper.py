@@ -145,7 +145,7 @@ def test_quick_config_has_all_four_methods_on_apartment_and_crossing_and_bounded
     runs = [config.budget(s, m) for s in config.scenarios for m in config.methods]
     walls = [b.wall for b in runs if b is not None]
     assert all(w is not None for w in walls) and sum(walls) < 9 * 60
-    assert set(TABLE_I) == {(s, m.key) for s in reference.builtin_names() for m in METHODS}
+    assert set(TABLE_I) == {(s, m.key) for s in reference.PAPER_SCENARIOS for m in METHODS}
 
 
 def _args(**changes) -> argparse.Namespace:
@@ -169,6 +169,12 @@ def test_build_config_restricts_and_recaps_and_rejects_unknown_names() -> None:
         paper_command.build_config(_args(methods="mpc10,bogus"))
     with pytest.raises(UsageError, match="--steps"):
         paper_command.build_config(_args(steps=0))
+
+
+def test_full_config_runs_the_papers_three_scenarios_and_variants_on_request() -> None:
+    assert paper_command.build_config(_args()).scenarios == ("apartment", "crossing", "narrow")
+    variant = paper_command.build_config(_args(scenarios="apartment-sealed", methods="cbfqp"))
+    assert variant.scenarios == ("apartment-sealed",) and variant.budget("apartment-sealed", "cbfqp") is not None
 
 
 # -- the command -----------------------------------------------------------------------

@@ -159,11 +159,11 @@ def test_short_closed_loop_with_reciprocal_neighbours_is_safe():
 
 
 @pytest.mark.slow
-def test_apartment_closed_loop_with_the_default_options_is_safe_and_stalls():
+def test_sealed_apartment_closed_loop_with_the_default_options_is_safe_and_stalls():
     """The full run with the defaults (A11 "zero", neighbours taken as still): no sample
     within the safety distances, and, as the paper reports for the CBF-QP
-    baseline, the team stalls behind the walls short of the goals."""
-    scenario = reference.builtin_scenario("apartment")
+    baseline, the team stalls behind the sealing wall short of the goals."""
+    scenario = reference.builtin_scenario("apartment-sealed")
     controller = CBFQPController(scenario, solver="cvxpy")
     assert controller.neighbour_velocity == "zero"
     trace = reference.simulate(scenario, controller)
@@ -180,12 +180,12 @@ def test_apartment_closed_loop_with_the_default_options_is_safe_and_stalls():
 
 
 @pytest.mark.slow
-def test_finding_previous_neighbour_velocities_collide_on_apartment():
+def test_finding_previous_neighbour_velocities_collide_on_sealed_apartment():
     """A11 finding: with neighbours' previously applied controls each agent
     must cancel their predicted approach by itself; with free alphas (A7) the
     QP pays alpha ~ 1/B instead, and the sampled barrier crosses zero (agents
-    2 and 4 at 0.199 m at step 36)."""
-    scenario = reference.builtin_scenario("apartment")
+    2 and 4 at 0.199 m at step 36 of ``apartment-sealed``)."""
+    scenario = reference.builtin_scenario("apartment-sealed")
     trace = reference.simulate(scenario, CBFQPController(scenario, solver="cvxpy", neighbour_velocity="previous"),
                                steps=60)
     assert_trace_consistent(trace)

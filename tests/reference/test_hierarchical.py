@@ -262,14 +262,15 @@ def _describe(trace: reference.Trace) -> str:
             f"{s['min_agent_distance']:.3g} m, min obstacle distance {s['min_obstacle_distance']:.3g} m")
 
 
-# Measured with the default options and scenario gains, solver osqp (the cvxpy
-# oracle agrees on "no scenario completes"); see docs/paper-reproduction.md.
+# Measured with the default options and scenario gains on the authors' geometry
+# (docs/scenarios.md), solver osqp, as `falsify simulate NAME --controller ...` runs it.
 MEASURED_NOT_REPRODUCED: dict[str, str] = {
-    "apartment": "measured: 3/5 agents at goal after 1500 steps, and those three got there through the thin "
-                 "wall (min obstacle distance 0.0 m; QP (3) with free alphas, A7); cbfqp 0/5",
-    "crossing": "measured: 2/10 agents at goal after 1500 steps, min agent distance 0.0 m, a group's proximity "
-                "graph disconnects; cbfqp 0/10",
-    "narrow": "measured: 0/24 agents at goal after 2000 steps (mean goal distance 3.3 m vs 5.4 m for cbfqp)",
+    "apartment": "measured: 0/5 agents at goal after 1500 steps, the team held in the start room by its wall "
+                 "(mean goal distance 3.34 m from 3.86 m); cbfqp 0/5, deadlocked from step 66",
+    "crossing": "measured: 1/10 agents at goal after 1500 steps; group 1 keeps maintained edge (7, 9) beyond "
+                "R_s from t = 57.25 s and its proximity graph splits at t = 147.6 s; cbfqp 0/10, deadlocked "
+                "from step 178",
+    "narrow": "measured: 0/24 agents at goal after 2000 steps (mean goal distance 5.86 m vs 5.90 m for cbfqp)",
 }
 
 
@@ -282,7 +283,7 @@ def _paper_claim(name: str):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", reference.builtin_names())
+@pytest.mark.parametrize("name", reference.PAPER_SCENARIOS)
 def test_closed_loop_maintained_graph_stays_connected(name):
     trace = closed_loop(name, "hierarchical")
     s = trace.scenario
@@ -303,13 +304,13 @@ def test_closed_loop_maintained_graph_stays_connected(name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", reference.builtin_names())
+@pytest.mark.parametrize("name", reference.PAPER_SCENARIOS)
 def test_closed_loop_cbfqp_stalls(name):
     trace = closed_loop(name, "cbfqp")
     assert trace.summary["agents_at_goal"] < trace.n_agents, _describe(trace)
 
 
-@pytest.mark.parametrize("name", [_paper_claim(n) for n in reference.builtin_names()])
+@pytest.mark.parametrize("name", [_paper_claim(n) for n in reference.PAPER_SCENARIOS])
 def test_closed_loop_hierarchical_reaches_every_goal(name):
     trace = closed_loop(name, "hierarchical")
     assert trace.summary["agents_at_goal"] == trace.n_agents, _describe(trace)

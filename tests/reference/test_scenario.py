@@ -1,6 +1,5 @@
-"""Scenario model: JSON round trip, validation of every bad-input class,
-and Problem 1's preconditions on the built-in scenarios (checked with
-shapely and networkx, independently of the validator)."""
+"""Scenario model: JSON round trip and validation of every bad-input class
+(the built-in scenarios' preconditions: ``test_builtin.py``)."""
 
 from __future__ import annotations
 
@@ -14,7 +13,6 @@ from hypothesis import strategies as st
 
 import reference
 from reference import Agent, Box, Circle, Params, Polygon, Scenario, ScenarioError
-from tests.validity import assert_valid_start
 
 coords = st.floats(-5, 5, allow_nan=False).map(lambda x: round(x, 3))
 
@@ -153,21 +151,3 @@ def test_not_json(tmp_path, text, message) -> None:
 def test_missing_file(tmp_path) -> None:
     with pytest.raises(ScenarioError, match="cannot read"):
         reference.load_scenario(tmp_path / "nope.json")
-
-
-@pytest.mark.parametrize("name", reference.builtin_names())
-def test_builtin_scenarios_meet_problem_1_preconditions(name: str) -> None:
-    s = reference.builtin_scenario(name)
-    assert (s.params.sensing_radius, s.params.safety_distance, s.params.dt) == (1.7, 0.1, 0.1)
-    assert_valid_start(s)
-    assert len(set(map(tuple, s.goals.tolist()))) == s.n_agents
-
-
-def test_builtin_sizes_follow_the_paper() -> None:
-    sizes = {n: (reference.builtin_scenario(n).n_agents, len(reference.builtin_scenario(n).group_ids)) for n in reference.builtin_names()}
-    assert sizes == {"apartment": (5, 1), "crossing": (10, 2), "narrow": (24, 4)}
-
-
-def test_unknown_builtin() -> None:
-    with pytest.raises(ScenarioError, match="unknown built-in scenario 'flat'.*apartment"):
-        reference.builtin_scenario("flat")
