@@ -21,11 +21,12 @@ import os
 import platform
 import time
 from dataclasses import asdict, dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 import reference
+from reference.reading_apply import prepare
 from reference.qp.osqp_assembly import Padding, assemble
 from reference.qp.problem import LocalProblem, LocalSolution, SolveStatus
 
@@ -192,10 +193,12 @@ class BenchResult:
     machine: dict[str, Any]
     loops: tuple[LoopResult, ...]
     scaling: tuple[ScalingResult, ...]
+    readings: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         return {"schema": "bench/1", "machine": self.machine, "loops": [asdict(r) for r in self.loops],
-                "scaling": [asdict(r) for r in self.scaling], "paper_table_i": PAPER_TABLE_I}
+                "scaling": [asdict(r) for r in self.scaling], "paper_table_i": PAPER_TABLE_I,
+                "readings": {k: dict(v) for k, v in self.readings.items()}}
 
 
 def machine() -> dict[str, Any]:
@@ -253,10 +256,14 @@ def grid_scenario(n_agents: int, *, spacing: float = 0.6, group_size: int = 4, o
     return reference.Scenario(f"grid-{n_agents}", reference.Params(max_steps=1000), agents, tuple(obstacles))
 
 
-def run_loop(scenario: reference.Scenario, controller: str, solver_name: str, steps: int) -> LoopResult:
-    """Run ``controller`` with the named bench solver for ``steps`` steps and time it."""
+def run_loop(scenario: reference.Scenario, controller: str, solver_name: str, steps: int,
+             readings: Mapping[str, Any] | None = None) -> LoopResult:
+    """Run ``controller`` with the named bench solver for ``steps`` steps and time it,
+    under ``readings`` of the paper (resolved for ``controller``; none: the default set)."""
     solver = TimingSolver(BENCH_SOLVERS[solver_name]())
-    ctrl = TimingController(reference.make_controller(controller, scenario, solver=solver))
+    prepared = prepare(scenario, controller, readings or {}, {})
+    scenario = prepared.scenario
+    ctrl = TimingController(reference.make_controller(controller, scenario, solver=solver, **prepared.options))
     trace = reference.simulate(scenario, ctrl, steps=steps, stop_at_goal=False)
     n = scenario.n_agents
     return LoopResult(scenario.name, controller, solver_name, n, trace.n_steps,
@@ -286,8 +293,11 @@ def run_scaling(n_agents: int, steps: int) -> ScalingResult:
 
 def run_bench(*, scenarios: Sequence[str], controllers: Sequence[str], solvers: Sequence[str],
               steps: int, cvxpy_steps: int, scaling: Sequence[int], scaling_steps: Sequence[int],
-              progress: Callable[[int, int, str], None] | None = None) -> BenchResult:
+              progress: Callable[[int, int, str], None] | None = None,
+              readings: Mapping[str, Mapping[str, Any]] | None = None) -> BenchResult:
     """Every (scenario, controller, solver) loop, then the scaling runs.
+
+    ``readings`` maps a controller to the readings its loops run under.
 
     ``cvxpy_steps`` (<= ``steps``) limits the reference's loops, which are
     two orders of magnitude slower; medians need far fewer samples than
@@ -300,7 +310,7 @@ def run_bench(*, scenarios: Sequence[str], controllers: Sequence[str], solvers: 
         if progress:
             progress(k, total, f"{s}/{c}/{v}")
         n = cvxpy_steps if v == "cvxpy" else steps
-        loops.append(run_loop(reference.builtin_scenario(s), c, v, n))
+        loops.append(run_loop(reference.builtin_scenario(s), c, v, n, (readings or {}).get(c)))
     runs = []
     for k, (n, st) in enumerate(zip(scaling, scaling_steps)):
         if progress:
@@ -308,7 +318,7 @@ def run_bench(*, scenarios: Sequence[str], controllers: Sequence[str], solvers: 
         runs.append(run_scaling(n, st))
     if progress:
         progress(total, total, "done")
-    return BenchResult(machine(), tuple(loops), tuple(runs))
+    return BenchResult(machine(), tuple(loops), tuple(runs), dict(readings or {}))
 
 
 def _us(x: float) -> str:

@@ -1,4 +1,5 @@
-"""Which controller a run uses: a built-in name or a ``module:factory`` plug-in.
+"""Which controller a run uses: a built-in name or a ``module:factory`` plug-in,
+and the readings of the paper it runs under (``reference.readings``).
 
 A :class:`ControllerSpec` is plain data (JSON in counterexample files and
 campaign configurations) that any process can turn into a controller.
@@ -11,6 +12,8 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 import reference
+from reference.reading_apply import Prepared, prepare, resolve, selection_label
+from reference.readings import ReadingError
 
 from .errors import FalsifyError
 
@@ -52,14 +55,23 @@ class ControllerSpec:
         ``reference.DEFAULT_SOLVER``), or a ``module:factory`` QP plug-in.
     options : mapping
         Keyword options for the built-in factory (JSON values).
+    readings : mapping
+        Selected readings of the paper, name -> value (``reference.readings``;
+        resolved: readings they require are added).  Where none is selected
+        the ``default`` set is in force (``reference.reading_apply``).
     """
 
     kind: str
     solver: str | None = None
     options: Mapping[str, Any] = field(default_factory=dict)
+    readings: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "options", dict(sorted(dict(self.options).items())))
+        try:
+            object.__setattr__(self, "readings", resolve(dict(self.readings), self.kind))
+        except ReadingError as exc:
+            raise FalsifyError(f"controller {self.kind}: {exc}") from None
         if self.is_plugin:
             load_factory(self.kind)  # fail now, with a clear message, not inside a worker
             return
@@ -86,23 +98,46 @@ class ControllerSpec:
         return not self.is_plugin and reference.uses_solver(self.kind)
 
     def with_solver(self, solver: str) -> "ControllerSpec":
-        return ControllerSpec(self.kind, solver, self.options)
+        return ControllerSpec(self.kind, solver, self.options, self.readings)
+
+    def prepare(self, scenario: reference.Scenario) -> Prepared:
+        """``scenario`` and the controller options under this spec's readings.
+
+        Raises
+        ------
+        FalsifyError
+            When a selected reading contradicts an explicit option.
+        """
+        try:
+            return prepare(scenario, self.kind, self.readings, {} if self.is_plugin else self.options)
+        except ReadingError as exc:
+            raise FalsifyError(f"controller {self.kind}: {exc}") from None
 
     def build(self, scenario: reference.Scenario) -> reference.Controller:
-        """A fresh controller for ``scenario``."""
+        """A fresh controller for ``scenario`` (under this spec's readings)."""
+        prepared = self.prepare(scenario)
         if self.is_plugin:
-            return load_factory(self.kind)(scenario)
+            return load_factory(self.kind)(prepared.scenario)
         solver: Any = self.solver
         if solver is not None and ":" in solver:
             solver = load_factory(solver)()
-        return reference.make_controller(self.kind, scenario, solver=solver, **self.options)
+        return reference.make_controller(self.kind, prepared.scenario, solver=solver, **prepared.options)
+
+    @property
+    def readings_label(self) -> str:
+        """``literal``, ``default``, ``name=value, ...``, or empty (nothing selected)."""
+        return selection_label(self.readings, self.kind)
 
     @property
     def label(self) -> str:
-        return self.kind + (f"[{self.solver}]" if self.solver else "")
+        text = self.kind + (f"[{self.solver}]" if self.solver else "")
+        return text + (f" {{{self.readings_label}}}" if self.readings else "")
 
     def to_json(self) -> dict[str, Any]:
-        return {"kind": self.kind, "solver": self.solver, "options": dict(self.options)}
+        out = {"kind": self.kind, "solver": self.solver, "options": dict(self.options)}
+        if self.readings:  # absent when nothing is selected, so that older files keep their content hashes
+            out["readings"] = dict(self.readings)
+        return out
 
     @classmethod
     def from_json(cls, data: Any, where: str = "controller") -> "ControllerSpec":
@@ -114,4 +149,7 @@ class ControllerSpec:
         options = data.get("options", {})
         if not isinstance(options, Mapping):
             raise FalsifyError(f"{where}.options: expected an object")
-        return cls(data["kind"], solver, options)
+        readings = data.get("readings", {})
+        if not isinstance(readings, Mapping):
+            raise FalsifyError(f"{where}.readings: expected an object")
+        return cls(data["kind"], solver, options, readings)

@@ -12,7 +12,7 @@ import math
 import time
 import traceback
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import properties
 import reference
@@ -96,10 +96,18 @@ def _finite(x: float) -> float | str:
     return x if math.isfinite(x) else ("inf" if x > 0 else "-inf")
 
 
-def simulate_spec(scenario: reference.Scenario, spec: ControllerSpec, *, steps: int | None = None, seed: int = 0) -> reference.Trace:
-    """Simulate ``scenario`` with the controller ``spec`` describes."""
+def simulate_spec(scenario: reference.Scenario, spec: ControllerSpec, *, steps: int | None = None, seed: int = 0,
+                  progress: Callable[[int, int], None] | None = None) -> reference.Trace:
+    """Simulate ``scenario`` with the controller ``spec`` describes, under its
+    readings: the trace holds the scenario with the readings' gains and
+    parameters, and its summary the readings in force (``readings``) and the
+    selected ones (``reading_selection``)."""
+    prepared = spec.prepare(scenario)
     controller = spec.build(scenario)
-    return reference.simulate(scenario, controller, steps=steps, seed=seed, controller_name=spec.kind, solver=spec.solver)
+    trace = reference.simulate(prepared.scenario, controller, steps=steps, seed=seed, controller_name=spec.kind,
+                               solver=spec.solver, progress=progress)
+    summary = {**trace.summary, "readings": prepared.readings, "reading_selection": dict(spec.readings)}
+    return reference.Trace(**{**trace.__dict__, "summary": summary})
 
 
 CONTINUITY_SOLVER = "daqp"
@@ -107,16 +115,25 @@ CONTINUITY_SOLVER = "daqp"
 arbiter, so that a jump of the solution map is not solver noise."""
 
 
-def _with_probe_solver(spec: ControllerSpec, property_ids: Sequence[str],
+def _with_probe_solver(spec: ControllerSpec, scenario: reference.Scenario, property_ids: Sequence[str],
                        options: Mapping[str, Any] | None) -> Mapping[str, Any] | None:
-    """``options`` with what ``continuity`` needs to rebuild the controller's QPs: a solver and A11."""
+    """``options`` with what ``continuity`` needs to rebuild the controller's
+    QPs: a solver, A11 and the heading-barrier scope (A38)."""
     if "continuity" not in property_ids:
         return options
     merged = dict(options or {})
     if merged.get("qp_solver") is None:
         merged["qp_solver"] = reference.make_solver(CONTINUITY_SOLVER)
-    if "neighbour_velocity" in spec.options:
-        merged.setdefault("neighbour_velocity", spec.options["neighbour_velocity"])
+    in_force = spec.prepare(scenario).options
+    if "neighbour_velocity" in in_force:
+        merged.setdefault("neighbour_velocity", in_force["neighbour_velocity"])
+    if in_force.get("heading_scope", "all") != "all":
+        from reference.qp.heading_scope import HeadingScope, HeadingScopeRule
+
+        rule = HeadingScopeRule(HeadingScope(in_force["heading_scope"]),
+                                *(float(in_force.get(k, d)) for k, d in (("heading_radius", 0.5),
+                                                                          ("heading_cone", math.pi / 2))))
+        merged.setdefault("heading_scope", rule)
     return merged
 
 
@@ -144,7 +161,7 @@ def evaluate(
             verdicts=({"property": FAULT, "verdict": "violated", "margin": -1.0, "message": message, "witness": None},),
             steps=0, wall_time=time.perf_counter() - began, error=message,
         )
-    verdicts = properties.check_trace(trace, ids=list(property_ids), options=_with_probe_solver(spec, property_ids, options))
+    verdicts = properties.check_trace(trace, ids=list(property_ids), options=_with_probe_solver(spec, scenario, property_ids, options))
     margins: dict[str, float] = {}
     violated = []
     for v in verdicts:

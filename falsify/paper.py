@@ -27,6 +27,8 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 import reference
+from reference.reading_apply import applies, prepare, select, selection_label
+from reference.readings import reading
 
 from .outcomes import Margins, Outcome, classify, margins
 
@@ -109,6 +111,10 @@ class PaperConfig:
         Steps of mean speed below ``u_min`` that make a run deadlocked (and stop it).
     name : str
         ``"quick"``, ``"full"`` or ``"custom"``, recorded in the results.
+    reading_set : str or None
+        A named set of readings of the paper (``reference.readings``); None: the default set.
+    reading_overrides : mapping
+        Single readings on top of it (name -> value).
     """
 
     scenarios: tuple[str, ...]
@@ -117,9 +123,17 @@ class PaperConfig:
     default_budget: Budget = Budget()
     deadlock_window: int = 100
     name: str = "custom"
+    reading_set: str | None = None
+    reading_overrides: Mapping[str, Any] = field(default_factory=dict)
 
     def budget(self, scenario: str, method: str) -> Budget | None:
         return self.budgets.get((scenario, method), self.default_budget)
+
+    def readings(self, method: Method) -> dict[str, Any]:
+        """The readings ``method``'s controller runs under (those that concern it)."""
+        kind = method.controller
+        overrides = {k: v for k, v in self.reading_overrides.items() if applies(reading(k), kind)}
+        return select(self.reading_set, overrides, kind)
 
 
 def quick_config() -> PaperConfig:
@@ -198,6 +212,9 @@ class RunResult:
         fell back (QP methods), from ``qp.csv``.
     wall_time : float
         Wall time of the whole run (s), controller construction included.
+    readings : str
+        The selected readings of the paper (``literal``, ``name=value, ...``;
+        empty: the default set).
     note : str
         Why a run is unavailable or errored.
     trace : Trace or None
@@ -224,6 +241,7 @@ class RunResult:
     stop_reason: str = ""
     solver_failures: int = 0
     wall_time: float = 0.0
+    readings: str = ""
     note: str = ""
     trace: reference.Trace | None = field(default=None, repr=False, compare=False)
 
@@ -244,7 +262,7 @@ RESULT_COLUMNS = (
     "scenario", "method", "label", "outcome", "steps", "completion_time", "agents", "agents_at_goal",
     "margin_agents", "margin_obstacles", "margin_connectivity", "min_lambda2", "s_per_agent_step",
     "cpu_s_per_agent_step", "paper_s_per_agent_step", "step_cap", "wall_cap", "stop_reason",
-    "solver_failures", "wall_time", "note",
+    "solver_failures", "wall_time", "note", "readings",
 )
 """Columns of ``paper.csv`` and of each record of ``paper.json``."""
 
@@ -355,14 +373,19 @@ def run_one(
     *,
     window: int,
     progress: Callable[[int, int], None] | None = None,
+    readings: Mapping[str, Any] | None = None,
 ) -> RunResult:
     """Run ``method`` on ``scenario`` within ``budget`` and measure it.
 
-    Never raises for a controller's fault: unavailable methods and
-    controllers that raise are returned as ``unavailable`` / ``error`` rows.
+    ``readings`` (resolved for the method's controller, ``reference.reading_apply.select``)
+    are applied to the scenario and the controller options.  Never raises
+    for a controller's fault: unavailable methods and controllers that raise
+    are returned as ``unavailable`` / ``error`` rows.
     """
+    readings = dict(readings or {})
     base = dict(scenario=scenario.name, method=method.key, label=method.label,
-                paper_s_per_agent_step=TABLE_I.get((scenario.name, method.key)), agents=scenario.n_agents)
+                paper_s_per_agent_step=TABLE_I.get((scenario.name, method.key)), agents=scenario.n_agents,
+                readings=selection_label(readings, method.controller))
     max_steps = scenario.params.max_steps
     steps = max_steps if budget.steps is None else min(budget.steps, max_steps)
     caps = dict(step_cap=steps if steps < max_steps else None, wall_cap=budget.wall)
@@ -371,7 +394,9 @@ def run_one(
         return RunResult(outcome=Outcome.UNAVAILABLE, note=missing, **base, **caps)
     began = time.perf_counter()
     try:
-        inner = reference.make_controller(method.controller, scenario, solver=method.solver, **dict(method.options))
+        prepared = prepare(scenario, method.controller, readings, method.options)
+        scenario = prepared.scenario
+        inner = reference.make_controller(method.controller, scenario, solver=method.solver, **prepared.options)
         supervised = _Supervised(inner, scenario, wall=budget.wall, window=window)
         trace = reference.simulate(scenario, supervised, steps=steps, controller_name=method.controller,
                                    solver=method.solver, progress=progress)
@@ -434,7 +459,8 @@ def run_paper(
             if budget is None:
                 continue
             progress = on_start(name, method, budget) if on_start else None
-            result = run_one(scenario, method, budget, window=config.deadlock_window, progress=progress)
+            result = run_one(scenario, method, budget, window=config.deadlock_window, progress=progress,
+                             readings=config.readings(method))
             results.append(result)
             if on_done:
                 on_done(result)

@@ -129,6 +129,7 @@ def write_report(results: Sequence[RunResult], config: PaperConfig, out: Path, *
         "schema": "paper-results/1",
         "config": config.name,
         "deadlock_window": config.deadlock_window,
+        "readings": {"set": config.reading_set, "overrides": dict(config.reading_overrides)},
         "wall_time_s": round(wall_time, 3),
         "environment": environment(),
         "runs": records,
@@ -142,6 +143,10 @@ def write_report(results: Sequence[RunResult], config: PaperConfig, out: Path, *
         "next to Table I.",
         "",
         markdown_table(results),
+        "",
+        "Readings of the paper (docs/formalization.md, Readings): "
+        + (", ".join(filter(None, [config.reading_set, *(f"{k}={v}" for k, v in config.reading_overrides.items())]))
+           or "the default set") + ".",
         "",
         _DEFINITIONS.format(window=config.deadlock_window),
         f"Total wall time: {wall_time:.1f} s.",

@@ -174,6 +174,7 @@ def local_qp_problems(
     max_obstacles: int = 4,
     params: QPParams | st.SearchStrategy[QPParams] | None = None,
     max_violation: float = 0.0,
+    heading_masks: bool = False,
 ) -> st.SearchStrategy[LocalProblem]:
     """Valid, geometrically consistent ``LocalProblem`` instances (QP (3)).
 
@@ -190,6 +191,8 @@ def local_qp_problems(
     max_violation : float
         How far (m) a neighbour or obstacle may be past its safety or
         connectivity boundary (0: all barriers start >= 0).
+    heading_masks : bool
+        Draw which heading rows (3c), (3e) are in scope (A38); default all.
 
     Returns
     -------
@@ -247,6 +250,10 @@ def local_qp_problems(
 
         u_prev = np.array([draw(st.one_of(st.just(0.0), _floats(p.v_min, p.v_max))),
                            draw(st.one_of(st.just(0.0), _floats(-p.omega_max, p.omega_max)))])
+        masks = {}
+        if heading_masks:
+            masks = {"obstacle_heading_active": np.array(draw(st.lists(st.booleans(), min_size=m, max_size=m)), bool),
+                     "agent_heading_active": np.array(draw(st.lists(st.booleans(), min_size=n, max_size=n)), bool)}
         return LocalProblem(
             agent=0,
             pose=np.array([x, y, theta]),
@@ -260,6 +267,7 @@ def local_qp_problems(
             obstacle_points=points,
             obstacle_curvature=rho,
             params=p,
+            **masks,
         )
 
     return build()

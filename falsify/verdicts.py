@@ -52,6 +52,9 @@ class Verdicts:
             f"scenario            {summary['scenario']}  ({summary['agents']} agents, {summary['steps']} steps, "
             f"{summary['duration_s']:g} s)",
             f"controller          {summary['controller']}" + (f"  solver {summary['solver']}" if summary.get("solver") else ""),
+            "readings            " + (", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+                                                for k, v in (summary.get("reading_selection") or {}).items())
+                                      or "default set (none selected)"),
             f"agents at goal      {summary['agents_at_goal']}/{summary['agents']}",
             f"min agent distance  {_fmt(summary['min_agent_distance'])} m (at the samples)",
             f"min obstacle dist.  {_fmt(summary['min_obstacle_distance'])} m (at the samples)",

@@ -284,7 +284,7 @@ class Continuity:
             poses = base.copy()
             poses[i] = poses[i] + delta
             return local_problems(trace.scenario, poses, prev, prev, goals, connected_edges=edges,
-                                  neighbour_velocity=opts.neighbour_velocity)[i]
+                                  neighbour_velocity=opts.neighbour_velocity, heading_scope=opts.heading_scope)[i]
 
         return make
 

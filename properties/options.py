@@ -101,6 +101,8 @@ class Options:
         estimate times the width (default 100).
     neighbour_velocity : {"previous", "zero"}
         A11 for the reconstructed local problems (default "zero", as the controllers).
+    heading_scope : reference.qp.heading_scope.HeadingScopeRule or None
+        A38 for the reconstructed local problems (default None: every heading row).
     seed : int
         Seed of the continuity sample (default 0).
     """
@@ -132,6 +134,7 @@ class Options:
     continuity_jump: float = 1e-3
     continuity_factor: float = 100.0
     neighbour_velocity: str = "zero"
+    heading_scope: Any = None
     seed: int = 0
 
     def __post_init__(self) -> None:

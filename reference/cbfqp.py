@@ -10,6 +10,7 @@ comparison point of the hierarchical controller.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -19,11 +20,15 @@ from .decisions import DecisionLog
 from .errors import ControllerError
 from .qp.apply import FALLBACKS, solve_all
 from .qp.build import NEIGHBOUR_VELOCITIES, local_problems
+from .qp.heading_scope import HeadingScope, HeadingScopeRule
 from .qp.problem import QPParams
 from .registry import make_solver
 from .scenario import Scenario
 
-__all__ = ["CBFQPController"]
+__all__ = ["CBFQPController", "CBFQP_OPTION_NAMES"]
+
+CBFQP_OPTION_NAMES = ("fallback", "heading_cone", "heading_radius", "heading_scope", "neighbour_velocity", "qp_params")
+"""Keyword options of :class:`CBFQPController` besides ``solver``."""
 
 
 class CBFQPController:
@@ -41,6 +46,10 @@ class CBFQPController:
         A13: input of an agent whose solve is not certified optimal.
     qp_params : QPParams, optional
         Defaults to ``QPParams.from_params(scenario.params)``.
+    heading_scope : {"all", "radius", "cone"} or HeadingScope
+        Which heading rows (3c), (3e) are imposed (A38).
+    heading_radius, heading_cone : float
+        Activation radius (m) and cone half-width (rad) of the heading scope.
 
     Notes
     -----
@@ -59,11 +68,19 @@ class CBFQPController:
         neighbour_velocity: str = "zero",
         fallback: str = "stop",
         qp_params: QPParams | None = None,
+        heading_scope: str | HeadingScope = HeadingScope.ALL,
+        heading_radius: float = 0.5,
+        heading_cone: float = math.pi / 2,
     ) -> None:
         if neighbour_velocity not in NEIGHBOUR_VELOCITIES:
             raise ControllerError(f"neighbour_velocity: expected one of {NEIGHBOUR_VELOCITIES}, got {neighbour_velocity!r}")
         if fallback not in FALLBACKS:
             raise ControllerError(f"fallback: expected one of {FALLBACKS}, got {fallback!r}")
+        try:
+            self.heading = HeadingScopeRule(HeadingScope(heading_scope), float(heading_radius), float(heading_cone))
+        except (ValueError, TypeError) as exc:
+            known = ", ".join(m.value for m in HeadingScope)
+            raise ControllerError(f"heading scope: {exc} (heading_scope one of {known})") from None
         self.scenario = scenario
         self.solver = make_solver(solver) if isinstance(solver, str) else solver
         if not callable(getattr(self.solver, "solve", None)):
@@ -98,7 +115,7 @@ class CBFQPController:
         problems = local_problems(
             self.scenario, state.poses, state.controls, self._u_prev, goals,
             connected_edges=None, qp_params=self.qp_params, neighbour_velocity=self.neighbour_velocity,
-            decisions=log,
+            decisions=log, heading_scope=self.heading,
         )
         controls, solutions, records = solve_all(self.solver, problems, fallback=self.fallback)
         self._u_prev = controls.copy()

@@ -32,16 +32,20 @@ from .dynamics import integrate
 from .errors import ControllerError
 from .goal_swap import SwapParams, apply_swaps, find_swaps, swap_event
 from .maintained_graph import JoinRule, MaintainedGraph
-from .obstacles import distances
 from .params import Params
 from .planner import (FollowTarget, LeaderPool, LeaderSpeed, Planner, PlannerParams, PlannerSnapshot, TieRule,
                       TriggerSpeed)
+from .planner_rules import FollowPoint, GoalSet, ModeEnd
+from .probes import ProbeRule, free_space_speed, rollout_speed
 from .qp.apply import FALLBACKS, qp_record, solve_all
 from .qp.build import NEIGHBOUR_VELOCITIES, local_problems
+from .qp.heading_scope import HeadingScope, HeadingScopeRule
 from .qp.problem import LocalProblem, LocalQPSolver, LocalSolution, QPParams
 from .scenario import Scenario
+from .sight import clearance, segment_slack
 
-__all__ = ["AuctionSchedule", "ProbeHeading", "HierarchicalOptions", "HierarchicalSnapshot", "HierarchicalController"]
+__all__ = ["AuctionSchedule", "ProbeHeading", "TempGoalFilter", "HierarchicalOptions", "HierarchicalSnapshot",
+           "HierarchicalController"]
 
 
 class AuctionSchedule(enum.Enum):
@@ -65,13 +69,25 @@ class ProbeHeading(enum.Enum):
     ALIGNED = "aligned"
 
 
+class TempGoalFilter(enum.Enum):
+    """Which candidate temporary goals are probed (A21).
+
+    ``CLEAR``: those at least ``probe_clearance`` from every obstacle and in
+    line of sight.  ``NONE``: every point of B (+) p_lead, as printed.
+    """
+
+    CLEAR = "clear"
+    NONE = "none"
+
+
 # flat option name -> (group, field); numeric ones may also be set as scenario gains
 _PLANNER = {
     "trigger_window": "trigger_window", "trigger_grace": "trigger_grace", "temp_goal_directions": "directions",
     "temp_goal_radius": "circle_radius", "leader_max_steps": "max_mode_steps", "temp_goal_reach": "reach_radius",
     "leader_speed_floor": "speed_floor", "leader_speed_tie": "speed_tie",
     "leader_speed": "leader_speed", "leader_pool": "leader_pool", "follow": "follow", "trigger_speed": "trigger_speed",
-    "temp_goal_tie": "tie_rule", "follow_standoff": "follow_standoff",
+    "temp_goal_tie": "tie_rule", "follow_standoff": "follow_standoff", "temp_goal_set": "goal_set",
+    "temp_goal_rings": "rings", "follow_target": "follow_point", "mode_end": "mode_end",
 }
 _AUCTION = {
     "auction_epsilon": "epsilon", "bid_cap": "bid_cap", "safe_hops": "safe_hops", "local_hops": "local_hops",
@@ -83,14 +99,18 @@ _SWAPS = {
     "goal_swaps": "enabled",
 }
 _TOP = ("join_rule", "join_margin", "auction_schedule", "auction_every", "apply_auction_now", "probe_heading",
-        "probe_clearance", "fallback", "neighbour_velocity", "seed")
+        "probe_clearance", "fallback", "neighbour_velocity", "seed", "heading_scope", "heading_radius",
+        "heading_cone", "probe_rule", "probe_steps", "temp_goal_filter")
 _ENUMS: dict[str, type[enum.Enum]] = {
     "leader_speed": LeaderSpeed, "leader_pool": LeaderPool, "follow": FollowTarget, "bid_ratio": BidRatio,
     "trigger_speed": TriggerSpeed, "temp_goal_tie": TieRule,
     "join_rule": JoinRule, "auction_schedule": AuctionSchedule, "probe_heading": ProbeHeading,
+    "temp_goal_set": GoalSet, "follow_target": FollowPoint, "mode_end": ModeEnd, "heading_scope": HeadingScope,
+    "probe_rule": ProbeRule, "temp_goal_filter": TempGoalFilter,
 }
 _INTS = {"seed", "trigger_window", "trigger_grace", "temp_goal_directions", "leader_max_steps", "safe_hops",
-         "local_hops", "consensus_rounds", "swap_window", "swap_cooldown", "auction_every"}
+         "local_hops", "consensus_rounds", "swap_window", "swap_cooldown", "auction_every", "temp_goal_rings",
+         "probe_steps"}
 _BOOLS = {"swap_same_group", "goal_swaps", "apply_auction_now"}
 OPTION_NAMES = tuple(sorted((*_PLANNER, *_AUCTION, *_SWAPS, *_TOP)))
 
@@ -122,6 +142,16 @@ class HierarchicalOptions:
         Seed of the planner's random generator (``temp_goal_tie="random"``).
     neighbour_velocity : {"previous", "zero"}
         A11.
+    heading_scope : HeadingScope
+        Which heading rows (3c), (3e) are imposed (A38).
+    heading_radius, heading_cone : float
+        Activation radius (m) and cone half-width (rad) of the heading scope.
+    probe_rule : ProbeRule
+        How ||p_dot_i|_p|| is measured (A21, ``reference.probes``).
+    probe_steps : int
+        Periods of a ``ROLLOUT`` probe.
+    temp_goal_filter : TempGoalFilter
+        Which candidate temporary goals are probed (A21).
     """
 
     planner: PlannerParams = field(default_factory=PlannerParams)
@@ -137,6 +167,17 @@ class HierarchicalOptions:
     fallback: str = "stop"
     neighbour_velocity: str = "zero"
     seed: int = 0
+    heading_scope: HeadingScope = HeadingScope.ALL
+    heading_radius: float = 0.5
+    heading_cone: float = math.pi / 2
+    probe_rule: ProbeRule = ProbeRule.QP
+    probe_steps: int = 5
+    temp_goal_filter: TempGoalFilter = TempGoalFilter.CLEAR
+
+    @property
+    def heading(self) -> HeadingScopeRule:
+        """The heading-barrier scope of QP (3) (A38)."""
+        return HeadingScopeRule(self.heading_scope, self.heading_radius, self.heading_cone)
 
     @classmethod
     def build(cls, params: Params, **options: Any) -> "HierarchicalOptions":
@@ -181,6 +222,12 @@ class HierarchicalOptions:
             raise ControllerError(f"hierarchical: auction_every: expected >= 1, got {out.auction_every!r}")
         if not 0 <= out.join_margin < params.sensing_radius:
             raise ControllerError(f"hierarchical: join_margin: expected in [0, R_s), got {out.join_margin!r}")
+        if out.probe_steps < 1:
+            raise ControllerError(f"hierarchical: probe_steps: expected >= 1, got {out.probe_steps!r}")
+        try:
+            out.heading
+        except ValueError as exc:
+            raise ControllerError(f"hierarchical: {exc}") from None
         return out
 
 
@@ -320,17 +367,28 @@ class HierarchicalController:
         u = problem.u_prev if self.options.fallback == "previous" else np.zeros(2)
         return np.asarray(u, dtype=float), sol, True
 
-    def _probe(self, base: list[LocalProblem]):
-        aligned = self.options.probe_heading is ProbeHeading.ALIGNED
+    def _probe(self, base: list[LocalProblem], log: DecisionLog):
+        """The speed probe ||p_dot_i|_p|| of Algorithm 1 under the reading in force (A21)."""
+        opt = self.options
+        aligned = opt.probe_heading is ProbeHeading.ALIGNED
+        s = self.scenario
+        calls: dict[int, int] = {}
 
         def probe(i: int, goal: np.ndarray) -> float:
             problem = base[i].with_goal(np.asarray(goal, dtype=float))
+            if opt.probe_rule is ProbeRule.FREE_SPACE:
+                calls[i] = calls.get(i, -1) + 1
+                return free_space_speed(i, calls[i], problem.pose[:2], problem.goal, s.obstacles,
+                                        problem.neighbour_poses[:, :2], s.params.safety_distance, s.params.v_max, log)
             if aligned:
                 d = problem.goal - problem.pose[:2]
                 if np.any(d):
                     pose = problem.pose.copy()
                     pose[2] = math.atan2(d[1], d[0])
                     problem = dataclasses.replace(problem, pose=pose)
+            if opt.probe_rule is ProbeRule.ROLLOUT:
+                return rollout_speed(problem, lambda pr: self._solve(pr)[0], s.obstacles, opt.probe_steps,
+                                     s.params.dt)
             u, _, _ = self._solve(problem)
             return abs(float(u[0]))
 
@@ -339,32 +397,23 @@ class HierarchicalController:
     def _free(self, origin: np.ndarray, points: np.ndarray, agent: int = 0, log: DecisionLog | None = None) -> np.ndarray:
         """Circle points admissible as temporary goals (A21): at least
         ``probe_clearance`` from every obstacle, and in line of sight from
-        ``origin`` (the segment, sampled every <= d_m, stays d_m clear of
-        every obstacle beyond the agent's own surroundings)."""
+        ``origin`` (``reference.sight``); every point with ``temp_goal_filter="none"``."""
         points = np.asarray(points, dtype=float).reshape(-1, 2)
-        origin = np.asarray(origin, dtype=float)[:2]
         ok = np.ones(len(points), dtype=bool)
-        if not self.scenario.obstacles:
+        if not self.scenario.obstacles or self.options.temp_goal_filter is TempGoalFilter.NONE:
             return ok
         d_m = self.scenario.params.safety_distance
-        length = float(np.max(np.linalg.norm(points - origin, axis=1)))
-        n = max(2, int(math.ceil(length / d_m)))
-        frac = np.linspace(0.0, 1.0, n + 1)[1:]
-        samples = origin + frac[:, None, None] * (points - origin)[None]  # (n, K, 2)
         log = log or DecisionLog()
-        clearance = np.full(len(points), np.inf)
-        sight = np.full(len(points), np.inf)  # least slack of the segment's samples, over the obstacles
-        for obstacle in self.scenario.obstacles:
-            clearance = np.minimum(clearance, distances(obstacle, points))
-            here = float(distances(obstacle, origin[None])[0])
-            d = distances(obstacle, samples.reshape(-1, 2)).reshape(samples.shape[:2])
-            sight = np.minimum(sight, d.min(axis=0) - min(d_m, here))
+        sight = segment_slack(self.scenario.obstacles, origin, points, d_m)
         subjects = np.column_stack((np.full(len(points), agent), np.arange(len(points))))
-        ok &= log.test_many(DecisionKind.TEMP_GOAL, subjects, "probe_clearance", clearance, ">=",
-                            self.options.probe_clearance)
+        ok &= log.test_many(DecisionKind.TEMP_GOAL, subjects, "probe_clearance", clearance(self.scenario.obstacles, points),
+                            ">=", self.options.probe_clearance)
         ok &= log.test_many(DecisionKind.TEMP_GOAL, subjects, "line_of_sight", sight, ">=", 0.0,
                             epsilon=log.tolerances.state(d_m))
         return ok
+
+    def _sight(self, origin: np.ndarray, points: np.ndarray, _agent: int) -> np.ndarray:
+        return segment_slack(self.scenario.obstacles, origin, points, self.scenario.params.safety_distance)
 
     def _auction_groups(self, step: int, triggered: set[int]) -> list[int]:
         sched = self.options.auction_schedule
@@ -421,9 +470,11 @@ class HierarchicalController:
 
         # 3. planner (Algorithm 1)
         base = local_problems(self.scenario, poses, applied, self.u_prev, self.goals, connected_edges=self.graph.edges,
-                              qp_params=self.qp_params, neighbour_velocity=opt.neighbour_velocity, decisions=log)
-        plan = self.planner.update(state.step, pos, self.goals, speeds, self._probe(base),
-                                   lambda origin, points, agent: self._free(origin, points, agent, log), log)
+                              qp_params=self.qp_params, neighbour_velocity=opt.neighbour_velocity, decisions=log,
+                              heading_scope=opt.heading)
+        plan = self.planner.update(state.step, pos, self.goals, speeds, self._probe(base, log),
+                                   lambda origin, points, agent: self._free(origin, points, agent, log), log,
+                                   sight=self._sight if self.scenario.obstacles else None)
         events.extend(plan.events)
         triggered = {e["group"] for e in plan.events if e["kind"] == "planner.trigger"}
 

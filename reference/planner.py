@@ -24,6 +24,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from .decisions import DecisionKind, DecisionLog, TieTolerances
+from .planner_rules import FollowPoint, GoalSet, ModeEnd, Sight, goal_candidates, sight_target
 
 __all__ = [
     "GroupMode",
@@ -115,10 +116,13 @@ class TieRule(enum.Enum):
     ``GOAL``: the probe closest to the leader's terminal goal (greedy).
     ``RANDOM``: uniformly among the tied probes, from the planner's seeded
     ``numpy.random.Generator`` (exploration; reproducible per seed).
+    ``FIRST``: the tied probe of the lowest index (the first maximum of the
+    argmax, angle 0 first, counter-clockwise).
     """
 
     GOAL = "goal"
     RANDOM = "random"
+    FIRST = "first"
 
 
 class EndReason(enum.Enum):
@@ -128,6 +132,7 @@ class EndReason(enum.Enum):
     GOAL_REACHED = "goal_reached"
     GROUP_AT_GOALS = "group_at_goals"
     TIMEOUT = "timeout"
+    SPEED_RECOVERED = "speed_recovered"  #: ModeEnd.UNTRIGGERED
 
 
 @dataclass(frozen=True)
@@ -170,6 +175,14 @@ class PlannerParams:
         Probe speeds within this (m/s) of the best tie (A21).
     tie_rule : TieRule
         How ties are broken (A21).
+    goal_set : GoalSet
+        Circle or disc of candidate temporary goals (A21, ``reference.planner_rules``).
+    rings : int
+        Rings of the disc (``GoalSet.DISC``).
+    follow_point : FollowPoint
+        A tracking follower's target: its leader, or its leader in line of sight (A20).
+    mode_end : ModeEnd
+        When leader-follower mode ends (A20).
     """
 
     u_min: float = 0.02
@@ -190,12 +203,16 @@ class PlannerParams:
     speed_floor: float = 1e-3
     speed_tie: float = 1e-3
     tie_rule: TieRule = TieRule.GOAL
+    goal_set: GoalSet = GoalSet.CIRCLE
+    rings: int = 3
+    follow_point: FollowPoint = FollowPoint.LEADER
+    mode_end: ModeEnd = ModeEnd.REACHED
 
     def __post_init__(self) -> None:
         for name in ("u_min", "d_min", "goal_tolerance", "circle_radius", "reach_radius", "speed_floor", "dt"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name}: expected > 0, got {getattr(self, name)!r}")
-        for name in ("trigger_window", "directions", "max_mode_steps"):
+        for name in ("trigger_window", "directions", "max_mode_steps", "rings"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name}: expected >= 1, got {getattr(self, name)!r}")
         if self.trigger_grace < 0 or self.speed_tie < 0 or self.follow_standoff < 0:
@@ -306,12 +323,13 @@ def circle_probes(center: np.ndarray, radius: float, n: int) -> np.ndarray:
 def best_probe(
     points: np.ndarray, speeds: np.ndarray, goal: np.ndarray, tie: float, rng: np.random.Generator | None = None,
     decisions: DecisionLog | None = None, agent: int = 0, indices: Sequence[int] | None = None,
+    by_index: bool = False,
 ) -> int:
     """argmax over probes of the QP speed (Sec. III-A.2).
 
     Ties within ``tie`` m/s go to the probe closest to ``goal`` (the leader's
     terminal goal), then the lowest index -- or, when ``rng`` is given, to a
-    uniformly drawn tied probe.
+    uniformly drawn tied probe, or with ``by_index`` to the lowest index.
 
     Parameters
     ----------
@@ -334,6 +352,9 @@ def best_probe(
         top = np.array([int(np.argmax(speeds))])
     if rng is not None:
         return int(top[rng.integers(len(top))])
+    if by_index:
+        chosen = log.choose(DecisionKind.TEMP_GOAL, (agent,), "probe", index[top].tolist(), index[top].astype(float))
+        return int(np.flatnonzero(index == chosen)[0])
     d = np.linalg.norm(np.asarray(points)[top] - np.asarray(goal)[:2], axis=1)
     chosen = log.choose(DecisionKind.TEMP_GOAL, (agent,), "probe", index[top].tolist(), d, units="m")
     return int(np.flatnonzero(index == chosen)[0])
@@ -436,7 +457,7 @@ def assign(
     def circle(i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Admissible probe points around agent i, their circle indices and QP speeds."""
         if i not in circles:
-            pts = circle_probes(p[i], params.circle_radius, params.directions)
+            pts = goal_candidates(p[i], params.circle_radius, params.directions, params.goal_set, params.rings)
             index = np.arange(len(pts))
             if free is not None:
                 ok = np.asarray(free(p[i], pts, i), dtype=bool)
@@ -470,7 +491,8 @@ def assign(
         if params.tie_rule is TieRule.RANDOM and rng is None:
             raise ValueError("tie_rule RANDOM needs a numpy.random.Generator")
         k = best_probe(pts, sp, terminal_goals[lead], params.speed_tie,
-                       rng if params.tie_rule is TieRule.RANDOM else None, log, lead, index)
+                       rng if params.tie_rule is TieRule.RANDOM else None, log, lead, index,
+                       by_index=params.tie_rule is TieRule.FIRST)
         q = pts[k]
         leader_goal = (float(q[0]), float(q[1]))
         temp[lead] = leader_goal
@@ -490,6 +512,7 @@ class GroupState:
     slow_steps: int = 0
     mode_steps: int = 0
     assignment: Assignment | None = None
+    last_seen: Mapping[int, tuple[float, float]] = field(default_factory=dict)  # FollowPoint.SIGHT targets
 
 
 @dataclass(frozen=True)
@@ -564,15 +587,30 @@ class Planner:
         self.history = list(snapshot.history)
         self.rng.bit_generator.state = snapshot.rng_state
 
-    def _end_reason(self, s: GroupState, p: np.ndarray, goals: np.ndarray, log: DecisionLog) -> EndReason | None:
+    def _end_reason(self, s: GroupState, p: np.ndarray, goals: np.ndarray, speeds: np.ndarray,
+                    log: DecisionLog) -> EndReason | None:
         a = s.assignment
         assert a is not None
+        prm = self.params
         end = DecisionKind.MODE_END
         members = self.members[s.group]
         dist = np.linalg.norm(p[members] - goals[members], axis=1)
         near = log.test_many(end, np.asarray(members)[:, None], "at_goal", dist, "<", self.params.d_min)
         if np.all(near):
             return EndReason.GROUP_AT_GOALS
+        if prm.mode_end is ModeEnd.NEVER:
+            return None
+        if prm.mode_end is ModeEnd.UNTRIGGERED:
+            w = prm.trigger_window
+            if s.mode_steps < w or len(self.history) < w:
+                return None
+            if prm.trigger_speed is TriggerSpeed.NET:   # history[-w]: the positions w steps ago
+                mean = float(np.mean(np.linalg.norm(p[members] - self.history[-w][members], axis=1))) / (w * prm.dt)
+            else:
+                mean = group_mean_speed(speeds, members)
+            if log.test(end, (s.group,), "speed_recovered", mean, ">=", prm.u_min, units="m/s"):
+                return EndReason.SPEED_RECOVERED
+            return None
         if a.leader_goal is not None:
             gap = float(np.linalg.norm(p[a.leader] - np.asarray(a.leader_goal)))
             if log.test(end, (a.leader,), "temp_goal_reached", gap, "<=", self.params.reach_radius):
@@ -585,27 +623,45 @@ class Planner:
         return None
 
     def goals_in_force(self, positions: np.ndarray, terminal_goals: np.ndarray,
-                       decisions: DecisionLog | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """The QP goals and leaders implied by the current modes (no state change)."""
-        log = decisions or DecisionLog()
+                       decisions: DecisionLog | None = None, sight: Sight | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The QP goals and leaders implied by the current modes (no state change).
+
+        ``sight`` (line of sight, ``FollowPoint.SIGHT``) defaults to "every
+        leader in sight"."""
+        targets, leaders = self._targets(positions, terminal_goals, decisions or DecisionLog(), sight)
         p = np.asarray(positions, dtype=float)[:, :2]
         goals = np.array(terminal_goals, dtype=float, copy=True)
+        for k, (target, follower) in targets.items():
+            goals[k] = _stand_off(p[k], target, self.params.follow_standoff) if follower else target
+        return goals, leaders
+
+    def _targets(self, positions: np.ndarray, terminal_goals: np.ndarray, log: DecisionLog,
+                 sight: Sight | None) -> tuple[dict[int, tuple[np.ndarray, bool]], np.ndarray]:
+        """Agent -> (temporary target before the standoff, is a follower), and the leaders."""
+        prm = self.params
+        p = np.asarray(positions, dtype=float)[:, :2]
+        out: dict[int, tuple[np.ndarray, bool]] = {}
         leaders = np.full(len(p), -1, dtype=int)
         for g, s in self.states.items():
             a = s.assignment
             if s.mode is not GroupMode.LEADER_FOLLOWER or a is None:
                 continue
             if a.leader_goal is not None:
-                goals[a.leader] = a.leader_goal
+                out[a.leader] = (np.asarray(a.leader_goal, dtype=float), False)
             for k, parent in a.parents.items():
                 leaders[k] = parent
-                if self.params.follow is FollowTarget.TRACK:
+                if prm.follow is FollowTarget.TRACK:
                     far = float(np.linalg.norm(p[k] - terminal_goals[k]))
-                    if log.test(DecisionKind.TEMP_GOAL, (k,), "follower_far", far, ">=", self.params.d_min):
-                        goals[k] = _stand_off(p[k], p[parent], self.params.follow_standoff)
+                    if not log.test(DecisionKind.TEMP_GOAL, (k,), "follower_far", far, ">=", prm.d_min):
+                        continue
+                    target = p[parent]
+                    if prm.follow_point is FollowPoint.SIGHT:
+                        target = sight_target(k, p[k], p[parent], s.last_seen.get(k), sight, log,
+                                              log.tolerances.state(prm.d_min))
+                    out[k] = (np.array(target, dtype=float), True)
                 elif k in a.temp_goals:
-                    goals[k] = _stand_off(p[k], np.asarray(a.temp_goals[k]), self.params.follow_standoff)
-        return goals, leaders
+                    out[k] = (np.asarray(a.temp_goals[k], dtype=float), True)
+        return out, leaders
 
     def update(
         self,
@@ -616,6 +672,7 @@ class Planner:
         probe: SpeedProbe,
         free: FreeSpace | None = None,
         decisions: DecisionLog | None = None,
+        sight: Sight | None = None,
     ) -> PlanStep:
         """Advance every group by one step.
 
@@ -634,6 +691,8 @@ class Planner:
         decisions : DecisionLog, optional
             Takes every test and choice of the step (trigger, mode end,
             assignment).
+        sight : Sight, optional
+            Line of sight for ``FollowPoint.SIGHT`` (default: every leader in sight).
 
         Returns
         -------
@@ -648,12 +707,12 @@ class Planner:
             s = self.states[g]
             if s.mode is GroupMode.LEADER_FOLLOWER:
                 s = replace(s, mode_steps=s.mode_steps + 1)
-                reason = self._end_reason(s, p, goals, log)
+                reason = self._end_reason(s, p, goals, np.asarray(measured_speeds, dtype=float), log)
                 if reason is not None:
                     events.append({"kind": "planner.end", "group": int(g), "reason": reason.value})
                     s = replace(s, mode=GroupMode.FREE, mode_steps=0, assignment=None, slow_steps=0)
             self.states[g] = s
-        in_force, _ = self.goals_in_force(p, goals, log)
+        in_force, _ = self.goals_in_force(p, goals, log, sight)
         self.history = [*self.history[-prm.trigger_window:], p.copy()]
         for g in self.group_ids:
             s = self.states[g]
@@ -684,7 +743,14 @@ class Planner:
                 events.append(a.event())
                 s = GroupState(g, GroupMode.LEADER_FOLLOWER, 0, 0, a)
             self.states[g] = s
-        qp_goals, leaders = self.goals_in_force(p, goals, log)
+        qp_goals, leaders = self.goals_in_force(p, goals, log, sight)
+        if prm.follow_point is FollowPoint.SIGHT:
+            targets, _ = self._targets(p, goals, log, sight)
+            for g, s in self.states.items():
+                if s.mode is GroupMode.LEADER_FOLLOWER and s.assignment is not None:
+                    seen = {k: (float(t[0]), float(t[1])) for k, (t, follower) in targets.items()
+                            if follower and k in s.assignment.parents}
+                    self.states[g] = replace(s, last_seen=seen)
         modes = tuple(self.states[g].mode for g in self.group_ids)
         return PlanStep(qp_goals, leaders, modes, tuple(events))
 

@@ -36,7 +36,7 @@ def replay_command(path: Path) -> str:
 
 
 def controller_text(controller: Mapping[str, Any] | None) -> str:
-    """``hierarchical [solver osqp] {options}`` from a controller JSON."""
+    """``hierarchical [solver osqp] {options} [readings ...]`` from a controller JSON."""
     if not controller:
         return "n/a"
     text = str(controller.get("kind", "?"))
@@ -45,7 +45,19 @@ def controller_text(controller: Mapping[str, Any] | None) -> str:
     options = controller.get("options") or {}
     if options:
         text += " " + ", ".join(f"{k}={v}" for k, v in sorted(options.items()))
+    readings = controller.get("readings") or {}
+    shown = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in readings.items())
+    text += f" (readings: {shown or 'default set'})"
     return text
+
+
+def reading_flags(readings: Mapping[str, Any] | None) -> list[str]:
+    """``--reading NAME=VALUE`` arguments that select ``readings`` again (shell-quoted)."""
+    out: list[str] = []
+    for name, value in (readings or {}).items():
+        text = repr(value) if isinstance(value, float) else str(value)
+        out += ["--reading", shlex.quote(f"{name}={text}")]
+    return out
 
 
 def _int(x: Any, default: int = 0) -> int:

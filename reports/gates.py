@@ -17,7 +17,7 @@ import shlex
 from pathlib import Path
 from typing import Any, Mapping
 
-from .campaigns import load_campaign_like
+from .campaigns import load_campaign_like, reading_flags
 from .catalog import property_info
 from .errors import ResultFormatError
 from .loading import read_summary
@@ -48,6 +48,7 @@ def gate_command(summary: Mapping[str, Any], directory: Path) -> str | None:
             parts += [flag, shlex.quote(str(options[key]))]
     for family in options.get("families") or ():
         parts += ["--family", shlex.quote(str(family))]
+    parts += reading_flags(options.get("reference_readings"))
     parts += ["--out", shlex.quote(str(directory.resolve()))]
     return " ".join(parts)
 

@@ -12,7 +12,7 @@ import shlex
 from pathlib import Path
 from typing import Any, Mapping
 
-from .campaigns import controller_text
+from .campaigns import controller_text, reading_flags
 from .catalog import property_info
 from .errors import ResultFormatError
 from .loading import read_json, read_summary
@@ -41,6 +41,7 @@ def rerun_command(directory: Path, summary: Mapping[str, Any]) -> str:
         parts += ["--steps", str(summary["steps"])]
     if isinstance(summary.get("seed"), int):
         parts += ["--seed", str(summary["seed"])]
+    parts += reading_flags(summary.get("reading_selection"))
     parts += ["--out", shlex.quote(str(where.parent / f"{where.name}-replay"))]
     return " ".join(parts)
 
@@ -67,7 +68,8 @@ class TraceLoader:
             raise ResultFormatError(f"{directory / 'summary.json'}: properties: expected an object")
         stored = stored or {}
         command = rerun_command(directory, summary)
-        controller = {"kind": summary["controller"], "solver": summary.get("solver")} \
+        controller = {"kind": summary["controller"], "solver": summary.get("solver"),
+                      "readings": summary.get("reading_selection") or {}} \
             if isinstance(summary.get("controller"), str) else {}
         rows, violations = [], []
         for pid, entry in stored.items():

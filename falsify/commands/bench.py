@@ -11,6 +11,7 @@ import reference
 from .. import bench
 from ..errors import UsageError
 from ..progress import Progress
+from ..reading_args import add_reading_arguments, reading_choice
 
 NAME = "bench"
 HELP = ("time the local QP (3) solvers in closed loop -- the cvxpy reference, naive OSQP, the OSQP build "
@@ -41,6 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="agents of a scaling run (repeatable; default 24, 100, 1000; 0 skips the scaling run)")
     parser.add_argument("--json", type=Path, metavar="FILE", help="also write every figure to FILE (bench/1 JSON)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_reading_arguments(parser, subject="the timed controllers (each takes the readings that concern it)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -54,6 +56,8 @@ def run(args: argparse.Namespace) -> int:
     for c in controllers:
         if c not in reference.controller_names() or not reference.uses_solver(c):
             raise UsageError(f"--controller {c!r}: not a registered controller that solves QP (3)")
+    choice = reading_choice(args)
+    readings = {c: choice.for_controller(c, only_concerning=True) for c in controllers} if choice else {}
     if args.scaling == [0]:
         scaling, scaling_steps = (), ()
     elif args.scaling:
@@ -73,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         result = bench.run_bench(scenarios=args.scenario or reference.PAPER_SCENARIOS, controllers=controllers,
                                  solvers=args.solver or list(bench.BENCH_SOLVERS), steps=steps, cvxpy_steps=cvxpy_steps,
-                                 scaling=scaling, scaling_steps=scaling_steps, progress=progress)
+                                 scaling=scaling, scaling_steps=scaling_steps, progress=progress, readings=readings)
     finally:
         bar.close()
     print(bench.render(result))

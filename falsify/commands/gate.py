@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ..errors import UsageError
 from ..gate import GateOptions, GateTarget, run_gate
+from ..reading_args import add_reading_arguments, reading_choice
 from ..strategies import FAMILIES
 from .report import write_report
 
@@ -42,6 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="regression corpus directory with manifest.json (default: the corpus shipped with the suite)")
     parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="directory for summary.json and the reports")
     parser.add_argument("--quiet", action="store_true", help="do not print the case being run")
+    add_reading_arguments(parser, subject="the reference")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -62,12 +64,13 @@ def run(args: argparse.Namespace) -> int:
 
         target.implementation(args.reference)  # validates names and imports plug-ins now
         ControllerSpec(args.reference, args.reference_solver)
+    readings = reading_choice(args).for_controller(args.reference)
     defaults = GateOptions()
     options = GateOptions(budget=args.budget, seed=args.seed, reference_kind=args.reference,
                           reference_solver=args.reference_solver, tolerance=args.tolerance,
                           step_timeout=args.step_timeout, steps=args.steps,
                           families=tuple(args.family or defaults.families),
-                          corpus_dir=args.corpus or defaults.corpus_dir)
+                          corpus_dir=args.corpus or defaults.corpus_dir, reference_readings=readings)
     say = None if args.quiet else (lambda case: print(f"gate: {case}", file=sys.stderr, flush=True))
     summary = run_gate(target, args.out, options, progress=say)
     for check in summary["checks"]:

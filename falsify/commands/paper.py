@@ -14,6 +14,7 @@ from ..errors import UsageError
 from ..outcomes import Outcome
 from ..paper import METHODS, Budget, PaperConfig, full_config, quick_config, run_paper
 from ..progress import Progress
+from ..reading_args import add_reading_arguments, reading_choice
 
 NAME = "paper"
 HELP = ("reproduce the paper's evaluation: the proposed controller, CBF-QP and MPC (T = 10, 20) on the built-in "
@@ -50,6 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-figures", action="store_true", help="write no trajectory figures")
     parser.add_argument("--force", action="store_true", help="overwrite earlier results in DIR")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
+    add_reading_arguments(parser, subject="every method (each takes the readings that concern it)")
 
 
 def _names(value: str | None, known: tuple[str, ...], option: str) -> tuple[str, ...] | None:
@@ -91,11 +93,20 @@ def build_config(args: argparse.Namespace) -> PaperConfig:
             budgets[(s, m)] = Budget(steps=steps if steps is not None else budget.steps,
                                      wall=wall if wall is not None else budget.wall)
     changed = any(getattr(args, o) is not None for o in ("scenarios", "methods", "steps", "wall", "mpc_steps", "mpc_wall"))
-    return replace(
+    choice = reading_choice(args)
+    config = replace(
         base, scenarios=scenarios, methods=methods, budgets=budgets,
         deadlock_window=args.deadlock_window or base.deadlock_window,
         name=base.name + (" (custom)" if changed or args.deadlock_window else ""),
+        reading_set=choice.set_name, reading_overrides=dict(choice.overrides),
     )
+    try:
+        for method in METHODS:
+            if method.key in methods:
+                config.readings(method)
+    except reference.ModelError as exc:
+        raise UsageError(f"--reading: {exc}") from None
+    return config
 
 
 def run(args: argparse.Namespace) -> int:

@@ -13,6 +13,7 @@ from ..controllers import ControllerSpec
 from ..errors import UsageError
 from ..evaluate import DEFAULT_PROPERTIES
 from ..progress import Progress
+from ..reading_args import add_reading_arguments, reading_choice
 from .report import write_report
 from ..strategies import FAMILIES
 
@@ -44,6 +45,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, type=Path, metavar="DIR",
                         help="campaign directory; rerunning the same command resumes it")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_reading_arguments(parser, subject="the controller searched")
 
 
 def parse_properties(text: str | None) -> tuple[str, ...]:
@@ -65,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--workers: expected a positive integer, got {workers}")
     kind = args.controller or DEFAULT_CONTROLLER
     config = CampaignConfig(
-        families=tuple(args.family or FAMILIES), controller=ControllerSpec(kind, args.solver),
+        families=tuple(args.family or FAMILIES), controller=ControllerSpec(kind, args.solver, readings=reading_choice(args).for_controller(kind)),
         properties=parse_properties(args.properties), budget=args.budget, seed=args.seed,
         shard_size=args.shard_size, engines=tuple(args.engine or ENGINES), steps=args.steps,
         confirm=not args.no_confirm, shrink=not args.no_shrink,

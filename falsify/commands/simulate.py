@@ -8,8 +8,11 @@ from pathlib import Path
 import properties
 import reference
 
+from ..controllers import ControllerSpec
 from ..errors import UsageError
+from ..evaluate import simulate_spec
 from ..progress import Progress
+from ..reading_args import add_reading_arguments, reading_choice
 from ..scenario_arg import resolve_scenario
 from ..verdicts import DEFAULT_GATE, trace_verdicts
 
@@ -46,6 +49,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fail-on", metavar="IDS", default=",".join(DEFAULT_GATE),
                         help="comma-separated property ids or families whose violation makes the exit code 1 "
                              "(default: %(default)s; 'all' for every property)")
+    add_reading_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -60,18 +64,16 @@ def run(args: argparse.Namespace) -> int:
     if out.exists() and (not out.is_dir() or any(out.iterdir())) and not args.force:
         what = "already holds a trace" if reference.holds_trace(out) else "exists and is not an empty directory"
         raise UsageError(f"--out {out}: {what}; pass --force to overwrite it")
-    solver = args.solver
-    if reference.uses_solver(args.controller):
-        solver = solver or reference.DEFAULT_SOLVER
     options = {} if args.horizon is None else {"horizon": args.horizon}
     if options and args.controller != "mpc":
         raise UsageError(f"--horizon: only the mpc controller takes a horizon, not {args.controller!r}")
-    controller = reference.make_controller(args.controller, scenario, solver=solver, **options)
+    spec = ControllerSpec(args.controller, args.solver, options, reading_choice(args).for_controller(args.controller))
+    spec.build(scenario)  # bad options fail here, before the progress bar
     total = args.steps or scenario.params.max_steps
     bar = Progress(total, f"simulate {scenario.name}", enabled=None if not args.quiet else False, unit="steps")
     try:
-        trace = reference.simulate(scenario, controller, steps=args.steps, seed=args.seed,
-                                   controller_name=args.controller, solver=solver, progress=lambda done, _total: bar.update(done))
+        trace = simulate_spec(scenario, spec, steps=args.steps, seed=args.seed,
+                              progress=lambda done, _total: bar.update(done))
     finally:
         bar.close()
     verdicts = trace_verdicts(trace, gate=gate)

@@ -42,7 +42,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -83,12 +83,13 @@ class GateTarget:
     name: str = ""
     traces: tuple[Path, ...] = ()
 
-    def implementation(self, reference_kind: str) -> ControllerSpec:
-        """The closed-loop implementation under test."""
+    def implementation(self, reference_kind: str, readings: Mapping[str, Any] | None = None) -> ControllerSpec:
+        """The closed-loop implementation under test (a solver runs in the
+        reference controller, under the reference's ``readings``)."""
         if self.kind == "controller":
             return ControllerSpec(self.name)
         if self.kind == "solver":
-            return ControllerSpec(reference_kind, self.name)
+            return ControllerSpec(reference_kind, self.name, readings=readings or {})
         raise FalsifyError("trace targets have no closed-loop implementation")
 
     def to_json(self) -> dict[str, Any]:
@@ -118,6 +119,9 @@ class GateOptions:
         Override of the generated scenarios' length (corpus entries keep
         the length their outcomes were recorded for).
     families : tuple of str
+    reference_readings : mapping
+        Readings of the paper the reference runs under (``reference.readings``;
+        empty: the default set, for which the corpus outcomes are recorded).
     """
 
     budget: int = 4
@@ -130,6 +134,7 @@ class GateOptions:
     steps: int | None = None
     families: tuple[str, ...] = ("open-field", "obstacle-field", "head-on", "doorway")
     property_ids: tuple[str, ...] = GATE_PROPERTIES
+    reference_readings: Mapping[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -180,7 +185,8 @@ class _Ledger:
 
     @property
     def reference(self) -> ControllerSpec:
-        return ControllerSpec(self.options.reference_kind, self.options.reference_solver)
+        return ControllerSpec(self.options.reference_kind, self.options.reference_solver,
+                              readings=self.options.reference_readings)
 
     def conform(self, case: str, trace: reference.Trace) -> ConformanceReport:
         """Check ``trace`` step by step against the reference; record the verdict."""
@@ -249,7 +255,7 @@ def run_gate(target: GateTarget, out: str | Path, options: GateOptions = GateOpt
         checks.extend(_gate_traces(target, ledger))
         checks.append(ledger.conformance_check())
     else:
-        impl = target.implementation(options.reference_kind)
+        impl = target.implementation(options.reference_kind, options.reference_readings)
         corpus = _gate_corpus(impl, ledger)
         generated, closed_loop = _gate_generated(impl, ledger)
         checks.extend([corpus, ledger.conformance_check(), closed_loop, generated])
@@ -266,7 +272,8 @@ def run_gate(target: GateTarget, out: str | Path, options: GateOptions = GateOpt
         "target": target.to_json(),
         "options": {"budget": options.budget, "seed": options.seed, "reference_kind": options.reference_kind,
                     "reference_solver": options.reference_solver, "tolerance": options.tolerance,
-                    "step_timeout": options.step_timeout, "steps": options.steps, "families": list(options.families)},
+                    "step_timeout": options.step_timeout, "steps": options.steps, "families": list(options.families),
+                    "reference_readings": dict(options.reference_readings)},
         "checks": [c.to_json() for c in checks],
         "passed": all(c.passed for c in checks),
         "elapsed_s": time.perf_counter() - began,
@@ -318,8 +325,9 @@ def _gate_corpus(impl: ControllerSpec, ledger: _Ledger) -> CheckResult:
         case = f"corpus/{entry.id}"
         cases.append(case)
         # corpus entries keep their own length: the recorded outcomes are for it
-        result = _gate_case(impl, entry.scenario, entry.steps, case, "corpus", ledger,
-                            lambda pid, e=entry: e.reference_verdict(options.reference_kind, pid))
+        recorded = None if options.reference_readings else (  # outcomes are recorded under the default set
+            lambda pid, e=entry: e.reference_verdict(options.reference_kind, pid))
+        result = _gate_case(impl, entry.scenario, entry.steps, case, "corpus", ledger, recorded)
         findings += result.findings
         known += result.known
     return CheckResult("corpus", tuple(cases), tuple(findings), tuple(known), f"corpus version {version}")

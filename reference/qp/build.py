@@ -15,6 +15,7 @@ import numpy as np
 from ..decisions import DecisionKind, DecisionLog
 from ..proximity import pairs_within
 from ..scenario import Scenario
+from .heading_scope import HeadingScopeRule, heading_masks
 from .problem import LocalProblem, QPParams
 
 __all__ = ["NEIGHBOUR_VELOCITIES", "neighbour_sets", "obstacle_features", "local_problems"]
@@ -78,6 +79,7 @@ def local_problems(
     qp_params: QPParams | None = None,
     neighbour_velocity: str = "zero",
     decisions: DecisionLog | None = None,
+    heading_scope: HeadingScopeRule | None = None,
 ) -> list[LocalProblem]:
     """The QP (3) instance of every agent at one step.
 
@@ -101,7 +103,10 @@ def local_problems(
         A11: neighbours' controls for dB/dx_j x_j' -- their last applied
         controls, or zero (neighbours treated as standing still).
     decisions : DecisionLog, optional
-        Takes the "within R_s" tests of neighbours and obstacles (near-ties).
+        Takes the "within R_s" tests of neighbours and obstacles (near-ties),
+        and the heading-scope tests.
+    heading_scope : HeadingScopeRule, optional
+        Which heading rows (3c), (3e) are imposed (A38); default all of them.
 
     Returns
     -------
@@ -110,6 +115,7 @@ def local_problems(
     if neighbour_velocity not in NEIGHBOUR_VELOCITIES:
         raise ValueError(f"neighbour_velocity must be one of {NEIGHBOUR_VELOCITIES}, got {neighbour_velocity!r}")
     qp = qp_params or QPParams.from_params(scenario.params)
+    scope = heading_scope or HeadingScopeRule()
     poses = np.asarray(poses, dtype=float)
     n = len(poses)
     radius = scenario.params.sensing_radius
@@ -131,6 +137,8 @@ def local_problems(
         is_conn = np.array([j in partners[i] for j in nb], dtype=bool)
         ordered = np.r_[nb[is_conn], nb[~is_conn]].astype(int)
         obs = np.flatnonzero(in_range[:, i])
+        obs_heading, nb_heading = heading_masks(scope, i, poses[i], obs, ob_points[obs, i], ordered,
+                                                poses[ordered, :2], decisions)
         problems.append(
             LocalProblem(
                 agent=i,
@@ -145,6 +153,8 @@ def local_problems(
                 obstacle_points=ob_points[obs, i].copy(),
                 obstacle_curvature=ob_curv[obs, i].copy(),
                 params=qp,
+                obstacle_heading_active=obs_heading,
+                agent_heading_active=nb_heading,
             )
         )
     return problems

@@ -147,7 +147,9 @@ def dense_qp(problem: LocalProblem) -> DenseQP:
     Rows in the order of ``docs/formalization.md`` (the order of the duals):
     (3b) x m, (3c) x m, (3d) x n, (3e) x n, (3f) x c, (3g) x c, (3h), (3i),
     (3j) for v, (3j) for omega, then the A7 alpha bounds (one row per alpha,
-    in z order) only when ``alpha_min`` or ``alpha_max`` is finite.
+    in z order) only when ``alpha_min`` or ``alpha_max`` is finite.  A
+    heading row (3c) or (3e) out of the heading-barrier scope (A38) is
+    written with both bounds infinite, so its multiplier must be 0.
     """
     p = problem.params
     layout = problem.layout
@@ -159,13 +161,14 @@ def dense_qp(problem: LocalProblem) -> DenseQP:
     lower: list[float] = []
     upper: list[float] = []
 
-    def cbf_row(b: barriers.BarrierValue, alpha_index: int, pdot_j: np.ndarray) -> None:
-        # dB/dt >= -alpha B  <=>  c_v v + c_omega omega + B alpha >= -grad_{p_j} B . pdot_j
+    def cbf_row(b: barriers.BarrierValue, alpha_index: int, pdot_j: np.ndarray, imposed: bool = True) -> None:
+        # dB/dt >= -alpha B  <=>  c_v v + c_omega omega + B alpha >= -grad_{p_j} B . pdot_j;
+        # a heading row out of scope (A38) keeps its place, with no bound
         c_v, c_omega = b.input_coefficients(theta)
         row = np.zeros(nz)
         row[V], row[OMEGA], row[alpha_index] = c_v, c_omega, b.value
         A_rows.append(row)
-        lower.append(-b.neighbour_rate(pdot_j))
+        lower.append(-b.neighbour_rate(pdot_j) if imposed else -math.inf)
         upper.append(math.inf)
 
     def clf_row(f: barriers.BarrierValue, delta_index: int, rate: float) -> None:
@@ -184,7 +187,7 @@ def dense_qp(problem: LocalProblem) -> DenseQP:
         cbf_row(b, obs_p + k, still)
     for k in range(problem.n_obstacles):  # (3c)
         b = barriers.obstacle_heading_barrier(pose, problem.obstacle_points[k], float(problem.obstacle_curvature[k]), p.theta_threshold)
-        cbf_row(b, obs_t + k, still)
+        cbf_row(b, obs_t + k, still, bool(problem.obstacle_heading_active[k]))
 
     velocities = [barriers.neighbour_velocity(problem.neighbour_poses[k], problem.neighbour_controls[k]) for k in range(problem.n_neighbours)]
     positions = [np.asarray(problem.neighbour_poses[k][:2], dtype=float) for k in range(problem.n_neighbours)]
@@ -192,7 +195,8 @@ def dense_qp(problem: LocalProblem) -> DenseQP:
     for k in range(problem.n_neighbours):  # (3d)
         cbf_row(barriers.agent_distance_barrier(pose, positions[k], p.safety_distance), ag_p + k, velocities[k])
     for k in range(problem.n_neighbours):  # (3e)
-        cbf_row(barriers.agent_heading_barrier(pose, positions[k], p.theta_threshold), ag_t + k, velocities[k])
+        cbf_row(barriers.agent_heading_barrier(pose, positions[k], p.theta_threshold), ag_t + k, velocities[k],
+                bool(problem.agent_heading_active[k]))
     cn_p, cn_t = layout.block("alpha_conn_p").start, layout.block("alpha_conn_theta").start
     for k in range(problem.n_connected):  # (3f)
         cbf_row(barriers.connectivity_distance_barrier(pose, positions[k], p.connect_radius), cn_p + k, velocities[k])

@@ -7,7 +7,8 @@ paper writes it -- one cvxpy constraint per inequality (3b)-(3j), each
 shares the problem description (:class:`LocalProblem`) with the OSQP build
 but none of its constraint assembly.
 
-For speed the program is compiled once per shape ``(m, n, c, alpha bounds)``
+For speed the program is compiled once per shape ``(m, n, c, number of
+heading rows in scope, alpha bounds)``
 with cvxpy ``Parameter``s (DPP) and re-solved with new values; the numbers
 are set from scratch at every solve and Clarabel is never warm-started, so
 an answer depends on its problem only (bit for bit), not on earlier solves.
@@ -87,11 +88,20 @@ def _rate(P: cp.Parameter, v: cp.Expression, omega: cp.Expression) -> cp.Express
     return cp.multiply(P[0], v) + cp.multiply(P[1], omega) + P[2]
 
 
-def _build(m: int, n: int, c: int, alpha_lo: bool, alpha_hi: bool) -> _Program:
-    sizes = {"3b": m, "3c": m, "3d": n, "3e": n, "3f": c, "3g": c}
+def _build(m: int, n: int, c: int, m_heading: int, n_heading: int, alpha_lo: bool, alpha_hi: bool) -> _Program:
+    # Heading rows (3c), (3e) out of scope (A38) are left out: the program
+    # imposes the first m_heading (n_heading) alphas of the family, which
+    # hold the active rows' alphas (see _heading_order); the others appear
+    # in the objective only.
+    sizes = {"3b": m, "3c": m_heading, "3d": n, "3e": n_heading, "3f": c, "3g": c}
     u = cp.Variable(2, name="u")
     v, omega = u[0], u[1]
-    alphas = {block: cp.Variable(sizes[row], name=block) for row, block in _CBF_FAMILIES if sizes[row]}
+    variables = {"3b": m, "3c": m, "3d": n, "3e": n, "3f": c, "3g": c}
+    alphas = {block: cp.Variable(variables[row], name=block) for row, block in _CBF_FAMILIES if variables[row]}
+
+    def alpha(block: str, row: str) -> cp.Expression:
+        var = alphas[block]
+        return var if sizes[row] == var.size else var[: sizes[row]]
     delta = cp.Variable(2, name="delta")
     delta_p, delta_theta = delta[0], delta[1]
     # One parameter per family (one value assignment per solve): rows
@@ -108,13 +118,15 @@ def _build(m: int, n: int, c: int, alpha_lo: bool, alpha_hi: bool) -> _Program:
     if m:
         # (3b)  dB_{l,p}/dt >= -alpha_{l,p} B_{l,p},            l in M_i
         cons["3b"] = _rate(par["3b"], v, omega) >= -cp.multiply(alphas["alpha_obs_p"], B("3b"))
-        # (3c)  dB_{l,theta}/dt >= -alpha_{l,theta} B_{l,theta},  l in M_i
-        cons["3c"] = _rate(par["3c"], v, omega) >= -cp.multiply(alphas["alpha_obs_theta"], B("3c"))
+    if m_heading:
+        # (3c)  dB_{l,theta}/dt >= -alpha_{l,theta} B_{l,theta},  l in M_i (in scope, A38)
+        cons["3c"] = _rate(par["3c"], v, omega) >= -cp.multiply(alpha("alpha_obs_theta", "3c"), B("3c"))
     if n:
         # (3d)  dB_{ij,p}/dt >= -alpha_{ij,p} B_{ij,p},          j in N_i
         cons["3d"] = _rate(par["3d"], v, omega) >= -cp.multiply(alphas["alpha_agent_p"], B("3d"))
-        # (3e)  dB_{ij,theta}/dt >= -alpha_{ij,theta} B_{ij,theta},  j in N_i
-        cons["3e"] = _rate(par["3e"], v, omega) >= -cp.multiply(alphas["alpha_agent_theta"], B("3e"))
+    if n_heading:
+        # (3e)  dB_{ij,theta}/dt >= -alpha_{ij,theta} B_{ij,theta},  j in N_i (in scope, A38)
+        cons["3e"] = _rate(par["3e"], v, omega) >= -cp.multiply(alpha("alpha_agent_theta", "3e"), B("3e"))
     if c:
         # (3f)  dB~_{ij,p}/dt >= -alpha~_{ij,p} B~_{ij,p},       j in N~_i
         cons["3f"] = _rate(par["3f"], v, omega) >= -cp.multiply(alphas["alpha_conn_p"], B("3f"))
@@ -147,6 +159,17 @@ def _build(m: int, n: int, c: int, alpha_lo: bool, alpha_hi: bool) -> _Program:
     return _Program(problem, u, alphas, delta, par, cons, sizes)
 
 
+def _heading_order(problem: LocalProblem) -> dict[str, np.ndarray]:
+    """Per alpha block, the problem's index of each entry of the cvxpy
+    variable: the heading families list their active rows first (A38)."""
+
+    def order(mask: np.ndarray) -> np.ndarray:
+        return np.r_[np.flatnonzero(mask), np.flatnonzero(~mask)].astype(int)
+
+    return {"alpha_obs_theta": order(problem.obstacle_heading_active),
+            "alpha_agent_theta": order(problem.agent_heading_active)}
+
+
 def _set_rate(par: dict[str, cp.Parameter], name: str, values: list[barriers.BarrierValue], theta: float,
               pdot: list[np.ndarray]) -> None:
     rows = [(*b.input_coefficients(theta), b.neighbour_rate(w), b.value) for b, w in zip(values, pdot)]
@@ -161,17 +184,22 @@ def _set_values(prog: _Program, problem: LocalProblem) -> None:
     par = prog.par
     m, n, c = problem.n_obstacles, problem.n_neighbours, problem.n_connected
     still = [np.zeros(2)] * max(m, 1)
+    points, rho = problem.obstacle_points, problem.obstacle_curvature
     if m:
-        points, rho = problem.obstacle_points, problem.obstacle_curvature
         _set_rate(par, "3b", [barriers.obstacle_distance_barrier(pose, points[k], p.safety_distance) for k in range(m)],
                   theta, still)
+    heading_obs = np.flatnonzero(problem.obstacle_heading_active)
+    if heading_obs.size:
         _set_rate(par, "3c", [barriers.obstacle_heading_barrier(pose, points[k], float(rho[k]), p.theta_threshold)
-                              for k in range(m)], theta, still)
+                              for k in heading_obs], theta, still)
     positions = [np.asarray(problem.neighbour_poses[k][:2], dtype=float) for k in range(n)]
     pdot = [barriers.neighbour_velocity(problem.neighbour_poses[k], problem.neighbour_controls[k]) for k in range(n)]
     if n:
         _set_rate(par, "3d", [barriers.agent_distance_barrier(pose, q, p.safety_distance) for q in positions], theta, pdot)
-        _set_rate(par, "3e", [barriers.agent_heading_barrier(pose, q, p.theta_threshold) for q in positions], theta, pdot)
+    heading_nb = np.flatnonzero(problem.agent_heading_active)
+    if heading_nb.size:
+        _set_rate(par, "3e", [barriers.agent_heading_barrier(pose, positions[k], p.theta_threshold) for k in heading_nb],
+                  theta, [pdot[k] for k in heading_nb])
     if c:
         _set_rate(par, "3f", [barriers.connectivity_distance_barrier(pose, q, p.connect_radius) for q in positions[:c]],
                   theta, pdot[:c])
@@ -206,8 +234,16 @@ def _duals(prog: _Program, problem: LocalProblem) -> np.ndarray | None:
             raise ValueError(f"no dual for {name}")
         return np.atleast_1d(np.asarray(value, dtype=float))
 
+    order = _heading_order(problem)
     try:
-        parts = [-dual(row) for row, _ in _CBF_FAMILIES if prog.sizes[row]]
+        parts = []
+        for row, block in _CBF_FAMILIES:
+            if block not in prog.alphas:
+                continue
+            family = np.zeros(prog.alphas[block].size)
+            if prog.sizes[row]:
+                family[: prog.sizes[row]] = -dual(row)
+            parts.append(_unpermute(family, order.get(block)))   # an inactive heading row has no bound: y = 0
         parts += [dual("3h"), dual("3i")]
         box = dual("3j")
         parts.append(np.array([box[0] - box[2], box[1] - box[3]]))
@@ -215,10 +251,27 @@ def _duals(prog: _Program, problem: LocalProblem) -> np.ndarray | None:
             for block in prog.alphas:
                 lo = dual(f"A7.lo.{block}") if f"A7.lo.{block}" in cons else 0.0
                 hi = dual(f"A7.hi.{block}") if f"A7.hi.{block}" in cons else 0.0
-                parts.append(hi - lo)
+                parts.append(_unpermute(np.broadcast_to(hi - lo, prog.alphas[block].shape), order.get(block)))
     except ValueError:
         return None
     return np.concatenate(parts)
+
+
+def _unpermute(values: np.ndarray, order: np.ndarray | None) -> np.ndarray:
+    """Entries of a cvxpy alpha variable back in the problem's row order."""
+    values = np.asarray(values, dtype=float)
+    if order is None:
+        return values
+    out = np.empty_like(values)
+    out[order] = values
+    return out
+
+
+def _z(prog: _Program, problem: LocalProblem) -> np.ndarray:
+    """z in ``VariableLayout`` order from the cvxpy variables."""
+    order = _heading_order(problem)
+    alphas = [_unpermute(var.value, order.get(block)) for block, var in prog.alphas.items()]
+    return np.concatenate([prog.u.value, *alphas, prog.delta.value]).astype(float)
 
 
 class CvxpyReferenceSolver:
@@ -247,6 +300,7 @@ class CvxpyReferenceSolver:
     def _program(self, problem: LocalProblem) -> _Program:
         p = problem.params
         key = (problem.n_obstacles, problem.n_neighbours, problem.n_connected,
+               int(problem.obstacle_heading_active.sum()), int(problem.agent_heading_active.sum()),
                math.isfinite(p.alpha_min), math.isfinite(p.alpha_max))
         prog = self._programs.get(key)
         if prog is None:
@@ -295,7 +349,7 @@ class CvxpyReferenceSolver:
         if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
             return LocalSolution(u=nan_u, status=_STATUS.get(status, SolveStatus.ERROR),
                                  solve_time=time.perf_counter() - began, info=info)
-        z = np.concatenate([prog.u.value, *(a.value for a in prog.alphas.values()), prog.delta.value]).astype(float)
+        z = _z(prog, problem)
         duals = _duals(prog, problem)
         candidate = LocalSolution(u=z[:2].copy(), status=SolveStatus.INACCURATE, z=z, duals=duals)
         cert = certify(problem, candidate, tol=self.certificate_tol)

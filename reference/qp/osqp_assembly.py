@@ -401,6 +401,27 @@ def _col(x: np.ndarray | float) -> np.ndarray | float:
     return x[:, None] if np.ndim(x) else x
 
 
+def _heading_out_of_scope(problems: Sequence[LocalProblem], pat: BlockPattern, padding: Padding) -> np.ndarray:
+    """Heading rows (3c), (3e) outside the heading-barrier scope (A38), shape (K, R - 2).
+
+    Such a row keeps its place among the rows and its alpha among the
+    variables, with zero coefficients and no bounds (its multiplier is 0).
+    """
+    K, nc = len(problems), pat.n_rows - 2
+    off = np.zeros((K, nc), dtype=bool)
+    if not any(p.heading_masked for p in problems):
+        return off
+    obstacles = np.zeros((K, padding.obstacles), dtype=bool)
+    agents = np.zeros((K, padding.neighbours), dtype=bool)
+    for k, p in enumerate(problems):
+        obstacles[k, :p.n_obstacles] = ~p.obstacle_heading_active
+        agents[k, :p.n_neighbours] = ~p.agent_heading_active
+    for kind, mask in ((1, obstacles), (3, agents)):      # row kinds of (3c) and (3e)
+        rows = np.flatnonzero(pat.row_kind[:nc] == kind)
+        off[:, rows] = mask[:, pat.row_local[rows]]
+    return off
+
+
 def assemble(problems: Sequence[LocalProblem], padding: Padding) -> QPBatch:
     """QP (3) of every problem on one padded pattern, vectorized over the K problems.
 
@@ -426,6 +447,10 @@ def assemble(problems: Sequence[LocalProblem], padding: Padding) -> QPBatch:
     (3h)   (p - p_g).e      0              (delta_p: -1)            <= -lambda_p V_p
     (3i)   -eps_g g_g.e     eps_g          (delta_theta: -1)        <= -lambda_theta V_theta
     ====== ================ ============== ======================== =====================
+
+    A heading row (3c) or (3e) out of scope (``LocalProblem.obstacle_heading_active``,
+    ``agent_heading_active``, A38) has zero coefficients and no bounds; its
+    alpha keeps F = -1 and takes its free value.
 
     Parameters
     ----------
@@ -505,10 +530,11 @@ def assemble(problems: Sequence[LocalProblem], padding: Padding) -> QPBatch:
         0.5 * prm["connect_radius"] ** 2, 0.5 * prm["theta_connect_threshold"] ** 2), axis=-1)
     coef = BB[:, slot[:nc]] * sign[:nc] + consts[..., pat.row_kind[:nc]]
     act = pat.row_local[None, :] < counts[:, pat.row_count[:nc]]   # (K, R - 2)
+    bounded = act & ~_heading_out_of_scope(problems, pat, padding)  # A38: such a row stays, without bounds
 
     lo = np.full((K, pat.n_con), -INF)
     hi = np.full((K, pat.n_con), INF)
-    lo[:, :nc] = np.where(act, LO[:, slot[:nc]] * sign[:nc], -INF)
+    lo[:, :nc] = np.where(bounded, LO[:, slot[:nc]] * sign[:nc], -INF)
     # CLFs (3h), (3i) (A8): V_p = 1/2 ||p - p_g||^2, V_theta = 1/2 eps_g^2 - 1/2 thr_g^2.
     hi[:, nc] = -prm["lambda_p"] * 0.5 * qq[:, S - 1]
     hi[:, nc + 1] = -prm["lambda_theta"] * (0.5 * eps[:, S - 1] ** 2 - 0.5 * prm["theta_goal_threshold"] ** 2)
@@ -519,13 +545,13 @@ def assemble(problems: Sequence[LocalProblem], padding: Padding) -> QPBatch:
         lo[:, R + 2:] = np.where(act, _col(prm["alpha_min"]), -INF)
         hi[:, R + 2:] = np.where(act, _col(prm["alpha_max"]), INF)
 
-    av[:, :nc] = np.where(act, av[:, :nc], 0.0)
-    aw[:, :nc] = np.where(act, aw[:, :nc], 0.0)
+    av[:, :nc] = np.where(bounded, av[:, :nc], 0.0)
+    aw[:, :nc] = np.where(bounded, aw[:, :nc], 0.0)
     data = np.empty((K, pat.nnz))
     data[:] = pat.template
     data[:, pat.pos_v] = av
     data[:, pat.pos_w] = aw[:, pat.theta_rows]
-    data[:, pat.pos_alpha] = np.where(act, coef, 0.0)
+    data[:, pat.pos_alpha] = np.where(bounded, coef, 0.0)
 
     var_mask = np.ones((K, pat.nz), dtype=bool)
     var_mask[:, 2:R] = act

@@ -145,6 +145,12 @@ class LocalProblem:
         at a polygon vertex, +inf on a flat face.  It gives the rate of
         theta_o (A4): grad theta_o = (d_y, -d_x) / (||d|| rho), d = p_o - p_i.
     params : QPParams
+    obstacle_heading_active : ndarray of bool, shape (m,), optional
+        Which heading rows (3c) are imposed (A38, the heading-barrier scope);
+        default all.  An inactive row stays in the layout of z and of the
+        duals: it has no bounds (its dual is 0, its alpha takes its free value).
+    agent_heading_active : ndarray of bool, shape (n,), optional
+        Likewise for the heading rows (3e), in ``neighbour_ids`` order.
     """
 
     agent: int
@@ -159,6 +165,22 @@ class LocalProblem:
     obstacle_points: np.ndarray
     obstacle_curvature: np.ndarray
     params: QPParams = field(default_factory=QPParams)
+    obstacle_heading_active: np.ndarray | None = None
+    agent_heading_active: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        for name, size in (("obstacle_heading_active", len(self.obstacle_ids)),
+                           ("agent_heading_active", len(self.neighbour_ids))):
+            value = getattr(self, name)
+            mask = np.ones(size, dtype=bool) if value is None else np.asarray(value, dtype=bool).reshape(-1)
+            if mask.shape != (size,):
+                raise ValueError(f"{name}: expected {size} entries, got {mask.size}")
+            object.__setattr__(self, name, mask)
+
+    @property
+    def heading_masked(self) -> bool:
+        """Whether some heading row (3c) or (3e) is inactive."""
+        return not (self.obstacle_heading_active.all() and self.agent_heading_active.all())
 
     @property
     def n_neighbours(self) -> int:
@@ -184,6 +206,7 @@ class LocalProblem:
             neighbour_controls=self.neighbour_controls[order], n_connected=self.n_connected - 1,
             obstacle_ids=self.obstacle_ids, obstacle_points=self.obstacle_points,
             obstacle_curvature=self.obstacle_curvature, params=self.params,
+            obstacle_heading_active=self.obstacle_heading_active, agent_heading_active=self.agent_heading_active[order],
         )
 
     def with_goal(self, goal: np.ndarray) -> "LocalProblem":
@@ -193,7 +216,8 @@ class LocalProblem:
         return dataclasses.replace(self, goal=np.asarray(goal, dtype=float))
 
     def to_json(self) -> dict[str, Any]:
-        """A JSON object that :meth:`from_json` reads back exactly."""
+        """A JSON object that :meth:`from_json` reads back exactly (the heading
+        masks only when some row is inactive)."""
         import dataclasses
 
         def enc(x: float) -> Any:
@@ -212,6 +236,8 @@ class LocalProblem:
             "obstacle_points": self.obstacle_points.tolist(),
             "obstacle_curvature": [enc(x) for x in self.obstacle_curvature.tolist()],
             "params": {k: enc(v) for k, v in dataclasses.asdict(self.params).items()},
+            **({"obstacle_heading_active": self.obstacle_heading_active.tolist(),
+                "agent_heading_active": self.agent_heading_active.tolist()} if self.heading_masked else {}),
         }
 
     @classmethod
@@ -232,6 +258,8 @@ class LocalProblem:
             obstacle_points=np.asarray(data["obstacle_points"], dtype=float).reshape(-1, 2),
             obstacle_curvature=np.asarray([dec(x) for x in data["obstacle_curvature"]], dtype=float),
             params=QPParams(**{k: dec(v) for k, v in data["params"].items()}),
+            obstacle_heading_active=data.get("obstacle_heading_active"),
+            agent_heading_active=data.get("agent_heading_active"),
         )
 
 

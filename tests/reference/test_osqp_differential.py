@@ -48,6 +48,8 @@ PROBLEMS = st.one_of(
     local_qp_problems(min_neighbours=10, max_neighbours=14, max_obstacles=2),   # many neighbours
     local_qp_problems(max_neighbours=0, max_obstacles=0),                       # none
     local_qp_problems(max_neighbours=4, max_obstacles=2, params=qp_params()),   # other gains, alpha bounds
+    local_qp_problems(max_neighbours=5, max_obstacles=3, heading_masks=True),   # heading rows out of scope (A38)
+    local_qp_problems(max_neighbours=3, max_obstacles=2, params=qp_params(), heading_masks=True),
 )
 
 

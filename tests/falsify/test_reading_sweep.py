@@ -1,0 +1,116 @@
+"""``falsify readings``: the grid, the shared CBF-QP runs, the claims, and a
+tiny sweep that writes its table and resumes without running anything twice."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import falsify.reading_sweep as sweep_module
+from falsify.cli import main
+from falsify.errors import FalsifyError
+from falsify.reading_report import claims, markdown, rows
+from falsify.reading_sweep import SweepConfig, full_config, grid, plan, quick_config, run_sweep, sample
+from reports.reading_figure import outcome_grid_png
+
+
+def test_grid_sizes():
+    assert len(grid(full_config())) == 216
+    assert len(grid(quick_config())) == 8
+    # a dependent reading is expanded only where its requirement holds: all, cone, radius x 3 radii
+    config = SweepConfig(vary=("heading_scope", "heading_radius"))
+    combos = grid(config)
+    assert len(combos) == 5
+    assert [c for c in combos if c["heading_scope"] != "radius"] == [{"heading_scope": "all"}, {"heading_scope": "cone"}]
+    assert sorted(c["heading_radius"] for c in combos if "heading_radius" in c) == [0.3, 0.5, 1.0]
+
+
+def test_combinations_that_differ_only_in_planner_readings_share_their_baseline_runs():
+    combos = plan(SweepConfig(vary=("heading_scope", "probe"), scenarios=("crossing",)))
+    by = {(c.varied["heading_scope"], c.varied["probe"]): c for c in combos}
+    base = lambda c: c.runs[("crossing", "cbfqp")].key  # noqa: E731
+    hier = lambda c: c.runs[("crossing", "hierarchical")].key  # noqa: E731
+    assert base(by[("all", "step")]) == base(by[("all", "free")]) != base(by[("radius", "step")])
+    assert hier(by[("all", "step")]) != hier(by[("all", "free")])
+    assert "probe" not in by[("all", "free")].runs[("crossing", "cbfqp")].readings
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"base_set": "charitable"}, "unknown reading set 'charitable'"),
+    ({"scenarios": ("maze",)}, "unknown scenario 'maze'"),
+    ({"vary": ("nonsense",)}, "unknown reading 'nonsense'"),
+    ({"vary": ("probe",), "fixed": {"probe": "step"}}, "both varied and fixed"),
+    ({"fixed": {"tie_break": "coin"}}, "unknown value 'coin'"),
+])
+def test_bad_configurations(kwargs, message):
+    with pytest.raises(FalsifyError, match=message):
+        SweepConfig(**kwargs)
+
+
+def _record(outcome, connectivity=1.0):
+    return {"outcome": outcome, "margin_connectivity": connectivity}
+
+
+def test_claims():
+    c = claims(_record("completed"), _record("deadlocked"))
+    assert (c.completes, c.baseline_stalls, c.safe, c.connected, c.reproduces) == (True, True, True, True, True)
+    c = claims(_record("completed"), _record("completed"))
+    assert not c.baseline_stalls and c.held == 3
+    c = claims(_record("collided", -0.2), _record("capped"))
+    assert (c.completes, c.baseline_stalls, c.safe, c.connected) == (False, True, False, False)
+    c = claims(_record("error", None), _record("error", None))
+    assert c.held == 0
+    c = claims(None, None)
+    assert c.held == 0 and c.completes is None
+
+
+def test_sample_is_seeded_and_in_grid_order():
+    combos = plan(full_config())
+    a, b = sample(combos, 20, 3), sample(combos, 20, 3)
+    assert [c.key for c in a] == [c.key for c in b] and len(a) == 20
+    index = [combos.index(c) for c in a]
+    assert index == sorted(index) and len(set(index)) == 20
+
+
+def test_a_tiny_sweep_writes_its_table_and_resumes(tmp_path, monkeypatch):
+    config = SweepConfig(vary=("heading_scope",), values={"heading_scope": ("all", "radius")}, scenarios=("crossing",),
+                         steps=3, deadlock_window=50, name="tiny")
+    out = tmp_path / "s"
+    done = []
+    run_sweep(config, out, workers=1, on_run=lambda record, n, total: done.append((record["run"]["controller"], total)))
+    assert sorted(done) == [("cbfqp", 4), ("cbfqp", 4), ("hierarchical", 4), ("hierarchical", 4)]
+    assert len(list((out / "runs").glob("*.json"))) == 4
+    assert len(list((out / "combinations").glob("*.json"))) == 2
+    table = rows(out, config, plan(config))
+    assert [r.outcomes[("crossing", "hierarchical")] for r in table] == ["capped", "capped"]
+    assert all(r.claims["crossing"].held == 3 for r in table)   # safe, connected, C does not complete; H neither
+    text = markdown(table, config)
+    assert "| 0 | all | cap / cap | 3/4 | - |" in text and "- Fig. 4 (crossing): 0 of 2" in text
+
+    calls = []
+    monkeypatch.setattr(sweep_module, "run_job", lambda job: calls.append(job) or {})
+    run_sweep(config, out, workers=1)
+    assert calls == []                                         # everything was on disk
+    (out / "runs" / next((out / "runs").glob("*.json")).name).write_text("{broken")
+    monkeypatch.undo()
+    again = []
+    run_sweep(config, out, workers=1, on_run=lambda record, n, total: again.append(n))
+    assert again == [4]                                        # only the damaged run, once
+
+
+def test_the_command_writes_the_report(tmp_path, capsys):
+    out = tmp_path / "cli"
+    assert main(["readings", "--out", str(out), "--vary", "alpha_bounds", "--scenarios", "crossing", "--steps", "2",
+                 "--workers", "1", "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "| alpha_bounds | crossing (H / C) |" in text
+    data = json.loads((out / "readings.json").read_text())
+    assert [r["varied"] for r in data["rows"]] == [{"alpha_bounds": "free"}, {"alpha_bounds": "class_k"}]
+    assert (out / "readings.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_outcome_grid_png():
+    png = outcome_grid_png(["0: a", "1: b"], ["x\nH", "x\nC"], [["completed", "deadlocked"], ["weird", "missing"]],
+                           title="t")
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 1000
