@@ -115,7 +115,10 @@ class ControllerSpec:
 
     def build(self, scenario: reference.Scenario) -> reference.Controller:
         """A fresh controller for ``scenario`` (under this spec's readings)."""
-        prepared = self.prepare(scenario)
+        return self.controller_for(self.prepare(scenario))
+
+    def controller_for(self, prepared: Prepared) -> reference.Controller:
+        """A fresh controller for a scenario this spec has prepared (:meth:`prepare`)."""
         if self.is_plugin:
             return load_factory(self.kind)(prepared.scenario)
         solver: Any = self.solver

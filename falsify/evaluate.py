@@ -103,7 +103,7 @@ def simulate_spec(scenario: reference.Scenario, spec: ControllerSpec, *, steps: 
     parameters, and its summary the readings in force (``readings``) and the
     selected ones (``reading_selection``)."""
     prepared = spec.prepare(scenario)
-    controller = spec.build(scenario)
+    controller = spec.controller_for(prepared)
     trace = reference.simulate(prepared.scenario, controller, steps=steps, seed=seed, controller_name=spec.kind,
                                solver=spec.solver, progress=progress)
     summary = {**trace.summary, "readings": prepared.readings, "reading_selection": dict(spec.readings)}
@@ -130,10 +130,9 @@ def _with_probe_solver(spec: ControllerSpec, scenario: reference.Scenario, prope
     if in_force.get("heading_scope", "all") != "all":
         from reference.qp.heading_scope import HeadingScope, HeadingScopeRule
 
-        rule = HeadingScopeRule(HeadingScope(in_force["heading_scope"]),
-                                *(float(in_force.get(k, d)) for k, d in (("heading_radius", 0.5),
-                                                                          ("heading_cone", math.pi / 2))))
-        merged.setdefault("heading_scope", rule)
+        constants = {field: float(in_force[option]) for option, field in (("heading_radius", "radius"),
+                                                                           ("heading_cone", "cone")) if option in in_force}
+        merged.setdefault("heading_scope", HeadingScopeRule(HeadingScope(in_force["heading_scope"]), **constants))
     return merged
 
 

@@ -54,7 +54,8 @@ class FollowPoint(enum.Enum):
     ``LEADER``: its leader's current position (as printed).
     ``SIGHT``: its leader's position while the segment to it is clear of the
     obstacles (line of sight, test ``follower_sight``); otherwise the last
-    such position -- the corner where the leader went out of sight.
+    target it had -- the corner where the leader went out of sight (at the
+    assignment, the leader's position, as Algorithm 1 sets it).
     """
 
     LEADER = "leader"

@@ -115,7 +115,7 @@ def _in_force(kind: str, selected: Mapping[str, Any]) -> dict[str, Any]:
             continue
         if r.name in selected:
             out[r.name] = selected[r.name]
-        elif r.name in DEFAULT and _holds(r, {**out}):
+        elif r.name in DEFAULT and _holds(r, out):
             out[r.name] = DEFAULT[r.name]
     return out
 

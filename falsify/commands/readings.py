@@ -13,7 +13,7 @@ from reference.readings import READINGS, format_value, reading_names
 
 from ..errors import UsageError
 from ..progress import Progress
-from ..reading_args import parse_pairs
+from ..reading_args import add_reading_arguments, parse_pairs, reading_choice
 from ..reading_report import write_report
 from ..reading_sweep import DEFAULT_VARY, full_config, plan, quick_config, restrict, run_sweep, sample
 
@@ -39,9 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              f"known: {', '.join(reading_names())})")
     parser.add_argument("--values", action="append", default=[], metavar="NAME=V1,V2",
                         help="restrict a varied reading to these values (repeatable)")
-    parser.add_argument("--readings", metavar="SET", help="the set under the grid (default: default)")
-    parser.add_argument("--reading", action="append", default=[], metavar="NAME=VALUE",
-                        help="a reading fixed for every combination (repeatable)")
+    add_reading_arguments(parser, subject="every combination (--readings: the set under the grid)")
     parser.add_argument("--scenarios", metavar="LIST",
                         help=f"comma-separated built-in scenarios (default: {', '.join(reference.PAPER_SCENARIOS)})")
     parser.add_argument("--steps", type=int, metavar="N", help="step cap of every run (default: max_steps; --quick 300)")
@@ -64,8 +62,9 @@ def _config(args: argparse.Namespace):
     for name, text in parse_pairs(args.values).items():
         values[name] = tuple(v.strip() for v in text.split(",") if v.strip())
     scenarios = None if args.scenarios is None else tuple(s.strip() for s in args.scenarios.split(",") if s.strip())
+    choice = reading_choice(args)
     return restrict(base, vary=tuple(args.vary) if args.vary else None, values=values or None,
-                    base_set=args.readings, fixed=parse_pairs(args.reading) or None, scenarios=scenarios,
+                    base_set=choice.set_name, fixed=dict(choice.overrides) or None, scenarios=scenarios,
                     steps=args.steps, wall=args.wall, deadlock_window=args.deadlock_window)
 
 

@@ -68,7 +68,6 @@ def run(args: argparse.Namespace) -> int:
     if options and args.controller != "mpc":
         raise UsageError(f"--horizon: only the mpc controller takes a horizon, not {args.controller!r}")
     spec = ControllerSpec(args.controller, args.solver, options, reading_choice(args).for_controller(args.controller))
-    spec.build(scenario)  # bad options fail here, before the progress bar
     total = args.steps or scenario.params.max_steps
     bar = Progress(total, f"simulate {scenario.name}", enabled=None if not args.quiet else False, unit="steps")
     try:
