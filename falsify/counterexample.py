@@ -3,15 +3,24 @@
 One JSON file holds the scenario, the controller with its solver and
 options, the number of steps, the seed, the violated property with its
 margin and witness, how it was found (engine, family), the tool versions,
-and the verdict of the cvxpy reference on the same scenario:
+and its label, decided by step-wise conformance of the violating trajectory
+to the cvxpy reference (``falsify.conformance``):
 
 ``confirmed``
-    the reference violates the property too: a counterexample to the
-    controller as specified (or, for the known-unsafe baselines, to them);
+    the trajectory conforms to the reference step by step, up to near-ties:
+    it is an execution of the controller as specified, so the violation is
+    a counterexample to the controller (or, for the known-unsafe baselines,
+    to them);
 ``divergence``
-    only the optimized build violates it: a bug in the build;
+    some step does not conform (the file names it): a defect of the build
+    that produced the trajectory;
+``inconclusive``
+    conformance ran out of branches to follow before it could decide;
 ``unchecked``
     a plug-in controller with no reference counterpart.
+
+The reference's own closed-loop re-run is kept as extra information: it
+also violates the property, or it follows another branch.
 """
 
 from __future__ import annotations
@@ -42,6 +51,7 @@ REFERENCE_SOLVER = "cvxpy"
 class Label(enum.Enum):
     CONFIRMED = "confirmed"
     DIVERGENCE = "divergence"
+    INCONCLUSIVE = "inconclusive"
     UNCHECKED = "unchecked"
 
 
@@ -215,20 +225,50 @@ class Counterexample:
                    controller=spec, steps=steps, seed=seed, family=family, engine=engine, violated=evaluation.violated)
 
 
-def confirm(cex: Counterexample) -> Counterexample:
-    """Re-run ``cex`` with the cvxpy reference and label it (module docstring).
+# properties judged on the whole run: conformance must cover every step
+_WHOLE_RUN = ("goal-reaching", "no-deadlock")
 
-    A QP-based built-in controller is re-run with ``solver="cvxpy"`` (when it
-    is not already the solver); a built-in controller without a QP is its own
-    reference; a plug-in is ``unchecked``.
+
+def _checked_steps(cex: Counterexample) -> int | None:
+    """How much of the violating trajectory conformance must cover: up to the
+    witness step (the violation happened there), or all of it."""
+    step = cex.witness.get("step")
+    if cex.property in _WHOLE_RUN or cex.property.startswith("controller.") or not isinstance(step, int):
+        return None
+    return step + 1
+
+
+def confirm(cex: Counterexample, *, closed_loop: bool = True) -> Counterexample:
+    """Label ``cex`` by step-wise conformance to the cvxpy reference (module docstring).
+
+    The run is repeated (deterministically) to get its trajectory, which is
+    checked step by step against the same controller with the cvxpy
+    reference solver, up to the violation's step.  With ``closed_loop`` the
+    reference's own closed loop is also re-run, as information.  A built-in
+    controller without a QP is its own reference; a plug-in is ``unchecked``.
     """
+    from .conformance import ConformanceStatus, check_conformance
+
     spec = cex.controller
     if spec.is_plugin or (spec.solver is not None and ":" in spec.solver):
         return replace(cex, label=Label.UNCHECKED, reference=None)
     ref_spec = spec.with_solver(REFERENCE_SOLVER) if spec.uses_solver else spec
-    run = evaluate(cex.scenario, ref_spec, property_ids=[cex.property] if cex.property != "controller.fault" else [],
-                   steps=cex.steps, seed=cex.seed)
-    violated = cex.property in run.violated
-    record = {"solver": ref_spec.solver, "margin": _num(run.margins.get(cex.property, math.nan)), "violated": violated,
-              "error": run.error}
-    return replace(cex, label=Label.CONFIRMED if violated else Label.DIVERGENCE, reference=record)
+    pid = [cex.property] if not cex.property.startswith("controller.") else []
+    run = evaluate(cex.scenario, spec, property_ids=pid, steps=cex.steps, seed=cex.seed, keep_trace=True)
+    if pid and cex.property not in run.violated:
+        # nothing to label: the run no longer violates the property (a fixed defect)
+        return replace(cex, reference={**dict(cex.reference or {}), "reproduced": False})
+    record: dict[str, Any] = {"solver": ref_spec.solver}
+    if run.trace is None:
+        label = Label.INCONCLUSIVE
+        record["conformance"] = {"status": "inconclusive", "summary": f"the run did not complete: {run.error}"}
+    else:
+        report = check_conformance(run.trace, ref_spec, steps=_checked_steps(cex))
+        record["conformance"] = report.to_json()
+        label = {ConformanceStatus.CONFORMS: Label.CONFIRMED, ConformanceStatus.NONCONFORMING: Label.DIVERGENCE,
+                 ConformanceStatus.INCONCLUSIVE: Label.INCONCLUSIVE}[report.status]
+    if closed_loop:
+        own = evaluate(cex.scenario, ref_spec, property_ids=pid, steps=cex.steps, seed=cex.seed)
+        record.update({"margin": _num(own.margins.get(cex.property, math.nan)),
+                       "violated": cex.property in own.violated, "error": own.error})
+    return replace(cex, label=label, reference=record)

@@ -130,12 +130,16 @@ def _reference_text(v: Violation) -> str:
     ref = v.reference or {}
     if ref:
         extra = []
+        conformance = ref.get("conformance")
+        if isinstance(conformance, dict) and conformance.get("summary"):
+            extra.append(str(conformance["summary"]))
         if ref.get("solver"):
-            extra.append(f"re-run with solver {ref['solver']}")
+            extra.append(f"reference solver {ref['solver']}")
         elif v.label in ("confirmed", "divergence"):
-            extra.append("re-run as is: a controller without a QP is its own reference")
-        if "margin" in ref:
-            extra.append(f"reference margin {fmt_margin(ref.get('margin'), v.units)}")
+            extra.append("a controller without a QP is its own reference")
+        if "violated" in ref:
+            own = "also violates it" if ref.get("violated") else "follows another branch and keeps it"
+            extra.append(f"the reference's own closed loop {own} (margin {fmt_margin(ref.get('margin'), v.units)})")
         if ref.get("error"):
             extra.append(f"error: {ref['error']}")
         if extra:

@@ -112,9 +112,10 @@ class Violation:
     note : str
         The witness's human-readable note or the verdict message.
     label : str
-        ``confirmed``, ``divergence``, ``unchecked`` or ``""`` (trace).
+        ``confirmed``, ``divergence``, ``inconclusive``, ``unchecked`` or ``""`` (trace).
     reference : mapping or None
-        The cvxpy reference's re-run (solver, margin, violated, error).
+        The reference's verdict: step-wise ``conformance`` (its report) and
+        its own closed-loop re-run (solver, margin, violated, error).
     family, engine : str
         Where the search found it (empty for a trace).
     controller : mapping

@@ -70,8 +70,9 @@ def agents_text(agents: Iterable[int]) -> str:
 def label_text(label: str) -> str:
     """What the reference label means."""
     return {
-        "confirmed": "confirmed by the reference re-run",
-        "divergence": "implementation divergence (the reference does not violate it)",
+        "confirmed": "confirmed: the trajectory conforms to the reference step by step",
+        "divergence": "divergence: the trajectory leaves the reference at some step (a defect of the build)",
+        "inconclusive": "inconclusive: step-wise conformance could not decide",
         "unchecked": "unchecked (no reference counterpart)",
     }.get(label, label or "-")
 

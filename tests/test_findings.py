@@ -13,7 +13,8 @@ ROOT = Path(__file__).resolve().parents[1]
 FINDINGS = ROOT / "docs" / "findings.md"
 PLACES = (ROOT / "falsify" / "corpus" / "counterexamples", ROOT / "docs" / "findings" / "counterexamples",
           ROOT / "tests" / "reference" / "data")
-FIXED = {"divergence-feasibility-38d518dbe2f5.json"}   # a defect of the OSQP build, fixed: replays clean
+FIXED = {"divergence-feasibility-38d518dbe2f5.json",   # a defect of the OSQP build, fixed: replays clean
+         "connectivity.maintained-b78197d1ca26.json"}  # a knife edge: the build now takes the connected branch
 
 
 def _named_files() -> list[Path]:

@@ -22,6 +22,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="trace directory to write (default: replay-<file stem> in the current directory)")
     parser.add_argument("--solver", metavar="S", help="replay with another QP solver (e.g. cvxpy, the reference)")
     parser.add_argument("--force", action="store_true", help="overwrite DIR if it already holds a trace")
+    parser.add_argument("--no-conformance", action="store_true",
+                        help="do not check the replayed trajectory step by step against the cvxpy reference")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -45,7 +47,26 @@ def run(args: argparse.Namespace) -> int:
         print(f"replayed margin {margin:.6g} ({exact})")
         trace = run.trace_with_verdicts()
         assert trace is not None
+        if not args.no_conformance:
+            trace = _with_conformance(trace, cex, spec)
         reference.write_trace(trace, out, force=args.force)
         print(f"trace written to {out}")
     print("REPRODUCED" if reproduced else "NOT REPRODUCED")
     return 1 if reproduced else 0
+
+
+def _with_conformance(trace: reference.Trace, cex: Counterexample, spec) -> reference.Trace:
+    """Print whether the replayed trajectory conforms to the reference, and the
+    near-ties it went through; the report goes into the trace's summary."""
+    from ..conformance import check_conformance
+    from ..counterexample import REFERENCE_SOLVER
+
+    if spec.is_plugin:
+        print("conformance     not checked: a plug-in controller has no reference counterpart")
+        return trace
+    ref_spec = spec.with_solver(REFERENCE_SOLVER) if spec.uses_solver else spec
+    report = check_conformance(trace, ref_spec)
+    print(f"conformance     {report.describe()}")
+    for branch in report.taken[:10]:
+        print(f"    near-tie    {branch.describe()}")
+    return reference.Trace(**{**trace.__dict__, "summary": {**trace.summary, "conformance": report.to_json()}})

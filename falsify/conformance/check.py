@@ -217,7 +217,7 @@ def _problem_json(decision: reference.Decision, agent: int | None) -> Mapping[st
 
 
 def check_conformance(trace: reference.Trace, spec: ControllerSpec, options: ConformanceOptions = ConformanceOptions(),
-                      *, progress: Callable[[int, int], None] | None = None,
+                      *, steps: int | None = None, progress: Callable[[int, int], None] | None = None,
                       on_step: Callable[[int, reference.Decision], None] | None = None) -> ConformanceReport:
     """Check ``trace`` step by step against the reference controller ``spec``.
 
@@ -228,6 +228,8 @@ def check_conformance(trace: reference.Trace, spec: ControllerSpec, options: Con
     spec : ControllerSpec
         The reference (a built-in controller, its solver and options).
     options : ConformanceOptions
+    steps : int, optional
+        Check only the first ``steps`` steps (default: all of the trace).
     progress : callable(done, total), optional
     on_step : callable(step, decision), optional
         Called with the reference's decision of every step checked (the
@@ -250,7 +252,8 @@ def check_conformance(trace: reference.Trace, spec: ControllerSpec, options: Con
     widest = 0.0
     most = 1
     truncated = ""  # why branches the candidate may have taken were not all followed
-    for k in range(trace.n_steps):
+    total = trace.n_steps if steps is None else min(int(steps), trace.n_steps)
+    for k in range(total):
         state = reference.State(k, float(trace.t[k]), trace.poses[k],
                                 trace.controls[k - 1] if k else np.zeros((scenario.n_agents, 2)))
         observation = observe(trace, k)
@@ -307,8 +310,8 @@ def check_conformance(trace: reference.Trace, spec: ControllerSpec, options: Con
             if on_step is not None:
                 on_step(k, best.decision)
         if progress is not None:
-            progress(k + 1, trace.n_steps)
-    return ConformanceReport(ConformanceStatus.CONFORMS, spec.label, trace.n_steps, None,
+            progress(k + 1, total)
+    return ConformanceReport(ConformanceStatus.CONFORMS, spec.label, total, None,
                              tuple(_branches(hypotheses[0])), near_ties, settled, widest, most)
 
 
