@@ -9,6 +9,7 @@ at t = 0) so that nothing downstream ever sees an invalid start.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -21,7 +22,7 @@ from .fields import vector
 from .obstacles import Obstacle, distances, obstacle_from_json
 from .params import Params
 
-__all__ = ["SCHEMA", "Agent", "Scenario", "load_scenario", "save_scenario", "scenario_from_json"]
+__all__ = ["SCHEMA", "Agent", "Scenario", "load_scenario", "premise_slack", "save_scenario", "scenario_from_json"]
 
 SCHEMA = "scenario/1"
 
@@ -160,6 +161,57 @@ def _validate(s: Scenario) -> None:
                 f"agents[{members[unreached[0]]}].group: group {g} is not connected at t = 0 "
                 f"(no chain of agents within R_s = {p.sensing_radius:.4g} m reaches agents[{members[0]}])"
             )
+
+
+def premise_slack(s: Scenario) -> dict[str, float]:
+    """How far the scenario is from each of Problem 1's preconditions (m).
+
+    Every value is >= 0 for a valid scenario (0: on the boundary the
+    validator still admits); +inf where the precondition is void (one
+    agent, no obstacle).
+
+    Returns
+    -------
+    dict with keys
+        ``agent_spacing`` (smallest start distance minus 2 d_m),
+        ``goal_spacing`` (smallest goal distance minus 2 d_m),
+        ``start_clearance``, ``goal_clearance`` (smallest distance of a start,
+        a goal to an obstacle, minus d_m), ``group_connectivity`` (R_s minus
+        the longest hop a group needs to be connected at t = 0: the longest
+        edge of its minimum spanning tree).
+    """
+    p = s.params
+    starts, goals = s.starts[:, :2], s.goals
+
+    def spacing(points: np.ndarray) -> float:
+        d = np.linalg.norm(points[:, None] - points[None], axis=-1)
+        np.fill_diagonal(d, np.inf)
+        return float(d.min()) - 2 * p.safety_distance if len(points) > 1 else math.inf
+
+    def clearance(points: np.ndarray) -> float:
+        return min((float(distances(o, points).min()) for o in s.obstacles), default=math.inf) - p.safety_distance
+
+    hop = max((_bottleneck(starts[s.group_members(g)]) for g in s.group_ids), default=0.0)
+    return {"agent_spacing": spacing(starts), "goal_spacing": spacing(goals), "start_clearance": clearance(starts),
+            "goal_clearance": clearance(goals), "group_connectivity": p.sensing_radius - hop}
+
+
+def _bottleneck(points: np.ndarray) -> float:
+    """Longest edge of the Euclidean minimum spanning tree of ``points`` (Prim), 0 for one point."""
+    n = len(points)
+    if n < 2:
+        return 0.0
+    d = np.linalg.norm(points[:, None] - points[None], axis=-1)
+    inside = np.zeros(n, dtype=bool)
+    inside[0] = True
+    best = d[0].copy()
+    longest = 0.0
+    for _ in range(n - 1):
+        k = int(np.argmin(np.where(inside, np.inf, best)))
+        longest = max(longest, float(best[k]))
+        inside[k] = True
+        best = np.minimum(best, d[k])
+    return longest
 
 
 def _unreached(points: np.ndarray, radius: float) -> list[int]:

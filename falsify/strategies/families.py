@@ -3,7 +3,13 @@
 Every strategy yields *valid* scenarios -- Problem 1's preconditions hold:
 agents at least 2 d_m apart and d_m from obstacles, goals outside obstacles,
 each group connected within R_s at t = 0 -- because candidates that fail
-``reference.Scenario`` validation are rejected.  Counts are drawn as small
+``reference.Scenario`` validation are rejected.  They also keep
+``PREMISE_MARGIN`` (2 cm) from each of these limits
+(``reference.scenario.premise_slack``: goals not exactly 2 d_m apart, a
+group not connected by a hop of exactly R_s), so that shrinking does not
+end on the boundary of the premises, where a violation is about the
+boundary rather than the controller; the built-in scenarios perturbed by
+``perturbed-builtin`` keep it too.  Counts are drawn as small
 integers and coordinates on grids (``primitives``), so that shrinking goes
 toward fewer agents, fewer obstacles and rounder numbers.
 
@@ -43,10 +49,12 @@ from hypothesis import strategies as st
 
 import reference
 from reference import Agent, Box, Circle, Params, Polygon, Scenario, ScenarioError
+from reference.scenario import premise_slack
 
 from .primitives import headings, lengths, points
 
 __all__ = [
+    "PREMISE_MARGIN",
     "FAMILIES",
     "family_names",
     "scenarios",
@@ -61,15 +69,20 @@ __all__ = [
 ]
 
 DEFAULT_STEPS = 300
+PREMISE_MARGIN = 0.02
+"""Least slack (m) a generated scenario keeps from each precondition of Problem 1."""
 
 
 def _build(name: str, agents: Sequence[Agent], obstacles: Sequence = (), *, max_steps: int, params: Params | None = None) -> Scenario:
-    """A validated scenario, or a hypothesis rejection of the candidate."""
+    """A validated scenario with ``PREMISE_MARGIN`` of slack, or a hypothesis rejection of the candidate."""
     try:
-        return Scenario(name, (params or Params()).replace(max_steps=max_steps), tuple(agents), tuple(obstacles))
+        scenario = Scenario(name, (params or Params()).replace(max_steps=max_steps), tuple(agents), tuple(obstacles))
     except ScenarioError:
         reject()
         raise AssertionError("unreachable")  # reject() raises
+    if min(premise_slack(scenario).values()) < PREMISE_MARGIN:
+        reject()
+    return scenario
 
 
 def _heading_to(start: tuple[float, float], goal: tuple[float, float]) -> float:
