@@ -51,7 +51,7 @@ class ControllerSpec:
         Local-QP solver name for QP-based built-in controllers (default
         ``reference.DEFAULT_SOLVER``), or a ``module:factory`` QP plug-in.
     options : mapping
-        Keyword options for the built-in factory (JSON values).
+        Keyword options for the built-in or the plug-in factory (JSON values).
     """
 
     kind: str
@@ -91,7 +91,7 @@ class ControllerSpec:
     def build(self, scenario: reference.Scenario) -> reference.Controller:
         """A fresh controller for ``scenario``."""
         if self.is_plugin:
-            return load_factory(self.kind)(scenario)
+            return load_factory(self.kind)(scenario, **self.options)
         solver: Any = self.solver
         if solver is not None and ":" in solver:
             solver = load_factory(solver)()

@@ -159,7 +159,7 @@ def obstacle_from_json(data: Any, where: str) -> Obstacle:
         raise ScenarioError(f"{where}: expected an object, got {type(data).__name__}")
     kind = data.get("kind")
     fields = {"circle": ("center", "radius"), "box": ("min", "max"), "polygon": ("vertices",)}
-    if kind not in fields:
+    if not isinstance(kind, str) or kind not in fields:
         raise ScenarioError(f"{where}.kind: expected one of 'circle', 'box', 'polygon', got {kind!r}")
     expected = set(fields[kind]) | {"kind"}
     for name in fields[kind]:

@@ -21,9 +21,11 @@ from .fields import vector
 from .obstacles import Obstacle, distances, obstacle_from_json
 from .params import Params
 
-__all__ = ["SCHEMA", "Agent", "Scenario", "load_scenario", "save_scenario", "scenario_from_json"]
+__all__ = ["SCHEMA", "SCHEMA_FILE", "Agent", "Scenario", "load_scenario", "save_scenario", "scenario_from_json"]
 
 SCHEMA = "scenario/1"
+SCHEMA_FILE = Path(__file__).with_name("scenario-1.schema.json")
+"""The JSON Schema of ``scenario/1``; the loader checks more (its ``description`` says what)."""
 
 
 @dataclass(frozen=True)
@@ -186,6 +188,8 @@ def _agent_from_json(data: Any, where: str) -> Agent:
     if extra:
         raise ScenarioError(f"{where}.{extra[0]}: unknown field (known: start, goal, group)")
     group = data.get("group", 0)
+    if isinstance(group, float) and group.is_integer():
+        group = int(group)  # JSON has one number type: 2.0 is the integer 2 (as for max_steps)
     if isinstance(group, bool) or not isinstance(group, int) or group < 0:
         raise ScenarioError(f"{where}.group: expected a non-negative integer, got {group!r}")
     start = vector(f"{where}.start", data["start"], 3, "x, y, theta")

@@ -35,8 +35,9 @@ def gate_command(summary: Mapping[str, Any], directory: Path) -> str | None:
     options = summary.get("options") or {}
     kind = target.get("kind")
     parts = ["falsify", "gate"]
-    if kind in ("controller", "solver") and target.get("name"):
-        parts += [f"--{kind}", shlex.quote(str(target["name"]))]
+    flags = {"controller": "--controller", "solver": "--solver", "command": "--controller-cmd"}
+    if kind in flags and target.get("name"):
+        parts += [flags[kind], shlex.quote(str(target["name"]))]
     elif kind == "traces" and target.get("traces"):
         parts += ["--traces", *(shlex.quote(str(t)) for t in target["traces"])]
     else:

@@ -23,6 +23,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     what.add_argument("--solver", metavar="NAME_OR_MODULE:FACTORY",
                       help="a local-QP implementation: factory() -> solver with solve(problem), plugged into the "
                            "reference planner and auction")
+    what.add_argument("--controller-cmd", metavar="'CMD ARGS'",
+                      help="an external candidate in any language: a program speaking step-protocol/1 on its standard "
+                           "input and output (docs/gate.md)")
     what.add_argument("--traces", nargs="+", type=Path, metavar="DIR", help="trace directories recorded elsewhere")
     parser.add_argument("--budget", type=int, default=4, metavar="N",
                         help="generated scenarios for the properties check; 10 N local problems for --solver (default: 4)")
@@ -55,6 +58,8 @@ def run(args: argparse.Namespace) -> int:
         target = GateTarget("controller", args.controller)
     elif args.solver:
         target = GateTarget("solver", args.solver)
+    elif args.controller_cmd is not None:
+        target = GateTarget("command", args.controller_cmd)
     else:
         target = GateTarget("traces", traces=tuple(args.traces))
     if target.kind != "traces":

@@ -12,9 +12,13 @@ HELP = "list the built-in scenarios, or print one in the scenario/1 JSON format"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--show", metavar="NAME", help="print the scenario NAME as scenario/1 JSON")
+    parser.add_argument("--schema", action="store_true", help="print the JSON Schema of the scenario/1 format")
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.schema:
+        print(reference.scenario.SCHEMA_FILE.read_text(encoding="utf-8"), end="")
+        return 0
     if args.show:
         print(reference.builtin_scenario(args.show).dumps())
         return 0

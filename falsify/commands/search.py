@@ -12,6 +12,7 @@ from ..campaign import ENGINES, CampaignConfig, run_campaign
 from ..controllers import ControllerSpec
 from ..errors import UsageError
 from ..evaluate import DEFAULT_PROPERTIES
+from ..gate.external import command_spec
 from ..progress import Progress
 from .report import write_report
 from ..strategies import FAMILIES
@@ -27,6 +28,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"scenario family (repeatable; default: all of {', '.join(FAMILIES)})")
     parser.add_argument("--controller", default=None, metavar="C",
                         help=f"built-in controller or MODULE:FACTORY (default: {DEFAULT_CONTROLLER})")
+    parser.add_argument("--controller-cmd", metavar="'CMD ARGS'",
+                        help="an external candidate speaking step-protocol/1 on its standard input and output (docs/gate.md)")
     parser.add_argument("--solver", metavar="S", help=f"QP solver for QP-based controllers (default: {reference.DEFAULT_SOLVER})")
     parser.add_argument("--properties", metavar="IDS",
                         help="comma-separated property ids that count as violations (default: %s)" % ",".join(DEFAULT_PROPERTIES))
@@ -64,8 +67,11 @@ def run(args: argparse.Namespace) -> int:
     if workers < 1:
         raise UsageError(f"--workers: expected a positive integer, got {workers}")
     kind = args.controller or DEFAULT_CONTROLLER
+    if args.controller_cmd is not None and (args.controller or args.solver):
+        raise UsageError("--controller-cmd: an external candidate takes neither --controller nor --solver")
+    controller = command_spec(args.controller_cmd) if args.controller_cmd is not None else ControllerSpec(kind, args.solver)
     config = CampaignConfig(
-        families=tuple(args.family or FAMILIES), controller=ControllerSpec(kind, args.solver),
+        families=tuple(args.family or FAMILIES), controller=controller,
         properties=parse_properties(args.properties), budget=args.budget, seed=args.seed,
         shard_size=args.shard_size, engines=tuple(args.engine or ENGINES), steps=args.steps,
         confirm=not args.no_confirm, shrink=not args.no_shrink,

@@ -3,9 +3,11 @@
 from .checks import CheckResult, Finding
 from .containment import ContainedController, ContainedFault, ContainedSolver, Fault, FaultKind
 from .corpus import CORPUS_DIR, CorpusEntry, load_corpus, record_outcomes
+from .external import PROTOCOL, ExternalCommand, ExternalController
 from .runner import GATE_PROPERTIES, GateOptions, GateTarget, run_gate
 
 __all__ = [
-    "CORPUS_DIR", "CheckResult", "ContainedController", "ContainedFault", "ContainedSolver", "CorpusEntry", "Fault",
-    "FaultKind", "Finding", "GATE_PROPERTIES", "GateOptions", "GateTarget", "load_corpus", "record_outcomes", "run_gate",
+    "CORPUS_DIR", "CheckResult", "ContainedController", "ContainedFault", "ContainedSolver", "CorpusEntry",
+    "ExternalCommand", "ExternalController", "Fault", "FaultKind", "Finding", "GATE_PROPERTIES", "GateOptions",
+    "GateTarget", "PROTOCOL", "load_corpus", "record_outcomes", "run_gate",
 ]

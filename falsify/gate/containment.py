@@ -26,15 +26,19 @@ from reference.qp import LocalProblem, LocalSolution, SolveStatus
 
 from ..controllers import ControllerSpec
 
-__all__ = ["FaultKind", "Fault", "ContainedFault", "ContainedController", "ContainedSolver"]
+__all__ = ["FaultKind", "Fault", "ContainedFault", "ContainedController", "ContainedSolver", "decision_from_json"]
 
 
 class FaultKind(enum.Enum):
+    """How an implementation failed; ``protocol``: an external candidate's
+    answer is not a message of its protocol (not JSON, wrong type or step)."""
+
     RAISED = "raised"
     NOT_FINITE = "not_finite"
     BAD_SHAPE = "bad_shape"
     TIMEOUT = "timeout"
     CRASHED = "crashed"
+    PROTOCOL = "protocol"
 
 
 @dataclass(frozen=True)
@@ -84,6 +88,68 @@ def _decode_number(x: Any) -> Any:
     if isinstance(x, list):
         return [_decode_number(v) for v in x]
     return x
+
+
+def _field(d: Mapping[str, Any], name: str, dtype: type, step: int) -> np.ndarray:
+    try:
+        return np.asarray(d[name], dtype=dtype)
+    except (TypeError, ValueError, OverflowError):
+        raise ContainedFault(Fault(FaultKind.BAD_SHAPE, f"{name} is not a numeric array", step)) from None
+
+
+def decision_from_json(d: Mapping[str, Any], n: int, step: int) -> reference.Decision:
+    """Check a decision in its JSON form and build it.
+
+    Parameters
+    ----------
+    d : mapping
+        ``controls`` (N x 2, m/s and rad/s) and the optional ``goals``
+        (N x 2, m), ``maintained_edges`` (E x 2), ``leaders`` (N),
+        ``qp_status`` (N strings), ``qp`` (QP records), ``events`` and
+        ``columns`` (name -> N numbers).
+    n : int
+        The number of agents N.
+    step : int
+        The step, for the fault's location.
+
+    Raises
+    ------
+    ContainedFault
+        ``bad_shape`` for missing, non-numeric or wrongly shaped arrays,
+        ``not_finite`` for NaN or infinite controls.
+    """
+    if "controls" not in d:
+        raise ContainedFault(Fault(FaultKind.BAD_SHAPE, "the decision has no controls", step))
+    controls = _field(d, "controls", float, step)
+    if controls.shape != (n, 2):
+        raise ContainedFault(Fault(FaultKind.BAD_SHAPE, f"controls have shape {controls.shape}, expected ({n}, 2)", step))
+    bad = np.flatnonzero(~np.isfinite(controls).all(axis=1))
+    if bad.size:
+        raise ContainedFault(Fault(FaultKind.NOT_FINITE, f"control {controls[bad[0]].tolist()} is not finite", step,
+                                   int(bad[0])))
+    goals = None
+    if d.get("goals") is not None:
+        goals = _field(d, "goals", float, step)
+        if goals.shape != (n, 2) or not np.isfinite(goals).all():
+            raise ContainedFault(Fault(FaultKind.BAD_SHAPE, f"goals have shape {goals.shape} or are not finite", step))
+    edges = None
+    if d.get("maintained_edges") is not None:
+        edges = _field(d, "maintained_edges", int, step)
+        if edges.size % 2:
+            raise ContainedFault(Fault(FaultKind.BAD_SHAPE, f"maintained_edges have shape {edges.shape}, expected (E, 2)",
+                                       step))
+        edges = edges.reshape(-1, 2)
+    leaders = _field(d, "leaders", int, step) if d.get("leaders") is not None else None
+    status = tuple(str(s) for s in d["qp_status"]) if isinstance(d.get("qp_status"), list) else None
+    records = tuple(r for r in d["qp"] if isinstance(r, dict)) if isinstance(d.get("qp"), list) else None
+    events = tuple(e for e in d.get("events") or [] if isinstance(e, dict))
+    columns = {}
+    for name, values in (d["columns"] if isinstance(d.get("columns"), dict) else {}).items():
+        values = _field({name: values}, str(name), float, step)
+        if values.shape == (n,):
+            columns[str(name)] = values
+    return reference.Decision(controls=controls, goals=goals, maintained_edges=edges, leaders=leaders,
+                              qp_status=status, qp=records, events=events, columns=columns)
 
 
 def _send(conn: Connection, message: Mapping[str, Any]) -> None:
@@ -220,37 +286,9 @@ class ContainedController:
     def step(self, state: reference.State) -> reference.Decision:
         reply = self._child.call({"op": "step", "step": state.step, "t": state.t, "poses": state.poses,
                                   "controls": state.controls}, timeout=self.step_timeout, step=state.step)
-        d = _decode_number(reply["decision"])
-        try:
-            controls = np.asarray(d["controls"], dtype=float)
-        except (TypeError, ValueError):
-            raise ContainedFault(Fault(FaultKind.BAD_SHAPE, "controls are not a numeric array", state.step)) from None
-        if controls.shape != (self.n, 2):
-            raise ContainedFault(Fault(FaultKind.BAD_SHAPE, f"controls have shape {controls.shape}, expected ({self.n}, 2)",
-                                       state.step))
-        bad = np.flatnonzero(~np.isfinite(controls).all(axis=1))
-        if bad.size:
-            raise ContainedFault(Fault(FaultKind.NOT_FINITE, f"control {controls[bad[0]].tolist()} is not finite",
-                                       state.step, int(bad[0])))
-        goals = None
-        if "goals" in d:
-            goals = np.asarray(d["goals"], dtype=float)
-            if goals.shape != (self.n, 2) or not np.isfinite(goals).all():
-                raise ContainedFault(Fault(FaultKind.BAD_SHAPE, f"goals have shape {goals.shape} or are not finite",
-                                           state.step))
-        self.raw_controls.append(controls.copy())
-        edges = np.asarray(d["maintained_edges"], dtype=int).reshape(-1, 2) if "maintained_edges" in d else None
-        leaders = np.asarray(d["leaders"], dtype=int) if "leaders" in d else None
-        status = tuple(d["qp_status"]) if "qp_status" in d else None
-        records = tuple(d["qp"]) if isinstance(d.get("qp"), list) else None
-        events = tuple(e for e in d.get("events", []) if isinstance(e, dict))
-        columns = {}
-        for name, values in dict(d.get("columns") or {}).items():
-            values = np.asarray(values, dtype=float)
-            if values.shape == (self.n,):
-                columns[name] = values
-        return reference.Decision(controls=controls, goals=goals, maintained_edges=edges, leaders=leaders,
-                                  qp_status=status, qp=records, events=events, columns=columns)
+        decision = decision_from_json(_decode_number(reply["decision"]), self.n, state.step)
+        self.raw_controls.append(decision.controls.copy())
+        return decision
 
     def close(self) -> None:
         self._child.close()

@@ -7,6 +7,9 @@ Targets (DESIGN.md §4 plug-ins):
 ``solver``
     a local-QP implementation, plugged into the reference planner and
     auction (the ``hierarchical`` controller);
+``command``
+    an external candidate in any language, a subprocess speaking
+    ``step-protocol/1`` over pipes (:mod:`.external`);
 ``traces``
     trace directories recorded elsewhere (a ROS node, a C++ port).
 
@@ -52,6 +55,7 @@ from ..strategies import FAMILIES
 from .checks import CheckResult, Finding
 from .containment import ContainedController, ContainedFault, ContainedSolver
 from .corpus import CORPUS_DIR, CorpusEntry, load_corpus
+from .external import ExternalCommand, contain
 
 __all__ = ["GateTarget", "GateOptions", "run_gate"]
 
@@ -64,16 +68,18 @@ GATE_PROPERTIES = tuple(p for p in DEFAULT_PROPERTIES if p not in ("goal-reachin
 
 @dataclass(frozen=True)
 class GateTarget:
-    """What is gated: ``kind`` is ``controller``, ``solver`` or ``traces``."""
+    """What is gated: ``kind`` is ``controller``, ``solver``, ``command`` or ``traces``."""
 
     kind: str
     name: str = ""
     traces: tuple[Path, ...] = ()
 
-    def implementation(self, reference_kind: str) -> ControllerSpec:
+    def implementation(self, reference_kind: str) -> ControllerSpec | ExternalCommand:
         """The closed-loop implementation under test."""
         if self.kind == "controller":
             return ControllerSpec(self.name)
+        if self.kind == "command":
+            return ExternalCommand.parse(self.name)
         if self.kind == "solver":
             return ControllerSpec(reference_kind, self.name)
         raise FalsifyError("trace targets have no closed-loop implementation")
@@ -154,7 +160,7 @@ class _Run:
 def _run_contained(spec: ControllerSpec, scenario: reference.Scenario, steps: int | None, options: GateOptions,
                    shadow: reference.Controller | None) -> _Run:
     try:
-        contained = ContainedController(spec, scenario, step_timeout=options.step_timeout)
+        contained = contain(spec, scenario, step_timeout=options.step_timeout)
     except ContainedFault as exc:
         return _Run(None, exc.fault)
     driver = _Shadow(contained, shadow)
