@@ -1,6 +1,6 @@
 """The ``falsify`` command line.
 
-Exit codes (DESIGN.md §4): 0 nothing violated, 1 violations or divergences
+Exit codes (docs/architecture.md): 0 nothing violated, 1 violations or divergences
 found, 2 bad usage or bad input.  Bad input never produces a traceback: the
 package error roots are turned into one message on standard error.
 """

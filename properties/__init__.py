@@ -5,7 +5,7 @@ robustness margin (negative = violated) and witness.
 >>> [(v.property_id, v.status.value, v.margin) for v in verdicts]   # doctest: +SKIP
 
 Geometry and graphs are computed here (shapely, own arcs, own graph
-search), never with the controller's helpers (DESIGN.md §3); the definitions
+search), never with the controller's helpers (docs/architecture.md, independent oracles); the definitions
 are in ``docs/properties.md``.
 """
 

@@ -1,5 +1,5 @@
 """The unicycle under a held input, written here independently of
-``reference.dynamics`` (DESIGN.md §3, independent oracles).
+``reference.dynamics`` (docs/architecture.md, independent oracles).
 
 With (v, omega) held from the pose (x, y, theta), after s seconds::
 

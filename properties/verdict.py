@@ -1,10 +1,10 @@
 """Verdicts: the outcome of one property on one trace.
 
 Every verdict carries a status, a signed robustness margin (negative exactly
-when the property is violated, DESIGN.md §3 "every verdict has a margin") and
+when the property is violated, docs/architecture.md "every verdict has a margin") and
 a witness saying where: step, time, agents, obstacle, group, the value there,
 and for the continuous-time properties whether the witness is at a sampling
-instant or only between samples (DESIGN.md §3 "continuous time matters").
+instant or only between samples (docs/architecture.md "continuous time matters").
 """
 
 from __future__ import annotations

@@ -33,7 +33,7 @@ class CBFQPController:
     scenario : Scenario
     solver : str or object with ``solve(problem) -> LocalSolution``
         A registered solver name (built with :func:`reference.make_solver`)
-        or a solver object (QP plug-in, DESIGN.md §4).
+        or a solver object (QP plug-in, docs/gate.md).
     neighbour_velocity : {"previous", "zero"}
         A11: neighbours' last applied controls, or neighbours taken as still.
     fallback : {"stop", "previous"}

@@ -1,4 +1,4 @@
-"""The closed-loop controller plug-in interface (DESIGN.md §4).
+"""The closed-loop controller plug-in interface (docs/gate.md).
 
 A controller is built by a factory from a scenario and, once per sampling
 period, maps the measured :class:`State` of all agents to a

@@ -4,7 +4,7 @@ Graphs are given as adjacency sets (``list[frozenset[int]]`` indexed by
 agent) built from an edge array of shape (E, 2).  Everything here is plain
 breadth-first search and a dense Laplacian on small local graphs, so the
 reference controller does not depend on a graph library (the ``properties``
-package checks the same facts with its own code, DESIGN.md §3).
+package checks the same facts with its own code, docs/architecture.md).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Built-in controllers and QP solvers by name (DESIGN.md §4).
+"""Built-in controllers and QP solvers by name (docs/architecture.md, docs/gate.md).
 
 ``make_controller(kind, scenario, solver=...)`` is the one way the CLI, the
 falsifier and the gate build a built-in controller; later modules register
@@ -26,7 +26,7 @@ def register_controller(name: str, factory: Callable[..., Controller], *, uses_s
 
 
 def register_solver(name: str, factory: Callable[[], Any]) -> None:
-    """Register a local-QP solver factory (QP plug-in, DESIGN.md §4) under ``name``."""
+    """Register a local-QP solver factory (QP plug-in, docs/gate.md) under ``name``."""
     _SOLVERS[name] = factory
 
 

@@ -148,7 +148,7 @@ def _finite_or_none(x: float) -> float | None:
 
 
 def summarize(trace: Trace, *, controller: str, solver: str | None, seed: int) -> dict[str, Any]:
-    """The headline figures of ``summary.json`` (DESIGN.md §4), at the samples.
+    """The headline figures of ``summary.json`` (docs/trace-format.md), at the samples.
 
     Distances are in m; infinities (no pair, no obstacle) are written as null.
     """

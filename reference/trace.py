@@ -1,4 +1,4 @@
-"""Traces and the trace directory (DESIGN.md §4, ``docs/trace-format.md``).
+"""Traces and the trace directory (``docs/trace-format.md``).
 
 A trace is what one closed-loop run produced: poses at the sampling instants,
 the controls held between them, the goals in force, and, where the

@@ -6,7 +6,7 @@ falsification campaign (``falsify search``), a campaign-like directory whose
 (``falsify simulate`` / ``check``) -- and writes into it ``report.md``, a
 self-contained ``report.html`` (figures embedded as base64 PNG),
 ``junit.xml`` and ``results.json`` (``report/1``).  It reads stored results
-only; it never runs a simulation (DESIGN.md §2).
+only; it never runs a simulation (docs/architecture.md, data flow).
 """
 
 from .campaigns import CampaignLoader, SummaryLoader

@@ -11,7 +11,8 @@ __all__ = ["PropertyInfo", "property_info"]
 
 # Pseudo-properties that the falsifier records but that are not in the registry.
 _EXTRA = {
-    "controller.fault": ("the controller under test returns finite controls without raising", "DESIGN.md §3", ""),
+    "controller.fault": ("the controller under test returns finite controls without raising",
+                         "docs/architecture.md", ""),
 }
 
 

@@ -260,7 +260,7 @@ class _Child:
 
 
 class ContainedController:
-    """A controller (DESIGN.md §4 plug-in or built-in) running in a child process.
+    """A controller (plug-in or built-in, docs/gate.md) running in a child process.
 
     Its ``step`` checks the decision (finite controls of shape (N, 2), goals
     of shape (N, 2)) and raises :class:`ContainedFault` on any failure.
@@ -295,7 +295,7 @@ class ContainedController:
 
 
 class ContainedSolver:
-    """A local-QP solver (DESIGN.md §4 QP plug-in) running in a child process."""
+    """A local-QP solver (QP plug-in, docs/gate.md) running in a child process."""
 
     def __init__(self, name: str, *, timeout: float = 10.0, init_timeout: float = 120.0) -> None:
         self.timeout = timeout

@@ -1,6 +1,6 @@
 """``falsify gate``: regression-gate another implementation against the reference.
 
-Targets (DESIGN.md §4 plug-ins):
+Targets (docs/gate.md):
 
 ``controller``
     a closed-loop implementation (built-in name or ``module:factory``);

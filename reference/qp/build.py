@@ -3,7 +3,7 @@ obstacle geometry each agent sees.
 
 This is problem *description* (sensing), shared by every QP implementation;
 constraint rows are not built here.  Neighbour search uses a k-d tree, so a
-step costs O(N log N), not O(N^2) (DESIGN.md §5).
+step costs O(N log N), not O(N^2) (docs/architecture.md, performance).
 """
 
 from __future__ import annotations

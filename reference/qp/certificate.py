@@ -6,7 +6,7 @@ as dense ``l <= A z <= u`` rows written one at a time from
 ``docs/formalization.md`` (§"QP (3): the program", with the numbers from
 :mod:`reference.barriers`), and the KKT conditions are checked at the
 solution.  This module is a checker: solvers must not build their
-constraints with it (DESIGN.md §3, independent oracles).
+constraints with it (docs/architecture.md, independent oracles).
 
 Multipliers follow the sign convention of ``docs/formalization.md``
 §Certificate: ``Q z + F + A^T y = 0`` with ``y_r >= 0`` where row r's upper

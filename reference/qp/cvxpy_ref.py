@@ -1,6 +1,6 @@
 """The reference solver of QP (3): cvxpy expressions, solved by Clarabel.
 
-This is the suite's oracle (DESIGN.md §3).  QP (3) is written the way the
+This is the suite's oracle (docs/architecture.md, independent oracles).  QP (3) is written the way the
 paper writes it -- one cvxpy constraint per inequality (3b)-(3j), each
 ``dB/dt >= -alpha B`` or ``dV/dt <= -lambda V + delta`` -- with the numbers
 (values, gradients, Lie derivatives) from :mod:`reference.barriers`.  It

@@ -1,7 +1,7 @@
 """Vectorized assembly of QP (3) as padded sparse blocks (the OSQP build).
 
 Written from ``docs/formalization.md`` (§QP (3): the functions, the program)
-independently of the cvxpy reference (DESIGN.md §3): it shares the problem
+independently of the cvxpy reference (docs/architecture.md, independent oracles): it shares the problem
 records of :mod:`reference.qp.problem` and nothing else.
 
 Every agent's QP is laid out on a *padded* block with room for ``Mp``

@@ -4,7 +4,7 @@ This is the *problem description* shared by every QP implementation (the
 cvxpy reference, the OSQP build, the exact arbiter, third-party plug-ins).
 It holds numbers only -- poses, velocities, closest obstacle points -- and
 no constraint rows: each implementation assembles QP (3) from these numbers
-with its own code (DESIGN.md §3), following ``docs/formalization.md``.
+with its own code (docs/architecture.md, independent oracles), following ``docs/formalization.md``.
 
 Decision vector of QP (3), in this order (``VariableLayout``)::
 
@@ -330,7 +330,7 @@ class LocalSolution:
 
 @runtime_checkable
 class LocalQPSolver(Protocol):
-    """The QP plug-in (DESIGN.md §4): ``factory() -> solver``."""
+    """The QP plug-in (docs/gate.md): ``factory() -> solver``."""
 
     def solve(self, problem: LocalProblem) -> LocalSolution:  # pragma: no cover - protocol
         ...

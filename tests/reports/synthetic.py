@@ -1,6 +1,6 @@
 """A synthetic campaign directory for the report tests and the rendering
 benchmark: fake shard files and counterexample files, each with a small
-trace directory, in the layout ``falsify search`` writes (DESIGN.md §2 data
+trace directory, in the layout ``falsify search`` writes (docs/architecture.md data
 flow: reports only read such files, so they can be fabricated).
 
 Run ``python -m tests.reports.synthetic OUT [--runs 1000] [--counterexamples 50]``

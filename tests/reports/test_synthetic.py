@@ -1,5 +1,5 @@
 """A fabricated campaign of 1000 runs with 50 counterexamples renders completely
-(the timing is printed, never asserted: DESIGN.md §5)."""
+(the timing is printed, never asserted: docs/architecture.md, performance)."""
 
 from __future__ import annotations
 
