@@ -30,13 +30,14 @@ def assert_holds(trace: reference.Trace, property_ids) -> None:
             f"{verdict.property_id}: {verdict.message} (margin {verdict.margin:.4g} {verdict.units})")
 
 
-@settings(max_examples=4, deadline=None)
+# derandomize: the same examples on every run (drop it to explore new ones)
+@settings(max_examples=4, deadline=None, derandomize=True)
 @given(open_fields(min_agents=2, max_agents=3, max_steps=40))
 def test_keeps_its_distances_in_open_fields(scenario) -> None:
     assert_holds(run(scenario, 40), SAFE)
 
 
-@settings(max_examples=3, deadline=None)
+@settings(max_examples=3, deadline=None, derandomize=True)
 @given(head_on_swaps(max_pairs=1, max_steps=60))
 def test_keeps_its_distances_in_head_on_swaps(scenario) -> None:
     assert_holds(run(scenario, 60), SAFE)

@@ -142,7 +142,7 @@ def decision_from_json(d: Mapping[str, Any], n: int, step: int) -> reference.Dec
     leaders = _field(d, "leaders", int, step) if d.get("leaders") is not None else None
     status = tuple(str(s) for s in d["qp_status"]) if isinstance(d.get("qp_status"), list) else None
     records = tuple(r for r in d["qp"] if isinstance(r, dict)) if isinstance(d.get("qp"), list) else None
-    events = tuple(e for e in d.get("events") or [] if isinstance(e, dict))
+    events = tuple(e for e in d["events"] if isinstance(e, dict)) if isinstance(d.get("events"), list) else ()
     columns = {}
     for name, values in (d["columns"] if isinstance(d.get("columns"), dict) else {}).items():
         values = _field({name: values}, str(name), float, step)
