@@ -162,3 +162,27 @@ def test_the_command_line_says_what_is_wrong_with_the_command(tmp_path) -> None:
     assert result.returncode == 2
     assert "'no-such-program-here' is not an executable program" in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_a_campaign_runs_an_external_candidate_as_plain_data() -> None:
+    from falsify.controllers import ControllerSpec
+    from falsify.evaluate import FAULT, evaluate
+
+    spec = external.command_spec(f"{sys.executable} {CANDIDATE}")
+    assert ControllerSpec.from_json(json.loads(json.dumps(spec.to_json()))) == spec  # what shards carry
+    scenario = two_agents()
+    ids = ["safety.agents", "input-bounds"]
+    ours = evaluate(scenario, spec, property_ids=ids, steps=20)
+    theirs = evaluate(scenario, ControllerSpec("cbfqp", "osqp"), property_ids=ids, steps=20)
+    assert ours.error is None and ours.violated == ()
+    assert ours.margins == pytest.approx(theirs.margins, abs=1e-9)
+    crashed = evaluate(scenario, external.command_spec(f"{sys.executable} {CANDIDATE} --fault crash:4"), steps=20)
+    assert crashed.violated == (FAULT,) and "crashed at step 4" in crashed.error
+
+
+def test_search_takes_a_command_or_a_controller_not_both(tmp_path) -> None:
+    result = subprocess.run([sys.executable, "-m", "falsify", "search", "--controller-cmd", f"{sys.executable} x.py",
+                             "--controller", "cbfqp", "--out", str(tmp_path / "s")], capture_output=True, text=True,
+                            cwd=ROOT)
+    assert result.returncode == 2
+    assert "--controller-cmd: an external candidate takes neither --controller nor --solver" in result.stderr
