@@ -96,8 +96,6 @@ def _polygon_feature(vertices, p) -> tuple[tuple[float, float], float]:
 class Row:
     """One row of QP (3) with its slack eliminated: the penalty k/2 max(0, c - a . u)^2."""
 
-    __slots__ = ("av", "aw", "c", "k")
-
     def __init__(self, av: float, aw: float, barrier: float, rhs: float, weight: float, slack_free: float) -> None:
         self.av, self.aw = av, aw
         self.c = rhs - barrier * slack_free
@@ -335,8 +333,7 @@ class CBFQP:
 
 
 def send(message: dict) -> None:
-    sys.stdout.write(json.dumps(message) + "\n")
-    sys.stdout.flush()
+    print(json.dumps(message), flush=True)  # one line, flushed: the gate waits for it
 
 
 def planted(faults: dict[str, int], step: int, controls: list) -> list:
@@ -350,8 +347,7 @@ def planted(faults: dict[str, int], step: int, controls: list) -> list:
     elif kind == "exit":
         sys.exit(0)
     elif kind == "garbage":
-        sys.stdout.write("this is not JSON\n")
-        sys.stdout.flush()
+        print("this is not JSON", flush=True)
     elif kind == "sign-flip":
         controls = [(-controls[0][0], controls[0][1]), *controls[1:]]
     elif kind == "nan":
@@ -377,11 +373,7 @@ def serve(faults: dict[str, int]) -> int:
             send({"schema": PROTOCOL, "type": "ready", "name": "cbfqp-python"})
         elif message.get("type") == "step":
             step = message["step"]
-            try:
-                controls, status = controller.step(message["poses"], step)
-            except ValueError as exc:
-                send({"type": "error", "message": f"step {step}: {exc}"})
-                continue
+            controls, status = controller.step(message["poses"], step)
             controls = planted(faults, step, controls)
             send({"type": "decision", "step": step, "controls": [list(u) for u in controls],
                   "goals": [a["goal"] for a in controller.agents], "qp_status": status})
