@@ -79,7 +79,8 @@ def test_the_recipe_installs_from_source_gates_and_publishes_junit(tmp_path) -> 
     tests = {s.get("name"): int(s.get("tests")) for s in root.iter("testsuite")}
     entries = len(json.loads((repo / "falsify" / "corpus" / "manifest.json").read_text())["entries"])
     # one test case per corpus entry and generated scenario (--budget 2 in the recipe) in each check
-    assert root.tag == "testsuites" and tests == {"corpus": entries, "differential.closed-loop": entries,
-                                                  "properties": 2, "containment": entries + 2}
+    assert root.tag == "testsuites" and tests == {"corpus": entries, "conformance": entries + 2,
+                                                  "differential.closed-loop": 2, "properties": 2,
+                                                  "containment": entries + 2}
     assert root.get("failures") == "0" and root.get("errors") == "0"
     assert (report / "report.html").exists() and (report / "summary.json").exists()

@@ -52,15 +52,17 @@ def findings(summary: dict) -> set[tuple[str, str, str, int | None]]:
 
 
 def largest_difference(summary: dict) -> float:
-    note = next(c["note"] for c in summary["checks"] if c["name"] == "differential.closed-loop")
-    return float(re.search(r"largest control difference (\S+)", note).group(1))
+    """The largest control difference over the conforming trajectories (m/s, rad/s)."""
+    info = next(c["info"] for c in summary["checks"] if c["name"] == "conformance")
+    return max(float(re.search(r"largest control difference ([0-9.e+-]+)\)", text).group(1)) for text in info.values())
 
 
 @pytest.mark.parametrize("language", ["python", "cpp"])
 def test_the_example_passes_the_gate(commands, small_corpus, tmp_path, language) -> None:
     summary = gate(commands, language, small_corpus, tmp_path / "gate")
     assert summary["passed"], findings(summary)
-    assert [c["name"] for c in summary["checks"]] == ["corpus", "differential.closed-loop", "properties", "containment"]
+    assert [c["name"] for c in summary["checks"]] == ["corpus", "conformance", "differential.closed-loop", "properties",
+                                                     "containment"]
     assert len(next(c for c in summary["checks"] if c["name"] == "containment")["cases"]) == 3
     assert largest_difference(summary) < 1e-6  # the same QP (3), solved exactly
 
@@ -68,7 +70,7 @@ def test_the_example_passes_the_gate(commands, small_corpus, tmp_path, language)
 CASES = ("corpus/edge-head-on-boundary", "corpus/edge-stretched-chain", "generated/head-on/0")
 FAULTS = [
     # planted fault, the check and finding it must give at its step, in which cases
-    ("sign-flip:7", "differential.closed-loop", "control-mismatch", 7, CASES[:2]),
+    ("sign-flip:7", "conformance", "nonconforming", 7, CASES),
     ("crash:4", "containment", "crashed", 4, CASES),
     ("exit:6", "containment", "crashed", 6, CASES),
     ("garbage:3", "containment", "protocol", 3, CASES),
