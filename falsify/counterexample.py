@@ -98,6 +98,9 @@ class Counterexample:
     versions : dict
     violated : tuple of str
         Every property this run violates (the file is about ``property``).
+    assessment : dict or None
+        What the counterexample refutes (``falsify assess``: sturdiness,
+        sampling, theorem premises, readings, and the resulting standing).
     """
 
     property: str
@@ -113,6 +116,7 @@ class Counterexample:
     reference: Mapping[str, Any] | None = None
     versions: Mapping[str, str] = field(default_factory=tool_versions)
     violated: tuple[str, ...] = ()
+    assessment: Mapping[str, Any] | None = None
 
     @property
     def key(self) -> str:
@@ -145,6 +149,7 @@ class Counterexample:
             "family": self.family,
             "engine": self.engine,
             "versions": dict(self.versions),
+            "assessment": None if self.assessment is None else dict(self.assessment),
             "scenario": self.scenario.to_json(),
         }
 
@@ -188,12 +193,15 @@ class Counterexample:
         witness = data.get("witness") or {}
         if not isinstance(witness, Mapping):
             raise FalsifyError(f"{source}: witness: expected an object")
+        assessment = data.get("assessment")
+        if assessment is not None and not isinstance(assessment, Mapping):
+            raise FalsifyError(f"{source}: assessment: expected an object or null")
         return cls(
             property=data["property"], margin=float(margin), witness=dict(witness), scenario=scenario,
             controller=ControllerSpec.from_json(data["controller"], f"{source}: controller"),
             steps=steps, seed=seed, family=str(data.get("family", "")), engine=str(data.get("engine", "")),
             label=label, reference=data.get("reference"), versions=dict(data.get("versions") or {}),
-            violated=tuple(data.get("violated") or ()),
+            violated=tuple(data.get("violated") or ()), assessment=assessment,
         )
 
     @classmethod

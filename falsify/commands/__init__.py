@@ -5,8 +5,8 @@ Each module defines ``NAME``, ``HELP``, ``add_arguments(parser)`` and
 divergences found, 2 bad usage or bad input).
 """
 
-from . import bench, check, gate, paper, replay, report, scenarios, search, simulate
+from . import assess, bench, check, gate, paper, replay, report, scenarios, search, simulate
 
-COMMANDS = (scenarios, simulate, check, search, replay, gate, paper, bench, report)
+COMMANDS = (scenarios, simulate, check, search, replay, assess, gate, paper, bench, report)
 
 __all__ = ["COMMANDS"]
