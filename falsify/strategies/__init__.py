@@ -2,7 +2,9 @@
 
 from .families import (
     FAMILIES,
+    PREMISE_MARGIN,
     antipodal_circles,
+    discs_ahead,
     doorways,
     family_names,
     head_on_swaps,
@@ -16,6 +18,6 @@ from .families import (
 from .primitives import headings, lengths, points
 
 __all__ = [
-    "FAMILIES", "antipodal_circles", "doorways", "family_names", "head_on_swaps", "headings", "lengths",
+    "FAMILIES", "PREMISE_MARGIN", "antipodal_circles", "discs_ahead", "doorways", "family_names", "head_on_swaps", "headings", "lengths",
     "obstacle_fields", "obstacles_facing", "open_fields", "perturbed_builtins", "points", "scenarios", "turn_arounds",
 ]

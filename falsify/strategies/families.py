@@ -36,6 +36,10 @@ Families:
 ``turn-around``
     Agents facing away from their goals, exactly or to within a few
     milliradians: the heading error sits at its wrap-around, +-pi (A15).
+``disc-ahead``
+    The situation of the paper's Fig. 2: a group of 3-5 agents abreast,
+    heading straight at a disc of radius 0.2-0.5 m in its way, goals in the
+    same formation beyond the disc.
 """
 
 from __future__ import annotations
@@ -66,6 +70,7 @@ __all__ = [
     "doorways",
     "obstacles_facing",
     "turn_arounds",
+    "discs_ahead",
 ]
 
 DEFAULT_STEPS = 300
@@ -234,6 +239,22 @@ def turn_arounds(draw, *, min_agents: int = 1, max_agents: int = 4, max_steps: i
     return _build("turn-around", agents, max_steps=max_steps)
 
 
+@st.composite
+def discs_ahead(draw, *, min_agents: int = 3, max_agents: int = 5, max_steps: int = DEFAULT_STEPS) -> Scenario:
+    """A group abreast at x = 0 heading +x at a disc 0.8-2 m ahead (centred on the
+    group to within 0.1 m); the goals keep the formation 1-2 m beyond the disc (Fig. 2)."""
+    n = draw(st.integers(min_agents, max_agents))
+    spacing = draw(lengths(min_value=0.3, max_value=0.5, resolution=0.05))
+    radius = draw(lengths(min_value=0.2, max_value=0.5, resolution=0.05))
+    ahead = draw(lengths(min_value=0.8, max_value=2.0, resolution=0.1))
+    beyond = draw(lengths(min_value=1.0, max_value=2.0, resolution=0.1))
+    lateral = draw(lengths(min_value=-0.1, max_value=0.1, resolution=0.02))
+    ys = [round((k - (n - 1) / 2) * spacing, 10) for k in range(n)]
+    goal_x = round(ahead + radius + beyond, 10)
+    agents = [Agent((0.0, y, 0.0), (goal_x, y), 0) for y in ys]
+    return _build("disc-ahead", agents, (Circle((ahead, lateral), radius),), max_steps=max_steps)
+
+
 FAMILIES: dict[str, Callable[..., st.SearchStrategy[Scenario]]] = {
     "open-field": open_fields,
     "obstacle-field": obstacle_fields,
@@ -243,6 +264,7 @@ FAMILIES: dict[str, Callable[..., st.SearchStrategy[Scenario]]] = {
     "doorway": doorways,
     "facing-obstacle": obstacles_facing,
     "turn-around": turn_arounds,
+    "disc-ahead": discs_ahead,
 }
 
 

@@ -7,7 +7,8 @@ import math
 import pytest
 from hypothesis import HealthCheck, find, given, settings
 
-from falsify.strategies import FAMILIES, lengths, scenarios
+from falsify.strategies import FAMILIES, PREMISE_MARGIN, lengths, scenarios
+from reference.scenario import premise_slack
 from tests.validity import assert_valid_start
 
 
@@ -18,13 +19,16 @@ def test_every_family_yields_valid_scenarios(family: str) -> None:
     def check(scenario) -> None:
         assert_valid_start(scenario)
         assert scenario.params.max_steps == 300 or family == "perturbed-builtin"
+        slack = premise_slack(scenario)
+        assert min(slack.values()) >= PREMISE_MARGIN, slack  # never on the boundary of the premises
 
     check()
 
 
 @pytest.mark.parametrize("family,min_agents,min_obstacles,grid", [
     ("open-field", 2, 0, 0.01), ("obstacle-field", 2, 1, 0.01), ("head-on", 2, 0, 0.05),
-    ("antipodal", 3, 0, None), ("doorway", 2, 2, 0.01), ("facing-obstacle", 1, 1, 0.05)])
+    ("antipodal", 3, 0, None), ("doorway", 2, 2, 0.01), ("facing-obstacle", 1, 1, 0.05),
+    ("disc-ahead", 3, 1, 0.05)])
 def test_shrinking_goes_to_the_fewest_agents_and_round_numbers(family, min_agents, min_obstacles, grid) -> None:
     smallest = find(FAMILIES[family](), lambda s: True,
                     settings=settings(database=None, suppress_health_check=list(HealthCheck), max_examples=50))
@@ -67,3 +71,36 @@ def test_turn_around_agents_face_away_from_their_goals() -> None:
     assert smallest.n_agents == 1
     assert math.isclose(abs((a.start[2] - math.atan2(a.goal[1], a.goal[0]) + 2 * math.pi) % (2 * math.pi)), math.pi,
                         abs_tol=1e-9)                                   # shrinks to the exact reversal
+
+
+def test_a_group_heads_straight_at_a_disc_in_its_way() -> None:
+    @settings(max_examples=30, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+    @given(FAMILIES["disc-ahead"]())
+    def check(scenario) -> None:
+        assert 3 <= scenario.n_agents <= 5 and len(set(scenario.groups.tolist())) == 1
+        (disc,) = scenario.obstacles
+        assert 0.2 - 1e-12 <= disc.radius <= 0.5 + 1e-12
+        ys = sorted(a.start[1] for a in scenario.agents)
+        assert ys[0] <= disc.center[1] <= ys[-1]                          # the disc is in the group's way
+        for a in scenario.agents:
+            assert a.start[0] == 0.0 and a.start[2] == 0.0                # abreast, heading +x
+            assert a.goal[1] == a.start[1] and a.goal[0] >= disc.center[0] + disc.radius + 1.0 - 1e-9
+
+    check()
+
+
+def test_premise_slack_measures_each_precondition() -> None:
+    import reference
+
+    s = reference.scenario_from_json({
+        "schema": "scenario/1", "name": "slack", "params": {"sensing_radius": 1.7, "safety_distance": 0.1},
+        "agents": [{"start": [0, 0, 0], "goal": [3, 0], "group": 0},
+                   {"start": [0.25, 0, 0], "goal": [3, 0.3], "group": 0},
+                   {"start": [1.75, 0, 0], "goal": [3, 1.0], "group": 0}],
+        "obstacles": [{"kind": "circle", "center": [1, 1], "radius": 0.5}]})
+    slack = premise_slack(s)
+    assert slack["agent_spacing"] == pytest.approx(0.05)                  # 0.25 - 0.2
+    assert slack["goal_spacing"] == pytest.approx(0.1)                    # 0.3 - 0.2
+    assert slack["group_connectivity"] == pytest.approx(1.7 - 1.5)        # the longest hop, 0.25 -> 1.75
+    assert slack["start_clearance"] == pytest.approx(math.hypot(0.75, 1) - 0.5 - 0.1)  # agent 2 at (1.75, 0)
+    assert slack["goal_clearance"] == pytest.approx(math.hypot(2, 0) - 0.5 - 0.1)      # goal (3, 1)
