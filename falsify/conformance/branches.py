@@ -177,48 +177,54 @@ def _settle(decision: reference.Decision, observation: Observation, params: refe
     return frozenset(settled)
 
 
-def _group_hints(event: Mapping[str, Any], after: set[tuple[int, int]], observation: Observation,
-                 records: Mapping[DecisionKey, DecisionRecord]) -> list[dict[DecisionKey, Any]]:
-    """The ways (forced near-ties) one group's auction can lose the edge the
-    candidate's graph lost; [{}] when it already does."""
+def _winner_key(group: int) -> DecisionKey:
+    return (DecisionKind.AUCTION_WINNER.value, (int(group),), "argmax")
+
+
+def _choice_key(agent: int) -> DecisionKey:
+    return (DecisionKind.AUCTION_CHOICE.value, (int(agent),), "argmax")
+
+
+def _group_hints(event: Mapping[str, Any], after: set[tuple[int, int]], observation: Observation
+                 ) -> list[dict[DecisionKey, Any]]:
+    """Ways (forced decisions) for one group's auction to take the candidate's branch.
+
+    With the candidate's own ``auction`` event of the group: its choices (4a)
+    and its winner.  Without it: the edge the candidate's graph lost, removed
+    by either of its agents as a mutual choice (so that the boost K_i of (4b)
+    is the candidate's too).  The log takes a forced decision only where it
+    is a near-tie of that run, so a hint can never leave the rule.  ``[{}]``
+    when nothing is to be forced.
+    """
     group = int(event["group"])
+    theirs = next((e for e in observation.events
+                   if e.get("kind") == "auction" and int(e.get("group", -1)) == group), None)
+    if theirs is not None:
+        hint = {_choice_key(int(a)): (None if c is None else int(c)) for a, c in (theirs.get("choices") or {}).items()
+                if c is not None and (event.get("choices") or {}).get(str(a), (event.get("choices") or {}).get(a)) != c}
+        if theirs.get("winner") is not None and theirs.get("winner") != event.get("winner"):
+            hint[_winner_key(group)] = int(theirs["winner"])
+        return [hint]
+    if observation.edges is None:
+        return [{}]
     members = {int(a) for a in event["bids"]}
     removed = event.get("removed")
     before = after | ({tuple(sorted(int(x) for x in removed))} if removed else set())
     lost = sorted(e for e in before - observation.edges if e[0] in members)
-    if (tuple(sorted(removed)) if removed else None) == (lost[0] if len(lost) == 1 else None):
-        return [{}]
     if not lost:
-        accept = records.get((DecisionKind.AUCTION_ACCEPT.value, (group,), "min_bid"))
-        return [{accept.key: False}] if removed and accept is not None and accept.near_tie else []
-    hints = []
+        return [{(DecisionKind.AUCTION_ACCEPT.value, (group,), "min_bid"): False}] if removed else [{}]
     a, b = lost[0]
-    for winner, choice in ((a, b), (b, a)):
-        hint: dict[DecisionKey, Any] = {}
-        for key, value in (((DecisionKind.AUCTION_WINNER.value, (group,), "argmax"), winner),
-                           ((DecisionKind.AUCTION_CHOICE.value, (winner,), "argmax"), choice)):
-            r = records.get(key)
-            if r is not None and r.chosen == value:
-                continue
-            if r is None or value not in r.alternatives:
-                break
-            hint[key] = value
-        else:
-            hints.append(hint)
-    return hints
+    return [{_winner_key(group): w, _choice_key(w): c, _choice_key(c): w} for w, c in ((a, b), (b, a))]
 
 
 def _auction_hints(default: Branch, observation: Observation, limit: int = 16) -> list[dict[DecisionKey, Any]]:
-    """Forced near-ties that make the reference's auctions remove the edges the
-    candidate's maintained graph lost this step (each group's winner and its
-    choice), combined over the groups."""
-    if observation.edges is None or default.decision.maintained_edges is None:
+    """Forced decisions that make the reference's auctions take the candidate's
+    branches (:func:`_group_hints`), combined over the groups."""
+    if default.decision.maintained_edges is None:
         return []
     after = {(int(i), int(j)) for i, j in np.asarray(default.decision.maintained_edges).reshape(-1, 2)}
-    records = {r.key: r for r in default.records}
-    per_group = [_group_hints(e, after, observation, records) for e in default.decision.events
-                 if e.get("kind") == "auction"]
-    if not per_group or any(not options for options in per_group):
+    per_group = [_group_hints(e, after, observation) for e in default.decision.events if e.get("kind") == "auction"]
+    if not per_group:
         return []
     combined = []
     for parts in itertools.islice(itertools.product(*per_group), limit):

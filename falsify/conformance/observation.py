@@ -52,6 +52,9 @@ class Observation:
         Each agent's leader (-1 for none), when recorded.
     qp_goals : ndarray, shape (N, 2), or None
         The goal each agent's QP drove to (``temp_goal_x``, ``temp_goal_y``), when recorded.
+    events : tuple of dict
+        The candidate's events of the step (``events.jsonl``), when recorded:
+        they tell conformance which branch the candidate's auction took.
     """
 
     step: int
@@ -60,6 +63,7 @@ class Observation:
     edges: frozenset[tuple[int, int]] | None
     leaders: np.ndarray | None
     qp_goals: np.ndarray | None
+    events: tuple[dict[str, Any], ...] = ()
 
 
 def observe(trace: reference.Trace, k: int) -> Observation:
@@ -76,8 +80,9 @@ def observe(trace: reference.Trace, k: int) -> Observation:
         qp_goals = np.column_stack((trace.columns["temp_goal_x"][k], trace.columns["temp_goal_y"][k]))
         if not np.all(np.isfinite(qp_goals)):
             qp_goals = None
+    events = tuple(e for e in (trace.events or ()) if e.get("step") == k)
     return Observation(k, np.asarray(trace.controls[k], dtype=float), np.asarray(trace.goals[k], dtype=float),
-                       edges, leaders, qp_goals)
+                       edges, leaders, qp_goals, events)
 
 
 @dataclass(frozen=True)

@@ -104,7 +104,9 @@ def differential_qp(solver: str, problems: Sequence[LocalProblem], *, budget: in
             exact = arbiter.solve(problem)
             agrees = exact.status.ok == got.status.ok and (
                 not got.status.ok or float(np.abs(got.u - exact.u).max()) <= tolerance)
-            if agrees:
+            # an optimum the independent certificate accepts is right whatever the references say
+            if agrees or (got.status.ok and not exact.status.ok and got.z is not None
+                          and certify(problem, got).ok):
                 arbitrated[0] += 1
                 return
             want = exact if exact.status.ok else want
@@ -144,7 +146,7 @@ def differential_qp(solver: str, problems: Sequence[LocalProblem], *, budget: in
         contained.close()
     return CheckResult("differential.qp", tuple(cases), tuple(findings), (),
                        f"{10 * budget} random problems and {len(problems)} closed-loop states; {arbitrated[0]} "
-                       "disagreements with the reference settled by the exact arbiter in the implementation's favour")
+                       "disagreements with the reference settled by the exact arbiter or the certificate in the implementation's favour")
 
 
 def sample_problems(pool: Sequence[LocalProblem], count: int, seed: int) -> list[LocalProblem]:
