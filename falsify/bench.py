@@ -21,13 +21,14 @@ import os
 import platform
 import time
 from dataclasses import asdict, dataclass, field
-from typing import Any, Callable, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
 import reference
-from reference.qp.osqp_assembly import Padding, assemble
-from reference.qp.problem import LocalProblem, LocalSolution, SolveStatus
+
+if TYPE_CHECKING:  # the QP stack is imported where it runs, not by `falsify bench --help`
+    from reference.qp.problem import LocalProblem, LocalSolution
 
 __all__ = [
     "BENCH_SOLVERS", "PAPER_TABLE_I", "TimingSolver", "NaiveOSQPSolver", "QPTiming", "LoopResult",
@@ -51,6 +52,9 @@ class NaiveOSQPSolver:
 
     def solve(self, problem: LocalProblem) -> LocalSolution:
         import osqp
+
+        from reference.qp.osqp_assembly import Padding, assemble
+        from reference.qp.problem import LocalSolution, SolveStatus
 
         began = time.perf_counter()
         bounded = math.isfinite(problem.params.alpha_min) or math.isfinite(problem.params.alpha_max)

@@ -36,9 +36,6 @@ import enum
 from dataclasses import dataclass
 
 import numpy as np
-import shapely
-from scipy.sparse.csgraph import minimum_spanning_tree
-from scipy.spatial.distance import pdist, squareform
 
 import properties
 import reference
@@ -83,6 +80,8 @@ class Margins:
 
 
 def _obstacle_distances(obstacle: reference.Obstacle, points: np.ndarray) -> np.ndarray:
+    import shapely  # here, not at import: `falsify paper --help` reads this package
+
     if isinstance(obstacle, reference.Circle):
         return np.maximum(np.linalg.norm(points - np.asarray(obstacle.center), axis=1) - obstacle.radius, 0.0)
     if isinstance(obstacle, reference.Box):
@@ -94,6 +93,9 @@ def _obstacle_distances(obstacle: reference.Obstacle, points: np.ndarray) -> np.
 
 def _bottleneck(points: np.ndarray) -> float:
     """Longest edge (m) of a minimum spanning tree of ``points`` (n, 2)."""
+    from scipy.sparse.csgraph import minimum_spanning_tree
+    from scipy.spatial.distance import pdist, squareform
+
     d = squareform(pdist(points))
     tree = minimum_spanning_tree(np.maximum(d, 1e-300) * (1 - np.eye(len(points))))
     return float(tree.data.max()) if tree.nnz else 0.0
@@ -101,6 +103,8 @@ def _bottleneck(points: np.ndarray) -> float:
 
 def margins(trace: reference.Trace) -> Margins:
     """Safety and connectivity margins of ``trace`` at its samples."""
+    from scipy.spatial.distance import pdist
+
     s = trace.scenario
     p = s.params
     pos = trace.poses[..., :2]

@@ -9,21 +9,35 @@ search), never with the controller's helpers (DESIGN.md §3); the definitions
 are in ``docs/properties.md``.
 """
 
-from .auction import check_safe_sets, check_single_removal
-from .connectivity import check_edge_range, check_maintained_connectivity, check_proximity_connectivity
-from .continuity import Continuity, strict_complementarity
+from importlib import import_module
+
 from .errors import OptionError, PropertyError, UnknownPropertyError
-from .exhaustive import ExhaustiveReport, SimultaneousFailure, verify_single_removal
-from .feasibility import check_feasibility
-from .goals import check_goal_permutation, check_goal_reaching, check_swap_events
-from .inputs import check_dynamics, check_input_bounds
-from .motion import check_no_deadlock, check_no_livelock, mean_speeds
 from .options import Options
-from .planner import check_planner_tree, check_planner_trigger
 from .registry import PROPERTIES, FunctionProperty, Property, check_trace, get_property, property_ids, register_property, select
-from .safe_neighbours import safe_neighbour_sets, safe_neighbours, two_hop_neighbourhood
-from .safety import check_agent_safety, check_obstacle_safety
 from .verdict import Semantics, Status, Verdict, Witness
+
+# The checks import SciPy, shapely, pandas and networkx: they are imported on
+# first use (PEP 562), so that listing or selecting ids stays cheap.
+_LAZY = {
+    "check_safe_sets": "auction", "check_single_removal": "auction", "check_edge_range": "connectivity",
+    "check_maintained_connectivity": "connectivity", "check_proximity_connectivity": "connectivity",
+    "Continuity": "continuity", "strict_complementarity": "continuity", "ExhaustiveReport": "exhaustive",
+    "SimultaneousFailure": "exhaustive", "verify_single_removal": "exhaustive", "check_feasibility": "feasibility",
+    "check_goal_permutation": "goals", "check_goal_reaching": "goals", "check_swap_events": "goals",
+    "check_dynamics": "inputs", "check_input_bounds": "inputs", "check_no_deadlock": "motion",
+    "check_no_livelock": "motion", "mean_speeds": "motion", "check_planner_tree": "planner",
+    "check_planner_trigger": "planner", "safe_neighbour_sets": "safe_neighbours", "safe_neighbours": "safe_neighbours",
+    "two_hop_neighbourhood": "safe_neighbours", "check_agent_safety": "safety", "check_obstacle_safety": "safety",
+}
+
+
+def __getattr__(name: str):
+    if name not in _LAZY:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(import_module(f".{_LAZY[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
 
 __all__ = [
     "Continuity", "ExhaustiveReport", "FunctionProperty", "OptionError", "Options", "PROPERTIES", "Property",

@@ -88,7 +88,8 @@ def check_dynamics(trace, options: Options | None = None) -> Verdict:
     bad = err > opts.arc_tolerance
 
     def witness(k: int, a: int) -> Witness:
-        return Witness(step=k, t=float(t[k + 1]), agents=(a,), value=float(err[k, a]), semantics=Semantics.SAMPLE,
+        # the sample whose pose is off: step k + 1 at t_{k+1} (the arc is period k's)
+        return Witness(step=k + 1, t=float(t[k + 1]), agents=(a,), value=float(err[k, a]), semantics=Semantics.SAMPLE,
                        note=f"pose at step {k + 1} is {pos_err[k, a]:.3g} m / {head_err[k, a]:.3g} rad off the arc of step {k}")
 
     details = {"max_position_error_m": float(pos_err.max()), "max_heading_error_rad": float(head_err.max()),

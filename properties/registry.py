@@ -8,9 +8,9 @@ selector is an id, a family (``safety`` selects ``safety.agents`` and
 from __future__ import annotations
 
 from dataclasses import dataclass
+from importlib import import_module
 from typing import Any, Callable, Iterable, Mapping, Protocol, runtime_checkable
 
-from . import auction, connectivity, feasibility, goals, inputs, motion, planner, safety
 from .continuity import Continuity
 from .errors import PropertyError, UnknownPropertyError
 from .options import Options
@@ -18,6 +18,25 @@ from .verdict import Verdict
 
 __all__ = ["Property", "FunctionProperty", "PROPERTIES", "property_ids", "get_property", "select", "check_trace",
            "register_property"]
+
+
+class _LazyModule:
+    """A check module of this package, imported on the first check: listing and
+    selecting ids must not import SciPy, shapely, pandas and networkx."""
+
+    def __init__(self, name: str) -> None:
+        self._name = name
+
+    def __getattr__(self, function: str) -> Callable[[Any, Options], Verdict]:
+        def check(trace: Any, options: Options) -> Verdict:
+            return getattr(import_module(f".{self._name}", __package__), function)(trace, options)
+
+        check.__name__ = check.__qualname__ = function
+        return check
+
+
+auction, connectivity, feasibility, goals, inputs, motion, planner, safety = map(_LazyModule, (
+    "auction", "connectivity", "feasibility", "goals", "inputs", "motion", "planner", "safety"))
 
 
 @runtime_checkable

@@ -4,12 +4,12 @@ Data flows one way: a :class:`Scenario` is simulated in closed loop with a
 controller into a :class:`Trace`, which the ``properties`` package checks.
 """
 
+from importlib import import_module
+
 from .builtin import BUILTIN_SCENARIOS, builtin_names, builtin_scenario
-from .cbfqp import CBFQPController
 from .controller import Controller, ControllerFactory, Decision, State
 from .dynamics import arc, clip_controls, integrate, wrap_angle
 from .errors import ControllerError, ModelError, ScenarioError, TraceError
-from .hierarchical import HierarchicalController
 from .nominal import NominalController
 from .obstacles import Box, Circle, Obstacle, Polygon
 from .params import Params
@@ -24,12 +24,38 @@ from .registry import (
     uses_solver,
 )
 from .scenario import SCHEMA, Agent, Scenario, load_scenario, save_scenario, scenario_from_json
-from .simulator import simulate, summarize
-from .trace import STATE_COLUMNS, Trace, holds_trace, read_trace, trace_files, update_summary, write_files, write_trace
+
+# Imported on first use (PEP 562), so that a command line that only parses its
+# options does not pay for SciPy, pandas and the QP stack.
+_LAZY = {
+    "CBFQPController": "cbfqp", "HierarchicalController": "hierarchical", "simulate": "simulator",
+    "summarize": "simulator", **{name: "trace" for name in (
+        "STATE_COLUMNS", "Trace", "holds_trace", "read_trace", "trace_files", "update_summary", "write_files",
+        "write_trace")},
+}
+
+
+def __getattr__(name: str):
+    if name not in _LAZY:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(import_module(f".{_LAZY[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def _cbfqp_controller(scenario, **options):
+    """The CBF-QP baseline (``reference.cbfqp``)."""
+    return __getattr__("CBFQPController")(scenario, **options)
+
+
+def _hierarchical_controller(scenario, **options):
+    """The paper's hierarchical controller (``reference.hierarchical``)."""
+    return __getattr__("HierarchicalController")(scenario, **options)
+
 
 register_controller("nominal", NominalController, uses_solver=False)
-register_controller("cbfqp", CBFQPController, uses_solver=True)
-register_controller("hierarchical", HierarchicalController, uses_solver=True)
+register_controller("cbfqp", _cbfqp_controller, uses_solver=True)
+register_controller("hierarchical", _hierarchical_controller, uses_solver=True)
 
 
 def _mpc_controller(scenario, **options):

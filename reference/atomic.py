@@ -11,7 +11,15 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterator
 
-__all__ = ["write_text_atomic", "write_json_atomic", "replace_directory"]
+__all__ = ["write_text_atomic", "write_json_atomic", "replace_directory", "umask_mode"]
+
+
+def umask_mode(mode: int) -> int:
+    """``mode`` (0o666 for files, 0o777 for directories) less the process umask,
+    as ``open`` and ``mkdir`` give; the temporary files here start at 0600/0700."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return mode & ~mask
 
 
 def write_text_atomic(path: str | Path, text: str) -> None:
@@ -23,6 +31,7 @@ def write_text_atomic(path: str | Path, text: str) -> None:
             f.write(text)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, umask_mode(0o666))
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -46,6 +55,7 @@ def replace_directory(out: str | Path) -> Iterator[Path]:
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
     try:
+        tmp.chmod(umask_mode(0o777))
         yield tmp
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -129,7 +129,7 @@ def simulate(
         recorded_edges = tuple(np.empty((0, 2), dtype=int) if e is None else e for e in edges)
     trace = Trace(
         scenario=scenario,
-        t=np.arange(k1) * p.dt,
+        t=np.round(np.arange(k1) * p.dt, 9),  # whole nanoseconds: 11.1 s, not 11.100000000000001
         poses=np.stack(poses),
         controls=np.stack(controls),
         goals=np.stack(goals),

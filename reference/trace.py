@@ -97,7 +97,10 @@ class Trace:
             "goal_y": self.goals[..., 1].ravel(),
         }
         for name, values in self.columns.items():
-            data[name] = np.asarray(values).ravel()
+            flat = np.asarray(values, dtype=float).ravel()
+            finite = flat[np.isfinite(flat)]
+            integral = finite.size and np.array_equal(finite, np.round(finite))  # e.g. leader: 3, not 3.0
+            data[name] = pd.array(np.where(np.isfinite(flat), flat, np.nan), dtype="Int64") if integral else flat
         return pd.DataFrame(data)
 
 
@@ -184,7 +187,10 @@ def _read_json(path: Path) -> Any:
 
 def _read_csv(path: Path) -> pd.DataFrame:
     try:
-        return pd.read_csv(path)
+        # skipinitialspace: a header or row written as "step, t, agent" reads as "step,t,agent"
+        frame = pd.read_csv(path, skipinitialspace=True)
+        frame.columns = [str(c).strip() for c in frame.columns]
+        return frame
     except (OSError, UnicodeDecodeError) as exc:
         raise TraceError(f"{path}: cannot read ({exc})") from None
     except (pd.errors.ParserError, pd.errors.EmptyDataError) as exc:

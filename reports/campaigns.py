@@ -4,8 +4,10 @@ A campaign directory (``falsify search``) holds ``campaign.json``,
 ``shards/NNNNN.json``, ``counterexamples/<property>-<key>.json`` each with
 its trace directory beside it, and ``summary.json`` (schema
 ``campaign-summary/1``) with a ``table`` (property x family: runs,
-violations, min_margin, counterexample labels) and the list of
-``counterexamples``.  A campaign-like summary is the same with a ``kind``
+violations, min_margin, counterexample labels), the ``cells`` (family x
+engine) and the list of ``counterexamples``.  Only the families and engines
+that ran are shown; the cells that did not run are named in a note, never
+listed as "not applicable".  A campaign-like summary is the same with a ``kind``
 field (``"gate"``, ...): the table and counterexample list are read the same
 way, and whatever configuration it carries is shown.
 """
@@ -13,6 +15,7 @@ way, and whatever configuration it carries is shown.
 from __future__ import annotations
 
 import math
+import os
 import shlex
 from collections import defaultdict
 from pathlib import Path
@@ -24,15 +27,17 @@ from .loading import read_json, read_summary
 from .model import Fact, Report, TableRow, Violation
 from .text import compact_ints, fmt_number, number
 
-__all__ = ["CampaignLoader", "SummaryLoader", "replay_command", "controller_text"]
+__all__ = ["CampaignLoader", "SummaryLoader", "replay_command", "controller_text", "runs_breakdown"]
 
 CAMPAIGN_SUMMARY_SCHEMA = "campaign-summary/1"
 COUNTEREXAMPLE_SCHEMA = "counterexample/1"
 
 
-def replay_command(path: Path) -> str:
-    """``falsify replay <path>`` for a counterexample file (absolute, quoted for a POSIX shell)."""
-    return f"falsify replay {shlex.quote(str(path.resolve()))}"
+def replay_command(path: Path, directory: Path) -> str:
+    """``falsify replay <path>`` for a counterexample file, the path relative to the
+    report's ``directory`` (it stays right when the directory is moved or shared),
+    quoted for a POSIX shell."""
+    return f"falsify replay {shlex.quote(os.path.relpath(path, directory))}"
 
 
 def controller_text(controller: Mapping[str, Any] | None) -> str:
@@ -99,6 +104,12 @@ def _violation(directory: Path, entry: Mapping[str, Any], where: Path) -> tuple[
         entry_units = ((stored.get("properties") or {}).get(pid) or {}).get("units")
         units = entry_units if isinstance(entry_units, str) else units
     agents = data.get("agents", witness.get("agents", []))
+    remarks = [str(witness.get("note") or "")]
+    remarks += [f"breaks a premise of the paper: {p.get('detail', p)}" for p in entry.get("premises") or ()
+                if isinstance(p, dict)]
+    duplicates = entry.get("duplicates") or []
+    if duplicates:
+        remarks.append(f"found again by {len(duplicates)} other shard(s) as a near-duplicate (merged here)")
     violation = Violation(
         id=stem,
         property=pid,
@@ -112,7 +123,7 @@ def _violation(directory: Path, entry: Mapping[str, Any], where: Path) -> tuple[
         group=witness.get("group"),
         value=number(witness.get("value")),
         semantics=witness.get("semantics", entry.get("semantics")),
-        note=str(witness.get("note") or ""),
+        note="; ".join(r for r in remarks if r),
         label=str(data.get("label", entry.get("label", ""))),
         reference=data.get("reference"),
         family=str(data.get("family", entry.get("family", ""))),
@@ -126,7 +137,7 @@ def _violation(directory: Path, entry: Mapping[str, Any], where: Path) -> tuple[
         violated=tuple(str(p) for p in data.get("violated") or (pid,)),
         file=rel,
         trace=trace,
-        replay=replay_command(path) if path.is_file() else None,
+        replay=replay_command(path, directory) if path.is_file() else None,
     )
     if note is None and trace is None:
         note = f"{rel}: no trace directory (the controller faulted, or the trace was not kept); no plots"
@@ -135,6 +146,7 @@ def _violation(directory: Path, entry: Mapping[str, Any], where: Path) -> tuple[
 
 def _rows(summary: Mapping[str, Any], violations: Sequence[Violation], families: Sequence[str],
           properties: Sequence[str], where: Path) -> tuple[TableRow, ...]:
+    """The summary table over the families that ran (``families``)."""
     by_cell: dict[tuple[str, str], list[Violation]] = defaultdict(list)
     for v in violations:
         by_cell[(v.property, v.family)].append(v)
@@ -147,11 +159,15 @@ def _rows(summary: Mapping[str, Any], violations: Sequence[Violation], families:
         cells = by_cell.get((pid, family), [])
         violations_count = _int(raw.get("violations"))
         labels = raw.get("counterexamples") or [v.label for v in cells]
+        applicable = raw.get("status") != "not applicable" and _int(raw.get("runs")) > 0
+        bounded = _int(raw.get("bounded"))
         rows[(pid, family)] = TableRow(
             property=pid, family=family, runs=_int(raw.get("runs")), violations=violations_count,
             min_margin=number(raw.get("min_margin")), units=cells[0].units if cells else property_info(pid).units,
-            status="violated" if violations_count else "holds",
+            status="violated" if violations_count else "holds" if applicable else "not_applicable",
             labels=tuple(sorted({str(label) for label in labels})), counterexamples=tuple(v.id for v in cells),
+            message=(f"{bounded} violations at a bounded horizon (runs cut short by --steps) not counted"
+                     if bounded else "" if applicable else "not applicable on any run of this family"),
         )
     for pid in properties:
         for family in families:
@@ -163,6 +179,27 @@ def _rows(summary: Mapping[str, Any], violations: Sequence[Violation], families:
     return tuple(sorted(rows.values(), key=lambda r: (order.get(r.status, 2), r.property, r.family)))
 
 
+def _ran(summary: Mapping[str, Any]) -> tuple[list[Mapping[str, Any]], list[Mapping[str, Any]]]:
+    """The cells of ``summary`` that ran, and those that did not (empty without ``cells``)."""
+    cells = [c for c in summary.get("cells") or () if isinstance(c, dict)]
+    idle = [c for c in cells if c.get("status") in ("not run", "not reachable")]
+    return [c for c in cells if c not in idle], idle
+
+
+def runs_breakdown(summary: Mapping[str, Any]) -> str:
+    """``12 scenarios generated + 10 shrink runs + 2 confirmation runs`` (the
+    kinds a campaign ran; '' for a summary that does not count them apart)."""
+    if "shrink_runs" not in summary:
+        return ""
+    config = summary.get("config") or {}
+    parts = [f"{summary.get('scenarios_generated')} scenarios generated"]
+    if config.get("shrink", True):
+        parts.append(f"{summary.get('shrink_runs')} shrink runs")
+    if config.get("confirm", True):
+        parts.append(f"{summary.get('confirmation_runs')} confirmation runs")
+    return " + ".join(parts)
+
+
 def _fact(key: str, label: str, value: Any, text: str | None = None) -> Fact:
     return Fact(key, label, value, str(value) if text is None else text)
 
@@ -172,10 +209,11 @@ def _campaign_facts(summary: Mapping[str, Any], config: Mapping[str, Any], shard
     facts: list[Fact] = []
     controller = config.get("controller") or {}
     facts.append(_fact("controller", "Controller", controller, controller_text(controller)))
-    families = list(config.get("families") or [])
-    facts.append(_fact("families", "Scenario families", families, ", ".join(families) or "n/a"))
-    engines = list(config.get("engines") or [])
-    facts.append(_fact("engines", "Search engines", engines, ", ".join(engines) or "n/a"))
+    ran, _ = _ran(summary)
+    families = list(dict.fromkeys(c["family"] for c in ran)) if ran else list(config.get("families") or [])
+    facts.append(_fact("families", "Scenario families", families, ", ".join(families) or "none"))
+    engines = list(dict.fromkeys(c["engine"] for c in ran)) if ran else list(config.get("engines") or [])
+    facts.append(_fact("engines", "Search engines", engines, ", ".join(engines) or "none"))
     props = list(config.get("properties") or [])
     facts.append(_fact("properties", "Properties checked", props, ", ".join(props) or "n/a"))
     if "budget" in config:
@@ -197,11 +235,13 @@ def _campaign_facts(summary: Mapping[str, Any], config: Mapping[str, Any], shard
     shard_info = summary.get("shards")
     if isinstance(shard_info, dict):
         facts.append(_fact("shards", "Shards done", shard_info, f"{shard_info.get('done')} of {shard_info.get('total')}"))
-    for key, label, suffix in (("scenarios_generated", "Scenarios generated", ""),
-                               ("runs", "Runs", " (including shrinking runs)"),
-                               ("violating_runs", "Violating runs", "")):
-        if key in summary:
-            facts.append(_fact(key, label, summary[key], f"{summary[key]}{suffix}"))
+    if "runs" in summary:
+        kinds = runs_breakdown(summary)
+        facts.append(_fact("runs", "Runs", summary["runs"], f"{summary['runs']}" + (f" ({kinds})" if kinds else "")))
+    for key, label in (("scenarios_generated", "Scenarios generated"), ("violating_scenarios", "Violating scenarios"),
+                       ("violating_runs", "Violating runs"), ("bounded_scenarios", "Bounded-horizon scenarios")):
+        if key in summary and (key != "bounded_scenarios" or summary[key]):
+            facts.append(_fact(key, label, summary[key]))
     faults = sum(1 for s in shards for r in s.get("runs", []) if r.get("error"))
     if shards:
         facts.append(_fact("faulted_runs", "Runs where the controller faulted", faults))
@@ -251,13 +291,21 @@ def load_campaign_like(directory: Path, summary: Mapping[str, Any], kind: str,
         violations.append(violation)
         if note:
             notes.append(note)
-    families = list(config.get("families") or sorted({str(r.get("family", "")) for r in _list(summary, "table", where)
-                                                      if isinstance(r, dict)}))
+    ran, idle = _ran(summary)
+    table_families = sorted({str(r.get("family", "")) for r in _list(summary, "table", where) if isinstance(r, dict)})
+    families = table_families if summary.get("cells") is not None else list(config.get("families") or table_families)
     rows = _rows(summary, violations, families, list(config.get("properties") or []), where)
+    if idle:
+        notes.append("not run (hidden from the tables): " + ", ".join(
+            f"{c.get('family')} x {c.get('engine')} ({c.get('status')})" for c in idle))
     shard_info = summary.get("shards")
     if isinstance(shard_info, dict) and _int(shard_info.get("done")) < _int(shard_info.get("total")):
-        notes.append(f"the campaign is incomplete: {shard_info.get('done')} of {shard_info.get('total')} shards done; "
-                     "rerun the same search command to resume it")
+        reason = summary.get("stop_reason") or summary.get("status") or "interrupted"
+        notes.append(f"the campaign is incomplete ({reason}): {shard_info.get('done')} of {shard_info.get('total')} "
+                     "shards done; rerun the same search command to resume it")
+    if _int(summary.get("unshrunk_violations")):
+        notes.append(f"{summary['unshrunk_violations']} violating scenarios in unfinished shards are not yet shrunk "
+                     "nor confirmed (no counterexample file yet)")
     facts = _campaign_facts(summary, config, shards, violations)
     for key, value in summary.items():  # campaign-like summaries: show their own scalar figures too
         if kind != "campaign" and key not in {"schema", "kind", "config", "table", "counterexamples"} \

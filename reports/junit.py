@@ -7,8 +7,10 @@ read (the Jenkins/Ant schema, ``junit-4.xsd``): ``testsuites`` >
 with a ``failure`` when a run violated it (message: how many, the smallest
 margin; text: each counterexample with its replay command), an ``error``
 for controller faults, and ``skipped`` when the property was not applicable
-on any run. That schema allows ``skipped`` counts on ``testsuite`` only and
-text (no attributes) inside ``skipped``.
+on any run of its family (families a campaign did not run have no suite:
+the report's notes name them). That schema allows
+``skipped`` counts on ``testsuite`` only and text (no attributes) inside
+``skipped``.
 """
 
 from __future__ import annotations
@@ -45,7 +47,8 @@ def _message(row: TableRow, kind: str) -> str:
         return f"{row.family} failed on {row.property}: {row.message}"
     if kind == "trace":
         return f"{row.property} violated, margin {fmt_margin(row.min_margin, row.units)}: {row.message}"
-    return (f"{row.violations} of {row.runs} runs violate {row.property}; smallest margin "
+    runs = "generated scenarios" if kind == "campaign" else "runs"
+    return (f"{row.violations} of {row.runs} {runs} violate {row.property}; smallest margin "
             f"{fmt_margin(row.min_margin, row.units)}")
 
 

@@ -7,6 +7,8 @@ import os
 import tempfile
 from pathlib import Path
 
+from reference.atomic import umask_mode
+
 from .errors import ReportError
 from .figures import ReportFigures, report_figures
 from .html import render_html
@@ -29,6 +31,7 @@ def _write(path: Path, data: str | bytes) -> None:
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data.encode("utf-8") if isinstance(data, str) else data)
+        os.chmod(tmp, umask_mode(0o666))  # mkstemp's 0600 would make every report private
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

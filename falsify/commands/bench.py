@@ -8,7 +8,6 @@ from pathlib import Path
 
 import reference
 
-from .. import bench
 from ..errors import UsageError
 from ..progress import Progress
 
@@ -23,6 +22,8 @@ FULL = {"steps": 150, "cvxpy_steps": 15, "scaling": (24, 100, 1000), "scaling_st
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from .. import bench
+
     parser.add_argument("--quick", action="store_true",
                         help=f"short loops (about a minute on 2 cores): {QUICK['steps']} steps per loop, "
                              f"{QUICK['cvxpy_steps']} for cvxpy, scaling steps {QUICK['scaling_steps']}")
@@ -44,6 +45,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from .. import bench
+
     preset = QUICK if args.quick else FULL
     steps = preset["steps"] if args.steps is None else args.steps
     cvxpy_steps = preset["cvxpy_steps"] if args.cvxpy_steps is None else args.cvxpy_steps

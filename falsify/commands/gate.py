@@ -7,8 +7,7 @@ import sys
 from pathlib import Path
 
 from ..errors import UsageError
-from ..gate import GateOptions, GateTarget, run_gate
-from ..strategies import FAMILIES
+from ..family_catalog import FAMILY_NAMES
 from .report import write_report
 
 NAME = "gate"
@@ -36,7 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--step-timeout", type=float, default=10.0, metavar="SEC",
                         help="time limit per controller step or QP solve (default: 10)")
     parser.add_argument("--steps", type=int, metavar="N", help="override the length of the generated scenarios")
-    parser.add_argument("--family", action="append", choices=list(FAMILIES), metavar="F",
+    parser.add_argument("--family", action="append", choices=list(FAMILY_NAMES), metavar="F",
                         help="families of the generated scenarios (repeatable)")
     parser.add_argument("--corpus", type=Path, metavar="DIR",
                         help="regression corpus directory with manifest.json (default: the corpus shipped with the suite)")
@@ -45,6 +44,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..gate import GateOptions, GateTarget, run_gate
+
     for name in ("budget", "steps"):
         value = getattr(args, name)
         if value is not None and value < (0 if name == "budget" else 1):

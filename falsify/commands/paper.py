@@ -7,13 +7,15 @@ import sys
 import time
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import reference
 
 from ..errors import UsageError
-from ..outcomes import Outcome
-from ..paper import METHODS, Budget, PaperConfig, full_config, quick_config, run_paper
 from ..progress import Progress
+
+if TYPE_CHECKING:  # imported where they run, so that `falsify --help` stays light
+    from ..paper import Budget, PaperConfig
 
 NAME = "paper"
 HELP = ("reproduce the paper's evaluation: the proposed controller, CBF-QP and MPC (T = 10, 20) on the built-in "
@@ -31,6 +33,8 @@ EPILOG = (
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ..paper import METHODS
+
     parser.epilog = EPILOG
     keys = ", ".join(m.key for m in METHODS)
     parser.add_argument("--quick", action="store_true",
@@ -70,6 +74,8 @@ def _positive(value: float | int | None, option: str) -> None:
 
 def build_config(args: argparse.Namespace) -> PaperConfig:
     """The configuration of ``args``: ``--quick`` or the full one, restricted and re-capped."""
+    from ..paper import METHODS, Budget, full_config, quick_config
+
     for option in ("steps", "wall", "mpc_steps", "mpc_wall", "deadlock_window"):
         _positive(getattr(args, option), "--" + option.replace("_", "-"))
     base = quick_config() if args.quick else full_config()
@@ -98,6 +104,8 @@ def build_config(args: argparse.Namespace) -> PaperConfig:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..outcomes import Outcome
+    from ..paper import run_paper
     from ..paper_figures import plot_scenario
     from ..paper_report import markdown_table, write_report
 

@@ -8,25 +8,42 @@ from pathlib import Path
 
 import reference
 
-from ..counterexample import Counterexample
 from ..errors import UsageError
-from ..evaluate import evaluate
 
 NAME = "replay"
 HELP = "replay a counterexample file: exit 1 if the violation reproduces, 0 if not"
+EPILOG = ("The trace of the replayed run is written to DIR with its report. "
+          "Exit codes: 1 the violation reproduces, 0 it does not, 2 bad usage or bad input (unreadable file).")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.epilog = EPILOG
     parser.add_argument("file", type=Path, metavar="FILE", help="a counterexample/1 JSON file")
     parser.add_argument("--out", type=Path, metavar="DIR",
-                        help="trace directory to write (default: replay-<file stem> in the current directory)")
+                        help="trace directory to write (default: replay-<file stem> in the current directory, "
+                             "replay-<file stem>-2, -3, ... when that exists)")
     parser.add_argument("--solver", metavar="S", help="replay with another QP solver (e.g. cvxpy, the reference)")
     parser.add_argument("--force", action="store_true", help="overwrite DIR if it already holds a trace")
+    parser.add_argument("--no-report", action="store_true",
+                        help="do not render report.md, report.html, junit.xml and results.json into DIR")
+
+
+def default_out(file: Path) -> Path:
+    """``replay-<stem>``, or the first ``replay-<stem>-N`` (N = 2, 3, ...) that does not exist yet."""
+    base = Path(f"replay-{file.stem}")
+    candidate, n = base, 1
+    while candidate.exists():
+        n += 1
+        candidate = Path(f"{base}-{n}")
+    return candidate
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..counterexample import Counterexample
+    from ..evaluate import evaluate
+
     cex = Counterexample.load(args.file)
-    out: Path = args.out or Path(f"replay-{args.file.stem}")
+    out: Path = args.out or default_out(args.file)
     if out.exists() and (not out.is_dir() or any(out.iterdir())) and not args.force:
         raise UsageError(f"--out {out}: already exists; pass --force to overwrite it")
     spec = cex.controller if args.solver is None else cex.controller.with_solver(args.solver)
@@ -47,5 +64,9 @@ def run(args: argparse.Namespace) -> int:
         assert trace is not None
         reference.write_trace(trace, out, force=args.force)
         print(f"trace written to {out}")
+        if not args.no_report:
+            from .report import write_report
+
+            write_report(out)
     print("REPRODUCED" if reproduced else "NOT REPRODUCED")
     return 1 if reproduced else 0

@@ -4,107 +4,168 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
+import sys
 from pathlib import Path
 
 import reference
 
-from ..campaign import ENGINES, CampaignConfig, run_campaign
-from ..controllers import ControllerSpec
 from ..errors import UsageError
-from ..evaluate import DEFAULT_PROPERTIES
-from ..progress import Progress
-from .report import write_report
-from ..strategies import FAMILIES
+from ..family_catalog import FAMILY_NAMES
+from ..horizon import BOUNDED_PROPERTIES
+from ..progress import Progress, duration_text
 
 NAME = "search"
 HELP = "search for counterexamples: a parallel, resumable falsification campaign"
 
 DEFAULT_CONTROLLER = "hierarchical"
 
+EPILOG = (
+    "The budget is dealt round-robin over the cells family x engine (all families with hypothesis first, then "
+    "with the optimizer); cells it cannot reach are named before the search starts. Every run is checkpointed: "
+    "rerunning the same command after a kill, Ctrl-C or --max-time resumes the campaign and finds exactly what "
+    "an uninterrupted one finds. With --steps, violations of " + " and ".join(BOUNDED_PROPERTIES) + " on runs cut "
+    "short by the step cap are reported as bounded horizon and are not counterexamples unless --count-bounded. "
+    "Exit codes: 0 no violation found, 1 a counterexample or a violating scenario found (also when stopped by "
+    "--max-time), 2 bad usage or bad input."
+)
+
+# A scheduler address with a port: tcp://host:8786, host:8786, tls://[::1]:8786.
+_DASK_ADDRESS = re.compile(r"^(?:[a-z]+://)?(?:\[[0-9a-fA-F:]+\]|[^:/\s\[\]]+):\d+/?$")
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--family", action="append", metavar="F", choices=list(FAMILIES),
-                        help=f"scenario family (repeatable; default: all of {', '.join(FAMILIES)})")
+    from ..campaign_config import ENGINES
+    from ..evaluate import DEFAULT_PROPERTIES
+
+    parser.epilog = EPILOG
+    parser.add_argument("--family", action="append", metavar="F", choices=list(FAMILY_NAMES),
+                        help=f"scenario family (repeatable; default: all of {', '.join(FAMILY_NAMES)}; "
+                             "`falsify scenarios` describes them)")
     parser.add_argument("--controller", default=None, metavar="C",
                         help=f"built-in controller or MODULE:FACTORY (default: {DEFAULT_CONTROLLER})")
     parser.add_argument("--solver", metavar="S", help=f"QP solver for QP-based controllers (default: {reference.DEFAULT_SOLVER})")
     parser.add_argument("--properties", metavar="IDS",
-                        help="comma-separated property ids that count as violations (default: %s)" % ",".join(DEFAULT_PROPERTIES))
-    parser.add_argument("--budget", type=int, default=100, metavar="N", help="scenarios to generate (default: 100)")
+                        help="comma-separated property ids or families (safety, connectivity, ...) that count as "
+                             "violations (default: %s)" % ", ".join(DEFAULT_PROPERTIES))
+    parser.add_argument("--budget", type=int, default=100, metavar="N",
+                        help="scenarios to generate, shared by the cells (default: 100)")
     parser.add_argument("--seed", type=int, default=0, metavar="S", help="campaign seed (default: 0)")
     parser.add_argument("--workers", type=int, default=None, metavar="K",
                         help="local worker processes (default: the number of CPUs)")
-    parser.add_argument("--dask", metavar="ADDRESS", help="run the shards on the Dask scheduler at ADDRESS instead")
+    parser.add_argument("--dask", metavar="ADDRESS",
+                        help="run the shards on the Dask scheduler at ADDRESS (tcp://HOST:PORT) instead")
     parser.add_argument("--engine", action="append", choices=ENGINES, metavar="E",
                         help="search engine: hypothesis and/or optimizer (repeatable; default: both)")
-    parser.add_argument("--shard-size", type=int, default=10, metavar="N", help="scenarios per shard (default: 10)")
+    parser.add_argument("--shard-size", type=int, default=10, metavar="N",
+                        help="largest number of scenarios per shard (default: 10)")
     parser.add_argument("--steps", type=int, metavar="N", help="override every scenario's max_steps")
+    parser.add_argument("--count-bounded", action="store_true",
+                        help="count " + " and ".join(BOUNDED_PROPERTIES) + " violations of runs cut short by "
+                             "--steps as counterexamples")
+    parser.add_argument("--max-time", metavar="DURATION",
+                        help="stop starting runs after DURATION (30s, 5m, 1h30m); the runs in flight finish, "
+                             "everything found is written, and the same command resumes")
     parser.add_argument("--no-confirm", action="store_true", help="do not re-run counterexamples with the cvxpy reference")
     parser.add_argument("--no-shrink", action="store_true", help="do not minimise counterexamples")
     parser.add_argument("--out", required=True, type=Path, metavar="DIR",
                         help="campaign directory; rerunning the same command resumes it")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--quiet", action="store_true", help="no progress output")
 
 
 def parse_properties(text: str | None) -> tuple[str, ...]:
+    """Property ids from ``--properties`` (ids, families or ``all``)."""
     import properties
+
+    from ..evaluate import DEFAULT_PROPERTIES
 
     if not text:
         return DEFAULT_PROPERTIES
-    ids = tuple(p.strip() for p in text.split(",") if p.strip())
-    known = set(properties.property_ids())
-    unknown = [p for p in ids if p not in known]
-    if unknown:
-        raise UsageError(f"--properties: unknown property {unknown[0]!r} (known: {', '.join(sorted(known))})")
-    return ids
+    try:
+        return properties.select(text.split(","))
+    except properties.PropertyError as exc:
+        raise UsageError(f"--properties: {exc}") from None
+
+
+def check_dask_address(address: str | None) -> None:
+    """Refuse a scheduler address without a port (``--dask localhost``)."""
+    if address is not None and not _DASK_ADDRESS.match(address):
+        raise UsageError(f"--dask {address}: expected a scheduler address with a port, such as "
+                         "tcp://localhost:8786")
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..campaign import ENGINES, CampaignConfig, run_campaign
+    from ..controllers import ControllerSpec
+    from ..durations import parse_duration
+    from .report import write_report
+
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     if workers < 1:
         raise UsageError(f"--workers: expected a positive integer, got {workers}")
-    kind = args.controller or DEFAULT_CONTROLLER
+    check_dask_address(args.dask)
+    max_time = None if args.max_time is None else parse_duration(args.max_time, "--max-time")
     config = CampaignConfig(
-        families=tuple(args.family or FAMILIES), controller=ControllerSpec(kind, args.solver),
+        families=tuple(args.family or FAMILY_NAMES), controller=ControllerSpec(args.controller or DEFAULT_CONTROLLER,
+                                                                              args.solver),
         properties=parse_properties(args.properties), budget=args.budget, seed=args.seed,
         shard_size=args.shard_size, engines=tuple(args.engine or ENGINES), steps=args.steps,
-        confirm=not args.no_confirm, shrink=not args.no_shrink,
+        confirm=not args.no_confirm, shrink=not args.no_shrink, count_bounded=args.count_bounded,
     )
-    total = len(config.shards())
-    bar = Progress(total, "search", enabled=False if args.quiet else None, unit="shards")
-    counts = {"runs": 0, "violations": 0}
+    unreachable = config.unreachable()
+    if unreachable:
+        print(f"search: the budget of {config.budget} scenarios reaches {len(config.cells()) - len(unreachable)} of "
+              f"{len(config.cells())} cells; not run: {', '.join(c.name for c in unreachable)} "
+              f"(--budget {len(config.cells())} or more runs them all)", file=sys.stderr)
+    bar = Progress(config.budget, "search", enabled=not args.quiet, unit="scenarios")
 
-    def on_shard(result, done, _total) -> None:
-        counts["runs"] += len(result["runs"])
-        counts["violations"] += sum(bool(r["violated"]) for r in result["runs"])
-        bar.update(done, runs=counts["runs"], violations=counts["violations"])
+    def on_progress(p) -> None:
+        figures = {"shrink runs": p.shrink_runs} if config.shrink else {}
+        figures.update({"confirmation runs": p.confirmation_runs, "violating": p.violating_scenarios})
+        bar.update(p.scenarios_generated, **figures)
 
     try:
-        summary = run_campaign(config, args.out, workers=workers, dask_address=args.dask, on_shard=on_shard)
+        summary = run_campaign(config, args.out, workers=workers, dask_address=args.dask, max_time=max_time,
+                               on_progress=on_progress)
     finally:
         bar.close()
     print(render_summary(summary))
     write_report(args.out)
-    return 1 if summary["counterexamples"] else 0
-
-
+    return 1 if summary["counterexamples"] or summary["violating_scenarios"] else 0
 
 
 def render_summary(summary: dict) -> str:
+    """The summary printed at the end of ``falsify search``."""
+    from reports.campaigns import runs_breakdown
+
     cfg = summary["config"]
+    ran = [c for c in summary["cells"] if c["status"] not in ("not run", "not reachable")]
     lines = [
         f"campaign: {cfg['controller']['kind']}"
         + (f"[{cfg['controller']['solver']}]" if cfg["controller"].get("solver") else "")
-        + f", families {', '.join(cfg['families'])}, seed {cfg['seed']}",
-        f"shards {summary['shards']['done']}/{summary['shards']['total']}, scenarios {summary['scenarios_generated']}, "
-        f"runs {summary['runs']} (with shrinking), violating runs {summary['violating_runs']}",
+        + f", seed {cfg['seed']}, {summary['status']}"
+        + (f" ({summary['stop_reason']})" if summary.get("stop_reason") else ""),
+        "cells: " + "; ".join(f"{c['family']} x {c['engine']} {c['scenarios_generated']}/{c['scenarios_planned']}"
+                              + ("" if c["status"] == "done" else f" ({c['status']})") for c in ran),
     ]
+    unreachable = [f"{c['family']} x {c['engine']}" for c in summary["cells"] if c["status"] == "not reachable"]
+    if unreachable:
+        lines.append(f"not reachable with this budget: {', '.join(unreachable)}")
+    waiting = sum(c["status"] == "not run" for c in summary["cells"])
+    if waiting:
+        lines.append(f"not run yet: {waiting} of {len(summary['cells'])} cells")
+    lines.append(f"shards {summary['shards']['done']}/{summary['shards']['total']}, "
+                 f"{summary['runs']} runs: {runs_breakdown(summary)}; violating scenarios {summary['violating_scenarios']}"
+                 + (f", bounded horizon {summary['bounded_scenarios']}" if summary.get("bounded_scenarios") else ""))
+    if summary.get("unshrunk_violations"):
+        lines.append(f"{summary['unshrunk_violations']} violating scenarios in unfinished shards: rerun the same "
+                     "command to shrink and confirm them")
     if summary.get("scenarios_per_minute"):
         lines.append(f"throughput {summary['scenarios_per_minute']:.1f} scenarios/minute "
-                     f"({summary['elapsed_s']:.1f} s this invocation)")
+                     f"({duration_text(summary['elapsed_s'])} this invocation)")
     violated = [r for r in summary["table"] if r["violations"]]
     if violated:
-        lines.append(f"{'property':<26} {'family':<18} {'runs':>5} {'viol.':>5} {'min margin':>11}  counterexamples")
+        lines.append(f"{'property':<26} {'family':<18} {'scen.':>5} {'viol.':>5} {'min margin':>11}  counterexamples")
         for r in violated:
             margin = "n/a" if r["min_margin"] is None else f"{r['min_margin']:.4g}"
             lines.append(f"{r['property']:<26} {r['family']:<18} {r['runs']:>5} {r['violations']:>5} {margin:>11}  "
@@ -112,8 +173,11 @@ def render_summary(summary: dict) -> str:
     if summary["counterexamples"]:
         lines.append("counterexamples:")
         for c in summary["counterexamples"]:
+            premises = [p["detail"] for p in c.get("premises", ())]
+            note = f"; breaks premises of the paper: {'; '.join(premises)}" if premises else ""
+            note += f"; {len(c['duplicates'])} near-duplicates merged" if c.get("duplicates") else ""
             lines.append(f"  {c['file']}  {c['property']} margin {float(c['margin']):.4g} [{c['label']}] "
-                         f"{c['agents']} agents, {c['obstacles']} obstacles")
+                         f"{c['agents']} agents, {c['obstacles']} obstacles{note}")
     else:
-        lines.append("no counterexample found")
+        lines.append("no counterexample file yet" if summary.get("unshrunk_violations") else "no counterexample found")
     return "\n".join(lines)

@@ -5,13 +5,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import properties
 import reference
 
 from ..errors import UsageError
+from ..horizon import BOUNDED_PROPERTIES
 from ..progress import Progress
 from ..scenario_arg import resolve_scenario
-from ..verdicts import DEFAULT_GATE, trace_verdicts
 
 NAME = "simulate"
 HELP = "simulate a scenario in closed loop and write its trace directory"
@@ -19,15 +18,19 @@ HELP = "simulate a scenario in closed loop and write its trace directory"
 EPILOG = (
     "Every applicable property of the properties package is evaluated on the trace (safety and connectivity at "
     "and between samples, feasibility, deadlock, goals, ...), printed and recorded in summary.json. "
+    "Violations outside --fail-on (e.g. goal-reaching, no-deadlock, which the CBF-QP baseline is expected to "
+    "fail) are reported without changing the exit code; gate on them with --fail-on or `falsify check`. "
+    "A run cut short by --steps away from the goals has a bounded horizon: its "
+    + " and ".join(BOUNDED_PROPERTIES) + " violations never count unless --count-bounded. "
     "Exit codes: 1 when the run violates a property selected by --fail-on -- by default safety and "
     "connectivity (Problem 1.1 and 1.2: safety.agents, safety.obstacles, connectivity.proximity, "
-    "connectivity.maintained, connectivity.edge-range) --, 0 otherwise, 2 for bad usage or bad input. "
-    "Other violations (e.g. goal-reaching, no-deadlock, which the CBF-QP baseline is expected to fail) are "
-    "reported without changing the exit code; gate on them with --fail-on or `falsify check`."
+    "connectivity.maintained, connectivity.edge-range) --, 0 otherwise, 2 for bad usage or bad input."
 )
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ..verdicts import DEFAULT_GATE
+
     parser.epilog = EPILOG
     parser.add_argument("scenario", metavar="SCENARIO", help="a built-in scenario name or a scenario/1 JSON file")
     parser.add_argument("--controller", required=True, metavar="NAME",
@@ -46,9 +49,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fail-on", metavar="IDS", default=",".join(DEFAULT_GATE),
                         help="comma-separated property ids or families whose violation makes the exit code 1 "
                              "(default: %(default)s; 'all' for every property)")
+    parser.add_argument("--count-bounded", action="store_true",
+                        help="count " + " and ".join(BOUNDED_PROPERTIES) + " violations of a run cut short by --steps")
 
 
 def run(args: argparse.Namespace) -> int:
+    import properties
+
+    from ..horizon import bounded_violations, cut_short
+    from ..verdicts import Verdicts, trace_verdicts
+
     if args.steps is not None and args.steps < 1:
         raise UsageError(f"--steps: expected a positive integer, got {args.steps}")
     try:
@@ -75,9 +85,16 @@ def run(args: argparse.Namespace) -> int:
     finally:
         bar.close()
     verdicts = trace_verdicts(trace, gate=gate)
-    trace = reference.Trace(**{**trace.__dict__, "summary": {**trace.summary, **verdicts.summary_fields()}})
+    bounded = () if args.count_bounded else bounded_violations(
+        [v.property_id for v in verdicts.verdicts if v.violated], cut_short(trace, args.steps))
+    verdicts = Verdicts(verdicts.verdicts, tuple(p for p in verdicts.gate if p not in bounded))
+    summary = {**trace.summary, **verdicts.summary_fields(), "bounded_horizon": list(bounded)}
+    trace = reference.Trace(**{**trace.__dict__, "summary": summary})
     reference.write_trace(trace, out, force=args.force)
     print(verdicts.render(trace.summary))
+    if bounded:
+        print(f"bounded horizon: --steps {args.steps} ended the run away from the goals; {', '.join(bounded)} "
+              "not counted (--count-bounded counts them)")
     print(f"trace written to {out}")
     if not args.no_report:
         from .report import write_report

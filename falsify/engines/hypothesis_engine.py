@@ -2,10 +2,27 @@
 
 Each generated scenario is simulated and checked; ``hypothesis.target()``
 receives the negated margin of every property (hypothesis maximises
-targets), so generation climbs toward violations.  A violation raises an
-exception whose *type* is specific to the property, so that hypothesis
-tracks each violated property as a distinct bug and shrinks each one to a
-minimal scenario (fewer agents, fewer obstacles, rounder numbers).
+targets), so generation climbs toward violations.
+
+The search runs in passes, so that its result depends on the seed and the
+evaluations only -- never on how fast the machine is (hypothesis ends its
+generation phase 10 s after a first bug when it reports several):
+
+1. *generation*: ``max_examples`` scenarios, the test never fails; the
+   smallest violating scenario of each property (fewest agents, then fewest
+   obstacles, then the earliest) is noted;
+2. *one shrink pass per violated property*: the same seeded generation,
+   which replays the first pass exactly (the evaluator answers repeated
+   scenarios from its cache) until that scenario, which now fails the test;
+   hypothesis then shrinks it to a minimal scenario (fewer agents, fewer
+   obstacles, rounder numbers), a failure counting only when it is no
+   larger than the smallest one so far.
+
+Every run of a shrink pass that is not a replay is a *shrink run* (also the
+few new scenarios hypothesis generates between the start and its shrinking).
+A shrink pass stops after ``max_shrink_runs`` calls and keeps the last
+failure it saw, so that hypothesis's own time limit on shrinking (300 s) is
+not what ends it.
 """
 
 from __future__ import annotations
@@ -13,121 +30,151 @@ from __future__ import annotations
 import math
 from typing import Callable, Sequence
 
-from hypothesis import HealthCheck, Phase, Verbosity, given, seed, settings, target
-from hypothesis import strategies as st
-from hypothesis.errors import Unsatisfiable
-
 import reference
 
 from ..evaluate import Evaluation
-from .result import Failure, RunRecord, SearchResult
+from .result import Evaluator, Failure, RunPhase, SearchResult
 
-__all__ = ["PropertyViolation", "hypothesis_search"]
+__all__ = ["PropertyViolation", "hypothesis_search", "MAX_SHRINK_RUNS"]
 
 _TARGET_CLIP = 1e6
+MAX_SHRINK_RUNS = 150
+"""Calls of one shrink pass after its failure is found (per property and shard)."""
 
 
 class PropertyViolation(Exception):
-    """Raised inside the hypothesis test when a run violates a property."""
+    """Raised inside a shrink pass when a run violates the property it shrinks."""
 
-    property_id = ""
-
-    def __init__(self, scenario: reference.Scenario, evaluation: Evaluation) -> None:
-        super().__init__(f"{self.property_id} violated (margin {evaluation.margins.get(self.property_id)})")
+    def __init__(self, property_id: str, scenario: reference.Scenario, evaluation: Evaluation) -> None:
+        super().__init__(f"{property_id} violated (margin {evaluation.margins.get(property_id)})")
+        self.property_id = property_id
         self.scenario = scenario
         self.evaluation = evaluation
 
 
-_VIOLATION_TYPES: dict[str, type[PropertyViolation]] = {}
+class _ShrinkCapReached(BaseException):
+    """Ends a shrink pass early (a BaseException, so that hypothesis lets it through)."""
 
 
-def _violation_type(property_id: str) -> type[PropertyViolation]:
-    if property_id not in _VIOLATION_TYPES:
-        name = "Violation_" + "".join(c if c.isalnum() else "_" for c in property_id)
-        _VIOLATION_TYPES[property_id] = type(name, (PropertyViolation,), {"property_id": property_id})
-    return _VIOLATION_TYPES[property_id]
+def _run_hypothesis(strategy, body: Callable[[reference.Scenario], None], *, max_examples: int, seed_value: int,
+                    shrink: bool) -> str:
+    """Run ``body`` as a seeded hypothesis test; returns a note ('' or why generation fell short)."""
+    from hypothesis import HealthCheck, Phase, Verbosity, given, seed, settings
+    from hypothesis.errors import Unsatisfiable
+
+    phases = [Phase.generate, Phase.target] + ([Phase.shrink] if shrink else [])
+
+    @settings(max_examples=max_examples, database=None, deadline=None, derandomize=False, phases=phases,
+              suppress_health_check=list(HealthCheck), report_multiple_bugs=False, verbosity=Verbosity.quiet,
+              print_blob=False)
+    @seed(seed_value)
+    @given(strategy)
+    def probe(scenario: reference.Scenario) -> None:
+        body(scenario)
+
+    try:
+        probe()
+    except Unsatisfiable as exc:
+        return f"unsatisfiable: {exc}"
+    return ""
 
 
-def _leaves(exc: BaseException) -> list[BaseException]:
-    if isinstance(exc, BaseExceptionGroup):
-        return [leaf for sub in exc.exceptions for leaf in _leaves(sub)]
-    return [exc]
+def _target(evaluation: Evaluation, priority: Sequence[str]) -> None:
+    from hypothesis import target
+
+    for pid in priority:
+        margin = evaluation.margins.get(pid)
+        if margin is not None and not math.isnan(margin):
+            target(-max(-_TARGET_CLIP, min(_TARGET_CLIP, margin)), label=pid)
+
+
+def _size(scenario: reference.Scenario) -> tuple[int, int]:
+    return scenario.n_agents, len(scenario.obstacles)
+
+
+def _shrink(strategy, evaluate: Evaluator, start: Failure, priority: Sequence[str], *, max_examples: int,
+            seed_value: int, max_shrink_runs: int) -> Failure | None:
+    """One shrink pass from ``start`` (module docstring); None if the replay never reaches it."""
+    pid = start.property
+    found: Failure | None = None
+    calls = 0
+
+    def body(scenario: reference.Scenario) -> None:
+        nonlocal found, calls
+        if found is not None:
+            if calls >= max_shrink_runs:
+                raise _ShrinkCapReached
+            calls += 1
+        evaluation = evaluate(scenario, RunPhase.SHRINK)
+        _target(evaluation, priority)
+        if pid not in evaluation.violated:
+            return
+        # Before the start: nothing fails, as in the first pass.  After it, only
+        # scenarios no larger than the smallest failure so far: hypothesis goes on
+        # generating for a while before it shrinks, and must not wander to bigger ones.
+        if scenario == start.scenario if found is None else _size(scenario) <= _size(found.scenario):
+            found = Failure(pid, scenario, evaluation)
+            raise PropertyViolation(pid, scenario, evaluation)
+
+    try:
+        _run_hypothesis(strategy, body, max_examples=max_examples, seed_value=seed_value, shrink=True)
+    except PropertyViolation as minimal:
+        return Failure(pid, minimal.scenario, minimal.evaluation)
+    except _ShrinkCapReached:
+        return found
+    return None
 
 
 def hypothesis_search(
-    strategy: st.SearchStrategy[reference.Scenario],
-    evaluator: Callable[[reference.Scenario], Evaluation],
+    strategy,
+    evaluate: Evaluator,
     *,
-    family: str,
     max_examples: int,
     seed_value: int,
     property_ids: Sequence[str],
     shrink: bool = True,
-    on_run: Callable[[RunRecord], None] | None = None,
+    max_shrink_runs: int = MAX_SHRINK_RUNS,
 ) -> SearchResult:
-    """Generate, target and shrink scenarios until ``max_examples`` are tried.
+    """Generate ``max_examples`` scenarios, then shrink each violated property's smallest failure.
 
     Parameters
     ----------
     strategy : SearchStrategy of Scenario
-    evaluator : callable
-        ``evaluator(scenario) -> Evaluation`` (simulate and check).
-    family : str
-        Recorded with every run.
+    evaluate : Evaluator
+        ``evaluate(scenario, phase) -> Evaluation``; it must answer a repeated
+        scenario as it did the first time (the shrink passes replay).
     max_examples : int
         Generated scenarios (shrinking runs come on top).
     seed_value : int
         Hypothesis seed; with the database disabled the search is
         deterministic for a deterministic evaluator.
     property_ids : sequence of str
-        Properties that count as failures (in priority order when a run
-        violates several).
+        Properties that count as failures, in priority order.
     shrink : bool
-        Whether to minimise the failures.
+        Whether to minimise the failures (else each is its smallest generated violating scenario).
+    max_shrink_runs : int
 
     Returns
     -------
     SearchResult
-        Every run, and one failure per violated property (its minimal example).
+        One failure per violated property, in priority order.
     """
-    runs: list[RunRecord] = []
     priority = list(property_ids)
-    phases = [Phase.explicit, Phase.reuse, Phase.generate, Phase.target] + ([Phase.shrink] if shrink else [])
+    smallest: dict[str, Failure] = {}
 
-    @settings(
-        max_examples=max_examples, database=None, deadline=None, derandomize=False, phases=phases,
-        suppress_health_check=list(HealthCheck), report_multiple_bugs=True, verbosity=Verbosity.quiet,
-        print_blob=False,
-    )
-    @seed(seed_value)
-    @given(strategy)
-    def probe(scenario: reference.Scenario) -> None:
-        evaluation = evaluator(scenario)
-        record = RunRecord.of(family, scenario, evaluation)
-        runs.append(record)
-        if on_run is not None:
-            on_run(record)
+    def generate(scenario: reference.Scenario) -> None:
+        evaluation = evaluate(scenario, RunPhase.GENERATE)
+        _target(evaluation, priority)
         for pid in priority:
-            margin = evaluation.margins.get(pid)
-            if margin is not None and not math.isnan(margin):
-                target(-max(-_TARGET_CLIP, min(_TARGET_CLIP, margin)), label=pid)
-        for pid in priority:
-            if pid in evaluation.violated:
-                raise _violation_type(pid)(scenario, evaluation)
+            if pid in evaluation.violated and (pid not in smallest or _size(scenario) < _size(smallest[pid].scenario)):
+                smallest[pid] = Failure(pid, scenario, evaluation)
 
-    failures: dict[str, Failure] = {}
-    note = ""
-    try:
-        probe()
-    except Unsatisfiable as exc:
-        note = f"unsatisfiable: {exc}"
-    except BaseException as exc:  # noqa: BLE001 - sorted below; anything else is re-raised
-        leaves = _leaves(exc)
-        others = [e for e in leaves if not isinstance(e, PropertyViolation)]
-        if others:
-            raise others[0]
-        for leaf in leaves:
-            assert isinstance(leaf, PropertyViolation)
-            failures.setdefault(leaf.property_id, Failure(leaf.property_id, leaf.scenario, leaf.evaluation))
-    ordered = tuple(failures[p] for p in priority if p in failures)
-    return SearchResult(tuple(runs), ordered, note)
+    note = _run_hypothesis(strategy, generate, max_examples=max_examples, seed_value=seed_value, shrink=False)
+    failures = []
+    for pid in (p for p in priority if p in smallest):
+        shrunk = None
+        if shrink:
+            shrunk = _shrink(strategy, evaluate, smallest[pid], priority, max_examples=max_examples,
+                             seed_value=seed_value, max_shrink_runs=max_shrink_runs)
+        failures.append(shrunk or smallest[pid])
+    return SearchResult(tuple(failures), note)

@@ -12,16 +12,15 @@ budget is spent.
 from __future__ import annotations
 
 import math
-from typing import Callable, Sequence
+from typing import Sequence
 
 import numpy as np
-from scipy.optimize import differential_evolution
 
 import reference
 from reference import Agent, Scenario, ScenarioError
 
 from ..evaluate import Evaluation
-from .result import Failure, RunRecord, SearchResult
+from .result import Evaluator, Failure, RunPhase, SearchResult
 
 __all__ = ["perturb", "optimizer_search"]
 
@@ -51,16 +50,14 @@ def perturb(base: Scenario, x: np.ndarray) -> Scenario:
 
 def optimizer_search(
     base: Scenario,
-    evaluator: Callable[[Scenario], Evaluation],
+    evaluate: Evaluator,
     *,
-    family: str,
     property_id: str,
     budget: int,
     seed_value: int,
     max_shift: float = 0.1,
     max_turn: float = 0.3,
     stop_property_ids: Sequence[str] = (),
-    on_run: Callable[[RunRecord], None] | None = None,
 ) -> SearchResult:
     """Minimise ``property_id``'s margin by differential evolution.
 
@@ -68,8 +65,8 @@ def optimizer_search(
     ----------
     base : Scenario
         The scenario whose starts are perturbed.
-    evaluator : callable
-        ``evaluator(scenario) -> Evaluation``.
+    evaluate : Evaluator
+        ``evaluate(scenario, phase) -> Evaluation``.
     property_id : str
         The margin to minimise.
     budget : int
@@ -81,22 +78,22 @@ def optimizer_search(
     stop_property_ids : sequence of str
         Further properties whose violation is also kept as a failure.
     """
-    runs: list[RunRecord] = []
+    from scipy.optimize import differential_evolution
+
+    runs = 0
     best: dict[str, tuple[float, Scenario, Evaluation]] = {}
     watched = [property_id, *[p for p in stop_property_ids if p != property_id]]
 
     def objective(x: np.ndarray) -> float:
-        if len(runs) >= budget:
+        nonlocal runs
+        if runs >= budget:
             raise _BudgetSpent
         try:
             scenario = perturb(base, x)
         except ScenarioError:
             return _PENALTY
-        evaluation = evaluator(scenario)
-        record = RunRecord.of(family, scenario, evaluation)
-        runs.append(record)
-        if on_run is not None:
-            on_run(record)
+        evaluation = evaluate(scenario, RunPhase.GENERATE)
+        runs += 1
         for pid in watched:
             if pid in evaluation.violated:
                 margin = evaluation.margins[pid]
@@ -119,4 +116,4 @@ def optimizer_search(
     except _BudgetSpent:
         pass
     failures = tuple(Failure(pid, best[pid][1], best[pid][2]) for pid in watched if pid in best)
-    return SearchResult(tuple(runs), failures, note)
+    return SearchResult(failures, note)

@@ -1,40 +1,100 @@
-"""What a search returns: one record per run, and the failures it kept."""
+"""What a search is made of: the phase of each run, the record of one run, the
+evaluator the engines call, and the failures they keep."""
 
 from __future__ import annotations
 
+import enum
+import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Mapping, Protocol
 
 import reference
 
 from ..evaluate import Evaluation
 
-__all__ = ["RunRecord", "Failure", "SearchResult"]
+__all__ = ["RunPhase", "RunRecord", "Evaluator", "Failure", "SearchResult", "encode_margin", "decode_margin"]
+
+
+class RunPhase(str, enum.Enum):
+    """Why a scenario was simulated; the three counts add up to a campaign's runs."""
+
+    GENERATE = "generate"
+    """A scenario the engine proposed (hypothesis generation or an optimizer step): the budget."""
+    SHRINK = "shrink"
+    """A smaller variant of a failure, tried while minimising it."""
+    CONFIRM = "confirm"
+    """A counterexample re-run with the cvxpy reference."""
+
+
+class Evaluator(Protocol):
+    """``evaluator(scenario, phase) -> Evaluation``: simulate and check (or
+    answer from the checkpoint of an earlier, identical run)."""
+
+    def __call__(self, scenario: reference.Scenario, phase: RunPhase) -> Evaluation:  # pragma: no cover - protocol
+        ...
+
+
+def encode_margin(value: float) -> float | str:
+    """A margin as JSON: finite numbers as they are, else ``"inf"``, ``"-inf"``, ``"nan"``."""
+    return value if math.isfinite(value) else str(value)
+
+
+def decode_margin(value: Any) -> float:
+    """The inverse of :func:`encode_margin`."""
+    return float(value)
 
 
 @dataclass(frozen=True)
 class RunRecord:
-    """One evaluated scenario (generated, shrunk or optimizer-proposed)."""
+    """One simulated scenario.
+
+    Attributes
+    ----------
+    family : str
+    phase : RunPhase
+    key : str
+        Content hash of the scenario (``falsify.shard.scenario_key``).
+    agents, obstacles : int
+    margins : dict of str to float
+        Margin of every applicable property (negative = violated).
+    violated : tuple of str
+        Violated properties that count (bounded-horizon ones excluded).
+    bounded : tuple of str
+        Violations of ``falsify.horizon.BOUNDED_PROPERTIES`` on a run cut
+        short by ``--steps``: reported, not counted.
+    steps : int
+        Control periods simulated.
+    wall_time : float
+        Seconds for simulation and checks.
+    error : str or None
+    """
 
     family: str
+    phase: RunPhase
+    key: str
     agents: int
     obstacles: int
-    margins: dict[str, float]
+    margins: Mapping[str, float]
     violated: tuple[str, ...]
-    wall_time: float
+    bounded: tuple[str, ...] = ()
+    steps: int = 0
+    wall_time: float = 0.0
     error: str | None = None
 
     def to_json(self) -> dict[str, Any]:
         return {
-            "family": self.family, "agents": self.agents, "obstacles": self.obstacles,
-            "margins": {k: (v if v == v and abs(v) != float("inf") else str(v)) for k, v in self.margins.items()},
-            "violated": list(self.violated), "wall_time": self.wall_time, "error": self.error,
+            "family": self.family, "phase": self.phase.value, "key": self.key, "agents": self.agents,
+            "obstacles": self.obstacles, "margins": {k: encode_margin(v) for k, v in self.margins.items()},
+            "violated": list(self.violated), "bounded": list(self.bounded), "steps": self.steps,
+            "wall_time": self.wall_time, "error": self.error,
         }
 
     @classmethod
-    def of(cls, family: str, scenario: reference.Scenario, evaluation: Evaluation) -> "RunRecord":
-        return cls(family, scenario.n_agents, len(scenario.obstacles), dict(evaluation.margins), evaluation.violated,
-                   evaluation.wall_time, evaluation.error)
+    def from_json(cls, data: Mapping[str, Any]) -> "RunRecord":
+        return cls(str(data["family"]), RunPhase(data["phase"]), str(data["key"]), int(data["agents"]),
+                   int(data["obstacles"]), {k: decode_margin(v) for k, v in data["margins"].items()},
+                   tuple(data["violated"]), tuple(data.get("bounded", ())), int(data.get("steps", 0)),
+                   float(data.get("wall_time", 0.0)), data.get("error"))
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,6 +108,7 @@ class Failure:
 
 @dataclass(frozen=True, eq=False)
 class SearchResult:
-    runs: tuple[RunRecord, ...]
+    """The failures an engine kept, in priority order, and a note on how it ended."""
+
     failures: tuple[Failure, ...]
     note: str = ""

@@ -34,7 +34,7 @@ def _summary(path):
 
 
 def test_exit_0_when_nothing_is_violated(safe_dir, capsys):
-    assert main(["check", str(safe_dir)]) == 0
+    assert main(["check", str(safe_dir), "--out", str(safe_dir)]) == 0
     out = capsys.readouterr().out
     assert "safety.agents" in out and "HOLDS" in out and "NOT APPLICABLE" in out
     props = _summary(safe_dir)["properties"]
@@ -44,7 +44,7 @@ def test_exit_0_when_nothing_is_violated(safe_dir, capsys):
 
 
 def test_exit_1_with_the_between_samples_witness_recorded(crossing_dir, capsys):
-    assert main(["check", str(crossing_dir)]) == 1
+    assert main(["check", str(crossing_dir), "--out", str(crossing_dir)]) == 1
     out = capsys.readouterr().out
     assert "VIOLATED" in out and "between samples" in out
     s = _summary(crossing_dir)
@@ -55,19 +55,49 @@ def test_exit_1_with_the_between_samples_witness_recorded(crossing_dir, capsys):
 
 
 def test_selected_properties_merge_into_the_summary(crossing_dir):
-    assert main(["check", str(crossing_dir)]) == 1
-    assert main(["check", str(crossing_dir), "--properties", "goal-reaching,input-bounds"]) == 1  # v > v_max? no: 50
+    here = ["--out", str(crossing_dir), "--no-report"]
+    assert main(["check", str(crossing_dir), *here]) == 1
+    # goal-reaching is violated, but outside the default --fail-on (safety, connectivity)
+    assert main(["check", str(crossing_dir), "--properties", "goal-reaching,input-bounds", *here]) == 0
     s = _summary(crossing_dir)
     assert s["properties"]["safety.agents"]["verdict"] == "violated"  # kept from the first run
-    assert main(["check", str(crossing_dir), "--properties", "input-bounds,connectivity"]) == 0
-    assert main(["check", str(crossing_dir), "--properties", "safety", "--option", "between_samples=false"]) == 0
+    assert s["properties"]["goal-reaching"]["verdict"] == "violated"
+    assert main(["check", str(crossing_dir), "--properties", "input-bounds,connectivity", *here]) == 0
+    assert main(["check", str(crossing_dir), "--properties", "safety", "--option", "between_samples=false", *here]) == 0
     assert _summary(crossing_dir)["properties"]["safety.agents"]["verdict"] == "holds"
 
 
-def test_no_write_leaves_the_summary_alone(crossing_dir):
-    before = (crossing_dir / "summary.json").read_text()
-    assert main(["check", str(crossing_dir), "--no-write"]) == 1
-    assert (crossing_dir / "summary.json").read_text() == before
+def test_without_out_nothing_is_written_into_the_trace_directory(crossing_dir):
+    before = {p.name: p.read_bytes() for p in crossing_dir.iterdir()}
+    assert main(["check", str(crossing_dir)]) == 1
+    assert {p.name: p.read_bytes() for p in crossing_dir.iterdir()} == before
+
+
+def test_out_writes_a_copy_with_the_verdicts_and_the_report(crossing_dir, tmp_path, capsys):
+    before = {p.name: p.read_bytes() for p in crossing_dir.iterdir()}
+    out = tmp_path / "checked"
+    assert main(["check", str(crossing_dir), "--out", str(out)]) == 1
+    assert {p.name: p.read_bytes() for p in crossing_dir.iterdir()} == before
+    assert (out / "states.csv").read_bytes() == before["states.csv"]
+    assert _summary(out)["properties"]["safety.agents"]["verdict"] == "violated"
+    assert (out / "report.html").is_file()
+    assert main(["check", str(crossing_dir), "--out", str(out)]) == 2  # not twice into the same copy
+    assert "pass --force" in capsys.readouterr().err
+    assert main(["check", str(crossing_dir), "--out", str(out), "--force"]) == 1
+
+
+def test_fail_on_decides_the_exit_code(crossing_dir):
+    assert main(["check", str(crossing_dir), "--fail-on", "input-bounds"]) == 0
+    assert main(["check", str(crossing_dir), "--fail-on", "safety.agents"]) == 1
+    assert main(["check", str(crossing_dir), "--fail-on", "nope"]) == 2
+
+
+def test_goal_reaching_of_a_cut_short_trace_is_a_bounded_horizon(crossing_dir, capsys):
+    # one step of a scenario whose max_steps is larger, away from the goals
+    assert main(["check", str(crossing_dir), "--properties", "goal-reaching", "--fail-on", "all"]) == 0
+    assert "bounded horizon" in capsys.readouterr().out
+    assert main(["check", str(crossing_dir), "--properties", "goal-reaching", "--fail-on", "all",
+                 "--count-bounded"]) == 1
 
 
 @pytest.mark.parametrize("argv, needle", [
@@ -117,10 +147,15 @@ def test_simulate_gate_is_selectable(tmp_path, capsys):
     out = tmp_path / "p"
     assert main(["simulate", str(f), "--controller", "nominal", "--out", str(out), "--quiet"]) == 0
     assert _summary(out)["properties"]["goal-reaching"]["verdict"] == "holds"
-    # one step cannot reach the goals: passes the default gate, fails a goal-reaching gate
+    # one step cannot reach the goals: passes the default gate; a goal-reaching gate counts it only when
+    # asked to, the run being cut short by --steps (a bounded horizon)
     assert main(["simulate", str(f), "--controller", "nominal", "--out", str(out), "--force", "--quiet", "--steps", "1"]) == 0
     assert main(["simulate", str(f), "--controller", "nominal", "--out", str(out), "--force", "--quiet", "--steps", "1",
-                 "--fail-on", "goal-reaching"]) == 1
+                 "--fail-on", "goal-reaching"]) == 0
+    assert "bounded horizon" in capsys.readouterr().out
+    assert _summary(out)["bounded_horizon"] == ["goal-reaching"]
+    assert main(["simulate", str(f), "--controller", "nominal", "--out", str(out), "--force", "--quiet", "--steps", "1",
+                 "--fail-on", "goal-reaching", "--count-bounded"]) == 1
     assert main(["simulate", str(f), "--controller", "nominal", "--out", str(out), "--force", "--quiet",
                  "--fail-on", "nope"]) == 2
     assert "--fail-on" in capsys.readouterr().err

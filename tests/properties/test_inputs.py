@@ -42,4 +42,4 @@ def test_dynamics_consistency():
     bad = trace(tr.scenario, tr.controls, poses=poses)
     v = check_dynamics(bad)
     assert v.status is Status.VIOLATED and v.margin == pytest.approx(1e-6 - 1e-5, rel=1e-6)
-    assert v.witness.step == 1 and v.witness.t == pytest.approx(0.2)
+    assert v.witness.step == 2 and v.witness.t == pytest.approx(0.2)  # the sample whose pose is off

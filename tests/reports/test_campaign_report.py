@@ -45,7 +45,7 @@ def test_each_section_states_margin_semantics_and_the_replay_command(campaign_co
     for entry in summary["counterexamples"]:
         start = html.index(f'id="{section_anchor(entry["file"].split("/")[-1][:-5])}"')
         section = html[start:html.index("</section>", start)]
-        assert f"falsify replay {(campaign_copy / entry['file']).resolve()}" in section
+        assert f"falsify replay {entry['file']}" in section
         units = "m" if entry["property"].startswith("safety.") else ""
         assert f"{float(entry['margin']):.4g} {units}".strip() in section
         assert "at a sample" in section or "between samples" in section

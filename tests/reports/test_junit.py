@@ -45,7 +45,7 @@ def test_failures_carry_margin_and_replay_command(campaign_copy) -> None:
         failure = case.find("failure")
         assert "smallest margin" in failure.get("message")
         assert failure.get("type") == entry["property"]
-        assert f"falsify replay {(campaign_copy / entry['file']).resolve()}" in failure.text
+        assert f"falsify replay {entry['file']}" in failure.text
         assert f"{float(entry['margin']):.4g}" in failure.text
 
 

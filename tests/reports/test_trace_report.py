@@ -46,9 +46,9 @@ def test_check_writes_the_report_unless_told_not_to(tmp_path, capsys) -> None:
     s = scenario([(0, 0, 0), (0.5, 0, 0)], goals=[(0, 0), (0.5, 0)])
     directory = tmp_path / "safe"
     reference.write_trace(trace(s, still(3, 2)), directory)
-    assert main(["check", str(directory), "--no-report"]) == 0
+    assert main(["check", str(directory), "--out", str(directory), "--no-report"]) == 0
     assert not (directory / "report.html").exists()
-    assert main(["check", str(directory)]) == 0
+    assert main(["check", str(directory), "--out", str(directory)]) == 0
     assert f"report written to {directory / 'report.html'}" in capsys.readouterr().out
     assert "All 8 applicable properties hold" in (directory / "report.md").read_text() or \
         "applicable properties hold" in (directory / "report.md").read_text()
@@ -56,11 +56,11 @@ def test_check_writes_the_report_unless_told_not_to(tmp_path, capsys) -> None:
     assert page.sections == [] and len(page.images) == 2  # plane at the last sample, time series
 
 
-def test_check_no_write_writes_no_report(tmp_path) -> None:
+def test_check_without_out_writes_no_report(tmp_path) -> None:
     s = scenario([(0, 0, 0), (0.5, 0, 0)], goals=[(0, 0), (0.5, 0)])
     directory = tmp_path / "safe"
     reference.write_trace(trace(s, still(3, 2)), directory)
-    main(["check", str(directory), "--no-write"])
+    main(["check", str(directory)])
     assert not (directory / "report.html").exists()
 
 
@@ -69,7 +69,7 @@ def test_a_violation_between_samples_of_a_one_step_trace(tmp_path) -> None:
     s = scenario([(-0.3, 0.0, 0.0), (0.3, 0.0, math.pi)], goals=[(5, 0), (-5, 0)], v_max=50.0)
     directory = tmp_path / "crossing"
     reference.write_trace(trace(s, np.array([[[6.0, 0.0], [6.0, 0.0]]])), directory)
-    assert main(["check", str(directory), "--no-report"]) == 1
+    assert main(["check", str(directory), "--out", str(directory), "--no-report"]) == 1
     paths = reports.render_directory(directory)
     data = json.loads(paths.json.read_text())
     safety = next(v for v in data["violations"] if v["property"] == "safety.agents")
