@@ -42,13 +42,14 @@ def run(args: argparse.Namespace) -> int:
                              f"({', '.join(FAMILY_DESCRIPTIONS)})")
         print(reference.builtin_scenario(args.show).dumps())
         return 0
-    print(f"{'built-in scenario':<18} {'agents':>6} {'groups':>6} {'obstacles':>9}  description")
+    width = max(len(name) for name in ("built-in scenario", *reference.builtin_names(), *FAMILY_DESCRIPTIONS))
+    print(f"{'built-in scenario':<{width}} {'agents':>6} {'groups':>6} {'obstacles':>9}  description")
     for name in reference.builtin_names():
         s = reference.builtin_scenario(name)
         doc = (reference.BUILTIN_SCENARIOS[name].__doc__ or "").strip().splitlines()[0]
-        print(f"{name:<18} {s.n_agents:>6} {len(s.group_ids):>6} {len(s.obstacles):>9}  {doc}")
+        print(f"{name:<{width}} {s.n_agents:>6} {len(s.group_ids):>6} {len(s.obstacles):>9}  {doc}")
     print()
-    print(f"{'search family':<18} description (falsify scenarios --show FAMILY --seed S draws an example)")
+    print(f"{'search family':<{width}} description (falsify scenarios --show FAMILY --seed S draws an example)")
     for name, description in FAMILY_DESCRIPTIONS.items():
-        print(f"{name:<18} {description}")
+        print(f"{name:<{width}} {description}")
     return 0
