@@ -54,8 +54,8 @@ def test_scenarios_lists_the_builtins_and_the_search_families() -> None:
     out = subprocess.run([*FALSIFY, "scenarios"], capture_output=True, text=True, check=True).stdout
     for name in ("apartment", "crossing", "narrow"):
         assert any(line.startswith(name + " ") for line in out.splitlines())
-    for family, description in FAMILY_DESCRIPTIONS.items():
-        assert f"{family:<18} {description}" in out.splitlines()
+    listed = {line.split(None, 1)[0]: line.split(None, 1)[1] for line in out.split("search family", 1)[1].splitlines()[1:]}
+    assert listed == FAMILY_DESCRIPTIONS
 
 
 def test_show_family_with_a_seed_prints_a_drawn_example() -> None:
