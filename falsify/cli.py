@@ -1,10 +1,11 @@
 """The ``falsify`` command line.
 
-Exit codes: 0 nothing violated, 1 violations or divergences found, 2 bad
-usage or bad input.  Bad input never produces a traceback: the package
-error roots are turned into one message on standard error.  Output into a
-closed pipe (``falsify scenarios --show apartment | head -1``) ends the
-command quietly with 141, as a process killed by SIGPIPE does.
+Exit codes (docs/architecture.md): 0 nothing violated, 1 violations or
+divergences found, 2 bad usage or bad input.  Bad input never produces a
+traceback: the package error roots are turned into one message on standard
+error.  Output into a closed pipe (``falsify scenarios --show apartment |
+head -1``) ends the command quietly with 141, as a process killed by SIGPIPE
+does.
 
 Only the options of the command being run are built, and every command
 module imports its heavy dependencies inside ``run``: ``falsify --help`` and

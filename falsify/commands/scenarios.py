@@ -23,6 +23,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="print the built-in scenario or a drawn example of the family NAME as scenario/1 JSON")
     parser.add_argument("--seed", type=int, default=None, metavar="S",
                         help="with --show FAMILY: the seed of the drawn example (default: 0)")
+    parser.add_argument("--schema", action="store_true", help="print the JSON Schema of the scenario/1 format")
 
 
 def _drawn(family: str, seed_value: int) -> reference.Scenario:
@@ -33,6 +34,9 @@ def _drawn(family: str, seed_value: int) -> reference.Scenario:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.schema:
+        print(reference.scenario.SCHEMA_FILE.read_text(encoding="utf-8"), end="")
+        return 0
     if args.show:
         if args.show in FAMILY_DESCRIPTIONS:
             print(_drawn(args.show, 0 if args.seed is None else args.seed).dumps())

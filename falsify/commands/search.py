@@ -44,6 +44,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "`falsify scenarios` describes them)")
     parser.add_argument("--controller", default=None, metavar="C",
                         help=f"built-in controller or MODULE:FACTORY (default: {DEFAULT_CONTROLLER})")
+    parser.add_argument("--controller-cmd", metavar="'CMD ARGS'",
+                        help="an external candidate speaking step-protocol/1 on its standard input and output (docs/gate.md)")
     parser.add_argument("--solver", metavar="S", help=f"QP solver for QP-based controllers (default: {reference.DEFAULT_SOLVER})")
     parser.add_argument("--properties", metavar="IDS",
                         help="comma-separated property ids or families (safety, connectivity, ...) that count as "
@@ -98,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
     from ..campaign import ENGINES, CampaignConfig, run_campaign
     from ..controllers import ControllerSpec
     from ..durations import parse_duration
+    from ..gate.external import command_spec
     from .report import write_report
 
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
@@ -105,9 +108,12 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--workers: expected a positive integer, got {workers}")
     check_dask_address(args.dask)
     max_time = None if args.max_time is None else parse_duration(args.max_time, "--max-time")
+    kind = args.controller or DEFAULT_CONTROLLER
+    if args.controller_cmd is not None and (args.controller or args.solver):
+        raise UsageError("--controller-cmd: an external candidate takes neither --controller nor --solver")
+    controller = command_spec(args.controller_cmd) if args.controller_cmd is not None else ControllerSpec(kind, args.solver)
     config = CampaignConfig(
-        families=tuple(args.family or FAMILY_NAMES), controller=ControllerSpec(args.controller or DEFAULT_CONTROLLER,
-                                                                              args.solver),
+        families=tuple(args.family or FAMILY_NAMES), controller=controller,
         properties=parse_properties(args.properties), budget=args.budget, seed=args.seed,
         shard_size=args.shard_size, engines=tuple(args.engine or ENGINES), steps=args.steps,
         confirm=not args.no_confirm, shrink=not args.no_shrink, count_bounded=args.count_bounded,
