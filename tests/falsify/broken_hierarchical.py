@@ -12,8 +12,8 @@ from reference.planner import GroupMode, PlanStep
 class _NeverTriggers(HierarchicalController):
     """Algorithm 1 is never entered: every agent keeps its terminal goal."""
 
-    def reset(self):
-        super().reset()
+    def reset(self, decisions=None):
+        super().reset(decisions)
         free = tuple(GroupMode.FREE for _ in self.scenario.group_ids)
 
         def update(step, positions, goals, *args, **kwargs):
@@ -30,9 +30,9 @@ class _TwoRemovals(HierarchicalController):
     """Every auction that removes an edge also removes a second edge of the
     group at the same time (as if two agents believed they had won)."""
 
-    def _auction(self, group, problems, controls, records, qp_goals, events):
+    def _auction(self, group, problems, controls, records, qp_goals, events, *rest):
         before = set(map(tuple, self.graph.edges.tolist()))
-        out = super()._auction(group, problems, controls, records, qp_goals, events)
+        out = super()._auction(group, problems, controls, records, qp_goals, events, *rest)
         after = set(map(tuple, self.graph.edges.tolist()))
         if before - after:
             members = set(self.scenario.group_members(group).tolist())
