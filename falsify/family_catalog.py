@@ -20,6 +20,7 @@ FAMILY_DESCRIPTIONS: dict[str, str] = {
     "doorway": "A wall at x = 1 with one gap of width 0.3-1.0 m; cluster left, goals right.",
     "facing-obstacle": "Agents in a column at x = 0 facing a disc at x = 1.2; goals mirrored behind it.",
     "turn-around": "A cluster whose agents each face away from their goal, 1-3 m behind them, up to +-5 mrad off.",
+    "disc-ahead": "A group of 3-5 abreast heading straight at a disc of radius 0.2-0.5 m in its way (Fig. 2).",
 }
 
 FAMILY_NAMES: tuple[str, ...] = tuple(FAMILY_DESCRIPTIONS)

@@ -113,7 +113,10 @@ def open_fields(draw, *, min_agents: int = 2, max_agents: int = 6, max_groups: i
     n = draw(st.integers(min_agents, max_agents))
     starts = draw(_cluster(n, spacing=lengths(min_value=0.3, max_value=0.6, resolution=0.05)))
     groups = sorted(draw(st.lists(st.integers(0, max_groups - 1), min_size=n, max_size=n)))
-    goals = [draw(points(min_coord=-1.0, max_coord=3.0, resolution=0.05)) for _ in range(n)]
+    # each goal an offset from its start: it shrinks toward the start, where the goals keep the
+    # starts' spacing (independent goal points shrink onto one point, which the premises refuse)
+    offset = st.integers(-30, 60).map(lambda k: round(k * 0.05, 10))
+    goals = [(round(x + draw(offset), 10), round(y + draw(offset), 10)) for x, y in starts]
     head = headings()
     agents = [Agent((x, y, draw(st.one_of(st.just(_heading_to((x, y), g)), head))), g, grp)
               for (x, y), g, grp in zip(starts, goals, groups)]
@@ -241,8 +244,11 @@ def turn_arounds(draw, *, min_agents: int = 1, max_agents: int = 4, max_steps: i
 
 @st.composite
 def discs_ahead(draw, *, min_agents: int = 3, max_agents: int = 5, max_steps: int = DEFAULT_STEPS) -> Scenario:
-    """A group abreast at x = 0 heading +x at a disc 0.8-2 m ahead (centred on the
-    group to within 0.1 m); the goals keep the formation 1-2 m beyond the disc (Fig. 2)."""
+    """A group of 3-5 abreast heading straight at a disc of radius 0.2-0.5 m in its way (Fig. 2).
+
+    The group is at x = 0 heading +x, the disc 0.8-2 m ahead and centred on
+    the group to within 0.1 m; the goals keep the formation 1-2 m beyond it.
+    """
     n = draw(st.integers(min_agents, max_agents))
     spacing = draw(lengths(min_value=0.3, max_value=0.5, resolution=0.05))
     radius = draw(lengths(min_value=0.2, max_value=0.5, resolution=0.05))
