@@ -1,4 +1,4 @@
-"""Whether a counterexample is inside the premises of the theorem it refutes.
+"""Whether a counterexample is inside the premises of the claim it refutes.
 
 Theorem 1 (continuity of the QP solution) is stated "for a convex-shaped
 obstacle with a smooth boundary (i.e., defined as a level-set of a smooth
@@ -7,6 +7,11 @@ or polygon the heading barrier's curvature term jumps (A4: rho is the
 distance to the vertex there, +inf on a face), so a continuity
 counterexample whose agent has a polygonal obstacle's *vertex* as the
 closest feature of an obstacle in range is outside the theorem's premises.
+
+Goal reaching (Problem 1.3) and the absence of deadlock (Appendix I) need a
+goal configuration that is itself safe and connected
+(``falsify.premises``); a scenario whose goals are not breaks their
+premises.
 """
 
 from __future__ import annotations
@@ -52,6 +57,13 @@ def theorem_premises(cex: Counterexample, trace: reference.Trace | None = None) 
 
     ``trace`` is the counterexample's run (re-run when not given).
     """
+    if cex.property in ("goal-reaching", "no-deadlock"):
+        from ..premises import broken_premises
+
+        broken = broken_premises(cex.scenario)
+        if broken:
+            return PremiseCheck(False, "; ".join(f"{b.premise.value}: {b.detail}" for b in broken))
+        return PremiseCheck(True, "the goals are safe and connected with room to stop")
     if cex.property != "continuity":
         return None
     step = cex.witness.get("step")

@@ -126,3 +126,15 @@ def test_a_bad_file_is_bad_input(tmp_path, capsys):
     bad.write_text("{}")
     assert main(["assess", str(bad)]) == 2
     assert "schema" in capsys.readouterr().err
+
+
+def test_goals_closer_than_two_d_m_plus_room_put_a_deadlock_outside_the_premises():
+    s = reference.scenario_from_json({
+        "schema": "scenario/1", "name": "tight-goals", "params": {"goal_tolerance": 0.05},
+        "agents": [{"start": [0, 0, 0], "goal": [0, 0], "group": 0},
+                   {"start": [0.3, 0, 0], "goal": [0, 0.2], "group": 0}], "obstacles": []})
+    check = theorem_premises(_cex(s, "no-deadlock"))
+    assert check is not None and not check.inside and "goals-too-close" in check.reason
+    roomy = reference.scenario_from_json({**s.to_json(), "agents": [
+        {"start": [0, 0, 0], "goal": [0, 0], "group": 0}, {"start": [0.3, 0, 0], "goal": [0, 0.3], "group": 0}]})
+    assert theorem_premises(_cex(roomy, "goal-reaching")).inside
