@@ -21,14 +21,14 @@ import os
 import platform
 import time
 from dataclasses import asdict, dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 import reference
-from reference.reading_apply import prepare
-from reference.qp.osqp_assembly import Padding, assemble
-from reference.qp.problem import LocalProblem, LocalSolution, SolveStatus
+
+if TYPE_CHECKING:  # the QP stack is imported where it runs, not by `falsify bench --help`
+    from reference.qp.problem import LocalProblem, LocalSolution
 
 __all__ = [
     "BENCH_SOLVERS", "PAPER_TABLE_I", "TimingSolver", "NaiveOSQPSolver", "QPTiming", "LoopResult",
@@ -52,6 +52,9 @@ class NaiveOSQPSolver:
 
     def solve(self, problem: LocalProblem) -> LocalSolution:
         import osqp
+
+        from reference.qp.osqp_assembly import Padding, assemble
+        from reference.qp.problem import LocalSolution, SolveStatus
 
         began = time.perf_counter()
         bounded = math.isfinite(problem.params.alpha_min) or math.isfinite(problem.params.alpha_max)
@@ -260,6 +263,8 @@ def run_loop(scenario: reference.Scenario, controller: str, solver_name: str, st
              readings: Mapping[str, Any] | None = None) -> LoopResult:
     """Run ``controller`` with the named bench solver for ``steps`` steps and time it,
     under ``readings`` of the paper (resolved for ``controller``; none: the default set)."""
+    from reference.reading_apply import prepare
+
     solver = TimingSolver(BENCH_SOLVERS[solver_name]())
     prepared = prepare(scenario, controller, readings or {}, {})
     scenario = prepared.scenario

@@ -54,7 +54,7 @@ class ControllerSpec:
         Local-QP solver name for QP-based built-in controllers (default
         ``reference.DEFAULT_SOLVER``), or a ``module:factory`` QP plug-in.
     options : mapping
-        Keyword options for the built-in factory (JSON values).
+        Keyword options for the built-in or the plug-in factory (JSON values).
     readings : mapping
         Selected readings of the paper, name -> value (``reference.readings``;
         resolved: readings they require are added).  Where none is selected
@@ -120,7 +120,7 @@ class ControllerSpec:
     def controller_for(self, prepared: Prepared) -> reference.Controller:
         """A fresh controller for a scenario this spec has prepared (:meth:`prepare`)."""
         if self.is_plugin:
-            return load_factory(self.kind)(prepared.scenario)
+            return load_factory(self.kind)(prepared.scenario, **self.options)
         solver: Any = self.solver
         if solver is not None and ":" in solver:
             solver = load_factory(solver)()

@@ -23,7 +23,6 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from .qp.problem import QPParams
 from .readings import (DEFAULT, READING_SETS, READINGS, Level, Reading, ReadingError, Relative, format_value,
                        reading)
 from .scenario import Scenario
@@ -121,6 +120,8 @@ def _in_force(kind: str, selected: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _builtin_gain(params: Any, key: str) -> float:
+    from .qp.problem import QPParams  # the QP stack loads when a gain is read, not with the CLI
+
     bare = params.replace(gains={k: v for k, v in params.gains.items() if k != key})
     return float(getattr(QPParams.from_params(bare), key))
 

@@ -132,7 +132,7 @@ def simulate(
         recorded_edges = tuple(np.empty((0, 2), dtype=int) if e is None else e for e in edges)
     trace = Trace(
         scenario=scenario,
-        t=np.arange(k1) * p.dt,
+        t=np.round(np.arange(k1) * p.dt, 9),  # whole nanoseconds: 11.1 s, not 11.100000000000001
         poses=np.stack(poses),
         controls=np.stack(controls),
         goals=np.stack(goals),
@@ -152,7 +152,7 @@ def _finite_or_none(x: float) -> float | None:
 
 
 def summarize(trace: Trace, *, controller: str, solver: str | None, seed: int) -> dict[str, Any]:
-    """The headline figures of ``summary.json`` (DESIGN.md §4), at the samples.
+    """The headline figures of ``summary.json`` (docs/trace-format.md), at the samples.
 
     Distances are in m; infinities (no pair, no obstacle) are written as null.
     """

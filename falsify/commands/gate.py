@@ -7,9 +7,8 @@ import sys
 from pathlib import Path
 
 from ..errors import UsageError
-from ..gate import GateOptions, GateTarget, run_gate
+from ..family_catalog import FAMILY_NAMES
 from ..reading_args import add_reading_arguments, reading_choice
-from ..strategies import FAMILIES
 from .report import write_report
 
 NAME = "gate"
@@ -24,6 +23,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     what.add_argument("--solver", metavar="NAME_OR_MODULE:FACTORY",
                       help="a local-QP implementation: factory() -> solver with solve(problem), plugged into the "
                            "reference planner and auction")
+    what.add_argument("--controller-cmd", metavar="'CMD ARGS'",
+                      help="an external candidate in any language: a program speaking step-protocol/1 on its standard "
+                           "input and output (docs/gate.md)")
     what.add_argument("--traces", nargs="+", type=Path, metavar="DIR", help="trace directories recorded elsewhere")
     parser.add_argument("--budget", type=int, default=4, metavar="N",
                         help="generated scenarios for the properties check; 10 N local problems for --solver (default: 4)")
@@ -37,7 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--step-timeout", type=float, default=10.0, metavar="SEC",
                         help="time limit per controller step or QP solve (default: 10)")
     parser.add_argument("--steps", type=int, metavar="N", help="override the length of the generated scenarios")
-    parser.add_argument("--family", action="append", choices=list(FAMILIES), metavar="F",
+    parser.add_argument("--family", action="append", choices=list(FAMILY_NAMES), metavar="F",
                         help="families of the generated scenarios (repeatable)")
     parser.add_argument("--corpus", type=Path, metavar="DIR",
                         help="regression corpus directory with manifest.json (default: the corpus shipped with the suite)")
@@ -47,6 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..gate import GateOptions, GateTarget, run_gate
+
     for name in ("budget", "steps"):
         value = getattr(args, name)
         if value is not None and value < (0 if name == "budget" else 1):
@@ -57,6 +61,8 @@ def run(args: argparse.Namespace) -> int:
         target = GateTarget("controller", args.controller)
     elif args.solver:
         target = GateTarget("solver", args.solver)
+    elif args.controller_cmd is not None:
+        target = GateTarget("command", args.controller_cmd)
     else:
         target = GateTarget("traces", traces=tuple(args.traces))
     if target.kind != "traces":

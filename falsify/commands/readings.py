@@ -14,7 +14,6 @@ from reference.readings import READINGS, format_value, reading_names
 from ..errors import UsageError
 from ..progress import Progress
 from ..reading_args import add_reading_arguments, parse_pairs, reading_choice
-from ..reading_report import write_report
 from ..reading_sweep import DEFAULT_VARY, full_config, plan, quick_config, restrict, run_sweep, sample
 
 NAME = "readings"
@@ -79,6 +78,8 @@ def _listing(config, combos) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..reading_report import write_report  # matplotlib loads for the report, not for --help
+
     config = _config(args)
     combos = plan(config)
     if args.sample:

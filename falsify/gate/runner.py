@@ -7,6 +7,9 @@ Targets (``docs/gate.md``):
 ``solver``
     a local-QP implementation, plugged into the reference planner and
     auction (the ``hierarchical`` controller);
+``command``
+    an external candidate in any language, a subprocess speaking
+    ``step-protocol/1`` over pipes (:mod:`.external`);
 ``traces``
     trace directories recorded elsewhere (a ROS node, a C++ port).
 
@@ -59,8 +62,9 @@ from ..errors import FalsifyError
 from ..evaluate import DEFAULT_PROPERTIES
 from ..strategies import FAMILIES
 from .checks import CheckResult, Finding
-from .containment import ContainedController, ContainedFault, ContainedSolver
+from .containment import ContainedFault, ContainedSolver
 from .corpus import CORPUS_DIR, load_corpus
+from .external import ExternalCommand, contain
 from .qp_check import diagnose_rows, differential_qp, sample_problems
 from .regressions import bounds_finding, compare_verdicts, conformance_finding
 
@@ -77,17 +81,20 @@ _STATES_PER_BUDGET = 10
 
 @dataclass(frozen=True)
 class GateTarget:
-    """What is gated: ``kind`` is ``controller``, ``solver`` or ``traces``."""
+    """What is gated: ``kind`` is ``controller``, ``solver``, ``command`` or ``traces``."""
 
     kind: str
     name: str = ""
     traces: tuple[Path, ...] = ()
 
-    def implementation(self, reference_kind: str, readings: Mapping[str, Any] | None = None) -> ControllerSpec:
+    def implementation(self, reference_kind: str,
+                       readings: Mapping[str, Any] | None = None) -> ControllerSpec | ExternalCommand:
         """The closed-loop implementation under test (a solver runs in the
         reference controller, under the reference's ``readings``)."""
         if self.kind == "controller":
             return ControllerSpec(self.name)
+        if self.kind == "command":
+            return ExternalCommand.parse(self.name)
         if self.kind == "solver":
             return ControllerSpec(reference_kind, self.name, readings=readings or {})
         raise FalsifyError("trace targets have no closed-loop implementation")
@@ -147,7 +154,7 @@ class _Run:
 def _run_contained(spec: ControllerSpec, scenario: reference.Scenario, steps: int | None,
                    options: GateOptions) -> _Run:
     try:
-        contained = ContainedController(spec, scenario, step_timeout=options.step_timeout)
+        contained = contain(spec, scenario, step_timeout=options.step_timeout)
     except ContainedFault as exc:
         return _Run(None, exc.fault)
     try:
