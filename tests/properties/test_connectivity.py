@@ -153,3 +153,68 @@ def test_a_long_chain_is_connected_whatever_the_size_of_lambda2():
     assert v.status is Status.HOLDS
     assert v.margin == pytest.approx(2 * (1 - math.cos(math.pi / n)), rel=1e-6)
     assert v.details["eigen_disagreements"] == 0
+
+
+# -- away from the origin, several groups, later periods --------------------------------------------
+
+
+def test_a_disconnection_between_samples_away_from_the_origin():
+    # the half-turn of half_turn_trace moved to (7, -4): agent 1 turns around (8.6, -4) with radius 0.2
+    s = scenario([(7.0, -4.0, 0.0), (8.6, -4.2, 0.0)], goals=[(12, 1), (12, 2)])
+    v_, w_ = half_turn(0.2, 0.1)
+    tr = trace(s, np.array([[[0.0, 0.0], [v_, w_]], [[0.0, 0.0], [0.0, 0.0]]]), edges=[[(0, 1)], [(0, 1)]])
+    for check in (check_proximity_connectivity, check_maintained_connectivity):
+        v = check(tr)
+        assert v.status is Status.VIOLATED and v.margin == -1.0 and v.count == 1
+        assert v.witness.semantics is Semantics.BETWEEN_SAMPLES and v.witness.step == 0
+        assert v.witness.t == pytest.approx(0.05, abs=1e-6)
+        assert v.details["disconnected_samples"] == 0 and v.details["disconnected_between_samples_only"] == 1
+    r = check_edge_range(tr)
+    assert r.status is Status.VIOLATED and r.margin == pytest.approx(-0.1, abs=1e-9)
+    assert r.witness.t == pytest.approx(0.05, abs=1e-6) and r.witness.agents == (0, 1)
+
+
+def test_an_edge_that_forms_during_a_period_keeps_the_group_connected():
+    # R_s = 1: agents 0 (10, 10) and 1 (10.9, 10) rest; agent 2 drives in 2 s from (11.8, 10) to
+    # (10, 10.9).  Its edge to 1 holds for s/w <= 0.855, its edge to 0 (1.8 m at t_0) from s/w >= 0.505
+    # (solve |C(s) - B| = 1 and |C(s) - A| = 1 on the line), so the group is connected throughout:
+    # a path at both samples (lambda2 = 1), a triangle in between (lambda2 = 3)
+    theta = math.atan2(0.9, -1.8)
+    s = scenario([(10.0, 10.0, 0.0), (10.9, 10.0, 0.0), (11.8, 10.0, theta)], goals=[(20, 0), (20, 1), (20, 2)],
+                 sensing_radius=1.0, v_max=5.0, dt=2.0)
+    tr = trace(s, np.array([[[0.0, 0.0], [0.0, 0.0], [math.hypot(1.8, 0.9) / 2.0, 0.0]]]))
+    assert np.allclose(tr.poses[1, 2, :2], (10.0, 10.9))
+    v = check_proximity_connectivity(tr)
+    assert v.status is Status.HOLDS and v.count == 0
+    assert v.margin == pytest.approx(1.0)
+    assert v.details["periods_with_crossings"] == 1
+    assert v.details["min_lambda2_at_samples"] == pytest.approx(1.0)
+
+
+def test_a_group_of_one_has_nothing_to_keep_connected():
+    # group 0: a pair 1 m apart (lambda2 = 2); group 1: agent 2 alone, 30 m away
+    s = scenario([(4.0, 4.0, 0.0), (5.0, 4.0, 0.0), (34.0, 4.0, 0.0)], goals=[(9, 0), (9, 1), (9, 2)],
+                 groups=[0, 0, 1])
+    tr = trace(s, still(2, 3), edges=[[(0, 1)], [(0, 1)]])
+    for check in (check_proximity_connectivity, check_maintained_connectivity):
+        v = check(tr)
+        assert v.status is Status.HOLDS and v.margin == pytest.approx(2.0) and v.witness.group == 0
+    alone = scenario([(4.0, 4.0, 0.0), (34.0, 4.0, 0.0)], goals=[(9, 0), (9, 1)], groups=[0, 1])
+    for check in (check_proximity_connectivity, check_maintained_connectivity):
+        assert check(trace(alone, still(2, 2), edges=[[], []])).status is Status.NOT_APPLICABLE
+
+
+def test_an_edge_too_long_at_the_end_of_a_later_period_is_a_sample_excess():
+    # agents 0 (6, 3) and 1 (7.5, 3): 1.5 m at t_0 and t_1; agent 1 drives 0.3 m away in period 1:
+    # 1.8 m > R_s = 1.7 m at t_2, reached at the end of the period
+    s = scenario([(6.0, 3.0, 0.0), (7.5, 3.0, 0.0)], goals=[(12, 0), (12, 1)])
+    u = np.zeros((2, 2, 2))
+    u[1, 1, 0] = 3.0
+    tr = trace(s, u, edges=[[(0, 1)], [(0, 1)]])
+    for opts in (None, SAMPLES_ONLY):
+        r = check_edge_range(tr, opts)
+        assert r.status is Status.VIOLATED and r.count == 1
+        assert r.margin == pytest.approx(1.7 - 1.8, abs=1e-9)
+        assert r.details["over_at_samples"] == 1 and r.details["over_between_samples_only"] == 0
+        assert r.witness.step == 2 and r.witness.semantics is Semantics.SAMPLE
+        assert r.witness.value == pytest.approx(1.8, abs=1e-9)

@@ -1,5 +1,5 @@
 import networkx as nx
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from properties import safe_neighbour_sets, two_hop_neighbourhood
@@ -49,8 +49,7 @@ def test_safe_means_on_a_cycle_of_length_at_most_five(n, p, seed):
 @given(n=st.integers(2, 12), p=st.floats(0.15, 0.7), seed=st.integers(0, 10**6))
 def test_one_safe_removal_keeps_random_graphs_connected(n, p, seed):
     g = nx.gnp_random_graph(n, p, seed=seed)
-    if not nx.is_connected(g):
-        return
+    assume(nx.is_connected(g))
     for i, safe in safe_neighbour_sets(g.nodes, g.edges).items():
         for j in safe:
             h = g.copy()

@@ -111,7 +111,9 @@ def test_many_agents_agree_with_brute_force(seed):
     for kk in range(k):
         q = arc_positions(tr.poses[kk][None], tr.controls[kk][None], ss[:, None])  # (S, N, 2)
         dense = min(dense, np.linalg.norm(q[:, iu[0]] - q[:, iu[1]], axis=-1).min())
-    assert full.margin <= dense - 0.2 + 1e-12
+    # the value found is within distance_tolerance of the true minimum, which the dense grid bounds from above
+    assert full.margin <= dense - 0.2 + EXACT.distance_tolerance
+    assert full.details["certified_lower_margin"] <= dense - 0.2
     assert full.margin == pytest.approx(dense - 0.2, abs=3e-5)
 
 
@@ -185,3 +187,148 @@ def test_sliding_on_the_bound_within_the_slack_holds_beyond_it_is_violated() -> 
     beyond = check_agent_safety(head_on(1.0, 0.1, offset=0.2 - 1e-8))
     assert beyond.status is Status.VIOLATED
     assert beyond.margin == pytest.approx(1e-9 - 1e-8, abs=1e-12)
+
+
+# -- several agents and obstacles, later periods, exact boundaries, periods over 1 s ---------------
+# Positions are binary fractions so that distances at the samples are exact (3-4-5 triangles).
+
+
+def straight(starts, speeds, dt, **kw):
+    """A trace of agents driving straight at ``speeds`` (K, N) from ``starts`` (N, 3), one group each."""
+    speeds = np.asarray(speeds, float)
+    u = np.stack((speeds, np.zeros_like(speeds)), axis=-1)
+    goals = [(x + 40.0 + 3.0 * k, y + 40.0) for k, (x, y, _) in enumerate(starts)]
+    return trace(scenario(starts, goals=goals, groups=range(len(starts)), dt=dt, v_max=5.0, **kw), u)
+
+
+def test_a_pass_between_samples_in_a_later_period_names_the_pair_and_the_time():
+    # agents 1 and 3 drive toward each other on lines 0.125 m apart during period 1 (t in [2, 4] s),
+    # crossing at t = 3 s; agents 0 and 2 rest 2.5 m and more away; every sample is safe
+    starts = [(4.0, -6.0, 0.0), (5.5, -4.0, 0.0), (8.0, -2.0, 0.0), (6.5, -3.875, math.pi)]
+    tr = straight(starts, [[0, 0, 0, 0], [0, 0.5, 0, 0.5], [0, 0, 0, 0]], dt=2.0)
+    v = check_agent_safety(tr, EXACT)
+    assert v.status is Status.VIOLATED
+    assert v.margin == pytest.approx(0.125 - 0.2, abs=1e-9)
+    w = v.witness
+    assert w.agents == (1, 3) and w.step == 1 and w.semantics is Semantics.BETWEEN_SAMPLES
+    assert w.t == pytest.approx(3.0, abs=1e-4) and w.value == pytest.approx(0.125, abs=1e-9)
+    assert v.worst.agents == (1, 3) and v.worst.t == pytest.approx(3.0, abs=1e-4)
+    assert v.count == 1
+    assert v.details["violating_samples"] == 0 and v.details["violating_between_samples_only"] == 1
+    at_samples = math.hypot(1.0, 0.125) - 0.2  # agents 1 and 3 at t = 2 s and t = 4 s
+    assert v.details["margin_at_samples"] == pytest.approx(at_samples, abs=1e-12)
+    assert v.margin - 1e-9 <= v.details["certified_lower_margin"] <= v.margin
+    samples = check_agent_safety(tr, SAMPLES_ONLY)
+    assert samples.status is Status.HOLDS and samples.count == 0
+    assert samples.margin == pytest.approx(at_samples, abs=1e-12) and samples.witness.agents == (1, 3)
+
+
+def test_a_dip_that_lasts_to_the_next_sample_is_a_sample_violation_only():
+    # agent 1 closes on the resting agent 0 (3, 2): 1.5 m at t_0, t_1; 0.6 m at t_2; 0.15 m at t_3
+    starts = [(3.0, 2.0, 0.0), (4.5, 2.0, math.pi)]
+    tr = straight(starts, [[0, 0], [0, 0.6], [0, 0.3]], dt=1.5)
+    v = check_agent_safety(tr, EXACT)
+    assert v.status is Status.VIOLATED and v.count == 1
+    assert v.details["violating_samples"] == 1 and v.details["violating_between_samples_only"] == 0
+    assert v.witness.semantics is Semantics.SAMPLE and v.witness.step == 3 and v.witness.t == pytest.approx(4.5)
+    assert v.margin == pytest.approx(0.15 - 0.2, abs=1e-9)
+
+
+def test_pairs_exactly_at_two_dm_hold_and_a_dip_between_such_samples_does_not():
+    # d_m = 0.3125: 2 d_m = 0.625 = |(0.375, 0.5)|.  Agent 0 rests at (5, 3); agent 2 rests exactly
+    # 0.625 away at (5.375, 2.5); agent 1 drives from (4.625, 3.5) to (5.375, 3.5) in 1.5 s, 0.625 m
+    # from agent 0 at both samples and 0.5 m at t = 0.75 s
+    starts = [(5.0, 3.0, 0.0), (4.625, 3.5, 0.0), (5.375, 2.5, 0.0)]
+    tr = straight(starts, [[0, 0.5, 0]], dt=1.5, safety_distance=0.3125)
+    assert np.linalg.norm(tr.poses[1, 1, :2] - tr.poses[1, 0, :2]) == 0.625
+    v = check_agent_safety(tr, EXACT)
+    assert v.status is Status.VIOLATED and v.count == 1
+    assert v.details["violating_samples"] == 0 and v.details["violating_between_samples_only"] == 1
+    assert v.margin == pytest.approx(0.5 - 0.625, abs=1e-9)
+    assert v.witness.agents == (0, 1) and v.witness.t == pytest.approx(0.75, abs=1e-4)
+    assert v.details["margin_at_samples"] == 0.0
+    resting = straight(starts, [[0, 0, 0]], dt=1.5, safety_distance=0.3125)
+    for opts in (EXACT, SAMPLES_ONLY):
+        h = check_agent_safety(resting, opts)
+        assert h.status is Status.HOLDS and h.margin == 0.0 and h.count == 0
+        assert h.witness.agents in ((0, 1), (0, 2))
+
+
+def test_a_pass_within_a_period_longer_than_a_second_is_a_candidate():
+    # dt = 4 s: agents 3 m apart drive at 0.5 m/s toward each other on lines 0.125 m apart and
+    # cross at t = 3 s; at the samples they are 3 m and 1 m apart (reach 2 v dt = 4 m)
+    starts = [(12.0, 7.0, 0.0), (15.0, 7.125, math.pi)]
+    v = check_agent_safety(straight(starts, [[0.5, 0.5]], dt=4.0), EXACT)
+    assert v.status is Status.VIOLATED
+    assert v.margin == pytest.approx(0.125 - 0.2, abs=1e-9)
+    assert v.witness.t == pytest.approx(3.0, abs=1e-4)
+    assert v.details["margin_at_samples"] == pytest.approx(math.hypot(1.0, 0.125) - 0.2, abs=1e-12)
+
+
+def test_an_obstacle_pass_within_a_period_longer_than_a_second_is_a_candidate():
+    # circle (10, 5), r = 0.5: agent 0 drives along y = 5.55 from x = 8 to 12 in 4 s (0.05 m from the
+    # circle at t = 2 s); agent 1 rests 0.2 m from it, so that the cutoff is 0.2 m
+    disc = reference.Circle((10.0, 5.0), 0.5)
+    starts = [(8.0, 5.55, 0.0), (10.0, 4.3, 0.0)]
+    tr = straight(starts, [[1.0, 0.0]], dt=4.0, obstacles=[disc])
+    v = check_obstacle_safety(tr, EXACT)
+    assert v.status is Status.VIOLATED
+    assert v.margin == pytest.approx(0.05 - 0.1, abs=1e-9)
+    assert v.witness.agents == (0,) and v.witness.obstacle == 0 and v.witness.t == pytest.approx(2.0, abs=1e-4)
+    assert v.details["margin_at_samples"] == pytest.approx(0.2 - 0.1, abs=1e-12)
+
+
+def test_an_agent_exactly_at_dm_holds_and_a_dip_between_such_samples_does_not():
+    # circle (5, 3), r = 0.375, d_m = 0.25: r + d_m = 0.625 = |(0.375, 0.5)|.  Agent 0 drives from
+    # (4.625, 3.5) to (5.375, 3.5), exactly d_m from the circle at both samples, 0.125 m at t = 0.75 s
+    disc = reference.Circle((5.0, 3.0), 0.375)
+    starts = [(4.625, 3.5, 0.0)]
+    tr = straight(starts, [[0.5]], dt=1.5, obstacles=[disc], safety_distance=0.25)
+    v = check_obstacle_safety(tr, EXACT)
+    assert v.status is Status.VIOLATED and v.count == 1
+    assert v.details["violating_samples"] == 0 and v.details["violating_between_samples_only"] == 1
+    assert v.margin == pytest.approx(0.125 - 0.25, abs=1e-9)
+    assert v.witness.semantics is Semantics.BETWEEN_SAMPLES and v.witness.t == pytest.approx(0.75, abs=1e-4)
+    assert v.details["margin_at_samples"] == 0.0
+    for opts in (EXACT, SAMPLES_ONLY):
+        h = check_obstacle_safety(straight(starts, [[0.0]], dt=1.5, obstacles=[disc], safety_distance=0.25), opts)
+        assert h.status is Status.HOLDS and h.margin == 0.0 and h.count == 0
+
+
+def test_a_dip_into_an_obstacle_margin_that_lasts_to_the_next_sample_is_a_sample_violation_only():
+    # circle (3, 2), r = 0.5: agent 0 closes from 1.5 m (t_0, t_1) to 0.6 m (t_2) and 0.05 m (t_3)
+    disc = reference.Circle((3.0, 2.0), 0.5)
+    tr = straight([(5.0, 2.0, math.pi)], [[0], [0.6], [0.3666666666666667]], dt=1.5, obstacles=[disc])
+    v = check_obstacle_safety(tr, EXACT)
+    assert v.status is Status.VIOLATED and v.count == 1
+    assert v.details["violating_samples"] == 1 and v.details["violating_between_samples_only"] == 0
+    assert v.witness.semantics is Semantics.SAMPLE and v.witness.step == 3
+    assert v.margin == pytest.approx(0.05 - 0.1, abs=1e-9)
+
+
+def test_several_agents_and_obstacles_report_the_closest_approach_and_the_first_violation():
+    # box [20, 21] x [-3, -2] and circle (24, -2.5) r = 0.5, d_m = 0.1, dt = 2 s, three periods.
+    # Agent 0 drives along y = -1.96 over the box in period 0 (0.04 m above it for x in [20, 21]);
+    # agent 1 along y = -2.5 toward the circle in period 2, stopping 0.07 m from it;
+    # agent 2 along y = -1.85 over the circle in period 1 (0.15 m away at x = 24): safe
+    box = reference.Box((20.0, -3.0), (21.0, -2.0))
+    disc = reference.Circle((24.0, -2.5), 0.5)
+    starts = [(19.0, -1.96, 0.0), (22.43, -2.5, 0.0), (23.0, -1.85, 0.0)]
+    speeds = [[1.5, 0, 0], [0, 0, 1.0], [0, 0.5, 0]]
+    tr = straight(starts, speeds, dt=2.0, obstacles=[box, disc])
+    v = check_obstacle_safety(tr, EXACT)
+    assert v.status is Status.VIOLATED
+    assert v.worst.agents == (0,) and v.worst.obstacle == 0 and v.worst.value == pytest.approx(0.04, abs=1e-9)
+    assert v.margin == pytest.approx(0.04 - 0.1, abs=1e-9)
+    # the first violation in time: agent 0 over the box in period 0, between samples (x = 19 -> 22)
+    assert v.witness.agents == (0,) and v.witness.obstacle == 0 and v.witness.step == 0
+    assert v.witness.semantics is Semantics.BETWEEN_SAMPLES
+    # agent 1 stops 0.07 m from the circle at t_3 = 6 s: a sample violation
+    assert v.details["violating_samples"] == 1 and v.details["violating_between_samples_only"] == 1
+    assert v.count == 2
+    assert v.details["margin_at_samples"] == pytest.approx(0.07 - 0.1, abs=1e-9)
+    safe = straight(starts, [[0, 0, 0], [0, 0, 1.0], [0, 0, 0]], dt=2.0, obstacles=[box, disc])
+    h = check_obstacle_safety(safe, EXACT)
+    assert h.status is Status.HOLDS and h.count == 0
+    assert h.worst.agents == (2,) and h.worst.obstacle == 1 and h.worst.step == 1
+    assert h.margin == pytest.approx(0.15 - 0.1, abs=1e-9) and h.worst.t == pytest.approx(3.0, abs=1e-4)

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, note, settings
+from hypothesis import assume, given, note, settings
 
 from falsify.qp_strategies import local_qp_problems, qp_params
 from reference.qp.certificate import DEFAULT_TOL, certify, dense_qp, row_labels
@@ -136,8 +136,7 @@ def test_tolerance_is_relative_and_stated():
 def test_clarabel_optima_are_certified_with_and_without_their_duals(problem):
     sol = SOLVER.solve(problem)
     note(f"{sol.status} {dict(sol.info)}")
-    if sol.status is not SolveStatus.OPTIMAL:
-        return
+    assume(sol.status is SolveStatus.OPTIMAL)
     with_duals = certify(problem, sol)
     assert with_duals.ok, with_duals.reason
     assert with_duals.primal_residual <= 1e-2 * with_duals.primal_tol  # Clarabel runs at 1e-10
