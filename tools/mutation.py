@@ -136,7 +136,8 @@ def mutant_diffs(cfg: Config, path: str) -> dict[str, tuple[str, str, str]]:
     if not mutated.exists():
         return {}
     source = mutated.read_text()
-    defs = {node.name: ast.get_source_segment(source, node) for node in ast.walk(ast.parse(source))
+    lines = source.splitlines()
+    defs = {node.name: "\n".join(lines[node.lineno - 1:node.end_lineno]) for node in ast.walk(ast.parse(source))
             if isinstance(node, ast.FunctionDef) and "__mutmut_" in node.name}
     out = {}
     for name, text in defs.items():

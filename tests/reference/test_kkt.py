@@ -235,3 +235,54 @@ def test_farkas_tolerances_are_relative_to_the_largest_coefficient():
     edge = batch([dict(INFEASIBLE, u=[INF, INF, 0.5 - 2e-6, 1.0])])  # support (0.5 - 2e-6) - 0.5 = -2e-6
     assert farkas_certificate_ok(edge, 0, DY)
     assert not farkas_certificate_ok(edge, 0, DY, tol=3e-6)
+
+
+def test_farkas_rejects_a_certificate_that_points_at_one_infinite_bound():
+    # rows 1 (w - dt >= 0, dt inactive) and 3 (w >= -1, no upper bound) cancel on w with dy1 = -1,
+    # dy3 = +1: A^T dy = 0 and the support is still -1/2, but dy3 > 0 points at u3 = +inf
+    block = dict(INFEASIBLE, l=[1.0, 0.0, -1.0, -1.0], u=[INF, 5.0, 0.0, INF], var_mask=[True, True, True, False])
+    b = batch([block])
+    assert farkas_certificate_ok(b, 0, [-1.0, -1.0, 2.0, 0.0]) is False
+    assert farkas_certificate_ok(b, 0, DY) is True
+
+
+def test_farkas_is_exact_at_its_tolerances():
+    tol = 2.0**-20  # binary, so that the residuals below hit it exactly
+    b = batch([INFEASIBLE])
+    # a component toward either of row 1's infinite bounds of exactly tol (after scaling by 2) is allowed
+    for sign in (1.0, -1.0):
+        assert farkas_certificate_ok(b, 0, DY + [0, sign * 2 * tol, 0, 0], tol=tol)
+        assert not farkas_certificate_ok(b, 0, DY + [0, sign * 4 * tol, 0, 0], tol=tol)
+    # A^T dy = 2 tol = tol * max|A| on omega (row 3, finite bounds): accepted, inclusive
+    assert farkas_certificate_ok(b, 0, DY + [0, 0, 0, 4 * tol], tol=tol)
+    assert not farkas_certificate_ok(b, 0, DY + [0, 0, 0, 5 * tol], tol=tol)
+    # support exactly -tol is not a certificate (strict), just below it is
+    assert not farkas_certificate_ok(batch([dict(INFEASIBLE, u=[INF, INF, 0.5 - tol, 1.0])]), 0, DY, tol=tol)
+    assert farkas_certificate_ok(batch([dict(INFEASIBLE, u=[INF, INF, 0.5 - 2 * tol, 1.0])]), 0, DY, tol=tol)
+
+
+def test_farkas_tolerance_on_a_tiny_component_toward_an_infinite_bound():
+    # support -1.5e-6 (u2 = 0.5 - 1.5e-6): a 1e-6 component toward row 1's infinite bounds adds nothing
+    b = batch([dict(INFEASIBLE, u=[INF, INF, 0.5 - 1.5e-6, 1.0])])
+    assert farkas_certificate_ok(b, 0, DY + [0, 2e-6, 0, 0])
+    # support -0.5e-6: not a certificate, whichever way the tiny component points
+    b = batch([dict(INFEASIBLE, u=[INF, INF, 0.5 - 0.5e-6, 1.0])])
+    assert not farkas_certificate_ok(b, 0, DY + [0, -2e-6, 0, 0])
+    assert not farkas_certificate_ok(b, 0, DY + [0, 2e-6, 0, 0])
+
+
+def test_farkas_scale_of_the_stationarity_tolerance_is_at_least_one():
+    # all coefficients 1 (v >= 0.5 and v <= 0): A^T dy = d / (1 + d) on v for dy = (-1, 0, 1 + d, 0)
+    unit = dict(INFEASIBLE, A=[[1.0, 0, 0, 0], [0, 1.0, 0, -1.0], [1.0, 0, 0, 0], [0, 1.0, 0, 0]],
+                l=[0.5, -INF, -1.0, -1.0])
+    b = batch([unit])
+    assert farkas_certificate_ok(b, 0, [-1.0, 0, 1.0 + 0.5e-6, 0])
+    assert not farkas_certificate_ok(b, 0, [-1.0, 0, 1.0 + 1.5e-6, 0])
+    # small coefficients do not tighten it: A / 4 with the same dy, A^T dy = d / 4 / (1 + d)
+    quarter = dict(unit, A=(np.array(unit["A"]) / 4).tolist(), l=[0.125, -INF, -1.0, -1.0])
+    assert farkas_certificate_ok(batch([quarter]), 0, [-1.0, 0, 1.0 + 3e-6, 0])
+
+
+def test_farkas_is_scale_free_for_tiny_certificates():
+    b = batch([INFEASIBLE])
+    assert farkas_certificate_ok(b, 0, 1e-7 * DY)  # support -1e-7 before scaling, -1/2 after
