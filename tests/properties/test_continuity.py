@@ -1,10 +1,12 @@
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 import reference
 from properties import Continuity, Options, Status, check_trace, strict_complementarity
+from properties.continuity import _default_rows, _excluded_jump, _through_goal
 from reference.qp import LocalSolution, SolveStatus
 
 from .builders import scenario, trace
@@ -124,3 +126,110 @@ def test_jumps_outside_theorem_1_are_told_apart():
     assert _excluded_jump(before, after, 1e-6) == "jumps_at_goal"
     left, right = make_problem([0.0, -5e-7, math.pi], [1.0, 0.0]), make_problem([0.0, 5e-7, math.pi], [1.0, 0.0])
     assert _excluded_jump(left, right, 1e-6) is None              # the turn-around jump counts
+
+
+# -- strict complementarity, the default rows, the exclusions: hand-made rows and points ------------
+EPS = 2.0**-20  # binary tolerances, so that the boundaries below are hit exactly
+# rows: z0 <= 1 (active at z0 = 1), z1 >= 2 (active at z1 = 2), z0 + z1 <= 10 (slack 7)
+ROWS = (np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]), np.array([-np.inf, 2.0, -np.inf]), np.array([1.0, np.inf, 10.0]))
+
+
+def _sc(z, y, **kw):
+    return strict_complementarity(None, SimpleNamespace(z=np.asarray(z, float), duals=np.asarray(y, float)),
+                                  lambda p: ROWS, **kw)
+
+
+def test_strict_complementarity_on_upper_and_lower_rows():
+    assert _sc([1.0, 2.0], [0.5, -0.25, 0.0]) == (True, ())
+    assert _sc([1.0, 2.0], [0.5, 0.0, 0.0]) == (False, (1,))
+    assert _sc([1.0, 2.0], [0.0, -0.25, 0.0]) == (False, (0,))
+    assert _sc([1.0, 2.0], [0.0, 0.0, 0.0]) == (False, (0, 1))
+    assert _sc([0.5, 3.0], [0.0, 0.0, 0.0]) == (True, ())  # nothing active
+
+
+def test_strict_complementarity_active_threshold_is_inclusive_and_relative_to_the_bound():
+    # row 0 (u = 1): active when slack <= EPS (1 + 1); row 1 (l = 2): when slack <= EPS (1 + 2)
+    kw = dict(active_tol=EPS, dual_tol=EPS)
+    assert _sc([1.0 - 2 * EPS, 3.0], [0.0, 0.0, 0.0], **kw) == (False, (0,))
+    assert _sc([1.0 - 2.5 * EPS, 3.0], [0.0, 0.0, 0.0], **kw) == (True, ())
+    assert _sc([0.0, 2.0 + 3 * EPS], [0.0, 0.0, 0.0], **kw) == (False, (1,))
+    assert _sc([0.0, 2.0 + 3.5 * EPS], [0.0, 0.0, 0.0], **kw) == (True, ())
+
+
+def test_strict_complementarity_dual_threshold_is_inclusive_and_relative_to_the_largest_multiplier():
+    kw = dict(active_tol=EPS, dual_tol=EPS)
+    # largest |y| = 1: weak when |y_r| <= EPS (1 + 1)
+    assert _sc([1.0, 2.0], [1.0, -2 * EPS, 0.0], **kw) == (False, (1,))
+    assert _sc([1.0, 2.0], [1.0, -2.5 * EPS, 0.0], **kw) == (True, ())
+    # largest |y| = 1/2: weak when |y_r| <= 1.5 EPS
+    assert _sc([1.0, 2.0], [0.5, -1.5 * EPS, 0.0], **kw) == (False, (1,))
+    assert _sc([1.0, 2.0], [0.5, -1.75 * EPS, 0.0], **kw) == (True, ())
+
+
+def test_strict_complementarity_without_what_it_needs():
+    rows = lambda p: ROWS  # noqa: E731
+    assert strict_complementarity(None, SimpleNamespace(z=np.ones(2), duals=None), rows) == (None, ())
+    assert strict_complementarity(None, SimpleNamespace(z=None, duals=np.zeros(3)), rows) == (None, ())
+    assert strict_complementarity(None, SimpleNamespace(duals=np.zeros(3)), rows) == (None, ())  # no z at all
+    assert strict_complementarity(None, SimpleNamespace(z=np.ones(2)), rows) == (None, ())  # no duals at all
+    assert strict_complementarity(None, SimpleNamespace(z=np.ones(3), duals=np.zeros(3)), rows) == (None, ())
+    assert strict_complementarity(None, SimpleNamespace(z=np.ones(2), duals=np.zeros(2)), rows) == (None, ())
+    assert strict_complementarity(None, SimpleNamespace(z=np.ones(2), duals=np.zeros(3)), lambda p: None) == (None, ())
+    empty = lambda p: (np.zeros((0, 2)), np.zeros(0), np.zeros(0))  # noqa: E731
+    assert strict_complementarity(None, SimpleNamespace(z=np.ones(2), duals=np.zeros(0)), empty) == (True, ())
+
+
+def test_a_solver_may_state_strict_complementarity_itself():
+    told = SimpleNamespace(z=None, duals=None, info={"strict_complementarity": False})
+    assert strict_complementarity(None, told, lambda p: ROWS) == (False, ())
+    not_a_bool = SimpleNamespace(z=None, duals=None, info={"strict_complementarity": "yes"})
+    assert strict_complementarity(None, not_a_bool, lambda p: ROWS) == (None, ())
+
+
+def test_the_default_rows_are_the_certificates_assembly_of_qp3():
+    from reference.qp.certificate import dense_qp
+    from tests.reference.qp_cases import head_on
+
+    problem = head_on()
+    a, lower, upper = _default_rows(problem)
+    qp = dense_qp(problem)
+    assert a.shape == qp.A.shape and np.array_equal(a, qp.A)
+    assert np.array_equal(lower, qp.lower) and np.array_equal(upper, qp.upper)
+    assert _default_rows(object()) is None
+    # the certificate's rows are what strict_complementarity uses without explicit rows
+    z = np.zeros(qp.A.shape[1])
+    z[0] = 0.3  # v = v_max: the (3j) row of v is active, with a zero multiplier
+    verdict, weak = strict_complementarity(problem, SimpleNamespace(z=z, duals=np.zeros(qp.A.shape[0])))
+    assert verdict is False and qp.labels.index("3j[v]") in weak
+
+
+def _at(x, y, goal=(0.0, 0.0)):
+    return SimpleNamespace(pose=np.array([x, y, 0.0]), goal=np.asarray(goal, float))
+
+
+def test_a_bracket_through_the_goal_is_measured_on_the_segment_between_the_two_sides():
+    g = (5.0, 4.5)
+    assert _through_goal(_at(3.0, 4.0, g), _at(7.0, 4.0, g), 0.5)       # 0.5 m from (5, 4): inclusive
+    assert not _through_goal(_at(3.0, 4.0, g), _at(7.0, 4.0, g), 0.499)
+    assert not _through_goal(_at(3.0, 4.0, (9.0, 4.0)), _at(7.0, 4.0), 1.0)  # 2 m past the end b
+    assert _through_goal(_at(3.0, 4.0, (3.0, 4.1)), _at(7.0, 4.0), 0.2)   # 0.1 m from the end a
+    assert _through_goal(_at(3.0, 4.0, (3.25, 4.1)), _at(3.5, 4.0), 0.15)  # a short segment, |ab| < 1
+    assert not _through_goal(SimpleNamespace(goal=np.zeros(2)), _at(0.0, 0.0), 1.0)  # no pose: no claim
+
+
+def test_sides_that_do_not_describe_their_sets_are_not_excluded():
+    from tests.reference.qp_cases import make_problem
+
+    described = make_problem([4.0, 4.0, 0.0], [9.0, 9.0], neighbours=[[5.0, 4.0, 0.0]])
+    undescribed = SimpleNamespace(pose=np.array([4.0, 4.0 + 1e-6, 0.0]), goal=np.array([9.0, 9.0]))
+    assert _excluded_jump(described, undescribed, 1e-8) is None
+    assert _excluded_jump(undescribed, described, 1e-8) is None
+
+
+def test_calling_the_property_is_checking_it_with_the_options():
+    tr = small_trace()
+    opts = Options(continuity_points=((1, 0),), continuity_random_directions=0)
+    called = Continuity(Smooth())(tr, opts)
+    checked = Continuity(Smooth()).check(tr, opts)
+    assert called.details["points"] == checked.details["points"] == 1
+    assert called.margin == checked.margin and called.details["solves"] == checked.details["solves"]

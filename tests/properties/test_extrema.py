@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -75,3 +76,92 @@ def test_within_intervals_locates_both_crossings_of_a_half_turn():
     assert math.isclose(runs[0][1], phi / omega, abs_tol=2e-9)
     assert math.isclose(runs[1][1], (math.pi - phi) / omega, abs_tol=2e-9)
     assert runs[-1][1] == dt
+
+
+# -- within_intervals on curves worked out by hand ----------------------------------------------------
+
+
+def _line(x0, y0, vx, width):
+    """p(s) = (x0 + vx s, y0) on [0, width]: straight, so the chord bounds are exact."""
+
+    def position(idx, s):
+        s = np.asarray(s, float)
+        return np.column_stack((x0 + vx * s, np.full_like(s, y0)))
+
+    w = np.array([float(width)])
+    return position, np.array([abs(vx)]), np.array([0.0]), w, position(None, [0.0]), position(None, w)
+
+
+def _runs(curve, radius, **kw):
+    position, lip, acc, w, start, end = curve
+    return within_intervals(w, lip, acc, position, start, end, radius, **kw)[0]
+
+
+def test_an_undecided_piece_takes_the_state_of_its_midpoint():
+    # p(s) = (0.5 + s, 0) leaves the disc of radius R at t_c = R - 0.5.  With time_tol = 0.1 the piece
+    # holding t_c is bisected down to width 1/16: [0.25, 0.3125] for t_c in it, midpoint 0.28125
+    line = _line(0.5, 0.0, 1.0, 1.0)
+    assert _runs(line, 0.8, time_tol=0.1) == [(0.0, 0.3125, True), (0.3125, 1.0, False)]  # midpoint inside
+    assert _runs(line, 0.77, time_tol=0.1) == [(0.0, 0.25, True), (0.25, 1.0, False)]    # midpoint outside
+    assert _runs(line, 0.78125, time_tol=0.1) == [(0.0, 0.3125, True), (0.3125, 1.0, False)]  # on the circle
+    # a piece exactly time_tol wide is not split again: t_c = 0.29 lies in [0.28125, 0.3125] of the next level
+    assert _runs(line, 0.79, time_tol=0.0625) == [(0.0, 0.3125, True), (0.3125, 1.0, False)]
+    assert _runs(line, 0.79, time_tol=0.03125) == [(0.0, 0.28125, True), (0.28125, 1.0, False)]
+
+
+def test_the_depth_limit_decides_by_midpoint_too():
+    # time_tol 0: only the depth limit stops; after 3 halvings the piece [0.25, 0.375] holds t_c = 0.3,
+    # and its midpoint 0.3125 is outside
+    assert _runs(_line(0.5, 0.0, 1.0, 1.0), 0.8, time_tol=0.0, max_depth=3) == [(0.0, 0.25, True),
+                                                                                (0.25, 1.0, False)]
+
+
+def test_touching_the_radius_counts_as_within():
+    # p(s) = (s - 0.28125, 0.8): at distance exactly 0.8 only at s = 0.28125, the midpoint of [0.25, 0.3125]
+    runs = _runs(_line(-0.28125, 0.8, 1.0, 1.0), 0.8, time_tol=0.1)
+    assert runs == [(0.0, 0.25, False), (0.25, 0.3125, True), (0.3125, 1.0, False)]
+
+
+def test_no_candidate_no_runs():
+    empty = np.empty((0, 2))
+    assert within_intervals(np.empty(0), np.empty(0), np.empty(0), None, empty, empty, 1.0, time_tol=1e-9) == []
+
+
+def _arc(center, r, phi0, omega, width):
+    """p(s) = center + r (cos, sin)(phi0 + omega s): uniform circular motion, |p''| = r omega^2."""
+    c = np.asarray(center, float)
+
+    def position(idx, s):
+        phi = phi0 + omega * np.asarray(s, float)
+        return c + r * np.column_stack((np.cos(phi), np.sin(phi)))
+
+    w = np.array([float(width)])
+    return position, np.array([abs(r * omega)]), np.array([r * omega**2]), w, position(None, [0.0]), position(None, w)
+
+
+def test_a_dip_hidden_inside_a_long_period_is_found():
+    # a unit circle centred 1.999 m above the origin: its lowest point (0, 0.999) is reached at s = 2 of a
+    # 4 s period; the chord of the whole period is r (1 - cos 0.5) = 0.122 m higher, the bound A h^2 / 8
+    # = 0.125 m just covers it, and the Lipschitz bound (f(a) + f(b) - L h) / 2 = 0.72 m is below R = 1
+    arc = _arc((0.0, 1.999), 1.0, -math.pi / 2 - 0.5, 0.25, 4.0)
+    runs = _runs(arc, 1.0, time_tol=1e-9)
+    assert [inside for _, _, inside in runs] == [False, True, False]
+    # |p(s)| = 1 where 1.999^2 + 1 - 2 (1.999) cos(theta) = 1, theta the angle from the bottom
+    theta = math.acos(1.999 / 2)
+    assert math.isclose(runs[0][1], 2 - theta / 0.25, abs_tol=1e-8)
+    assert math.isclose(runs[1][1], 2 + theta / 0.25, abs_tol=1e-8)
+
+
+def test_a_bulge_outside_inside_a_long_period_is_found():
+    # a unit circle centred at (0, 0.2), 4 rad of it in 8 s around its top (1.2 m from the origin): both
+    # ends are sqrt(1.04 + 0.4 cos 2) = 0.935 m away, inside R = 1; the Lipschitz bound
+    # (f(a) + f(b) + L h) / 2 = 2.93 m does not decide the period
+    arc = _arc((0.0, 0.2), 1.0, math.pi / 2 - 2.0, 0.5, 8.0)
+    position, _, _, _, start, end = arc
+    assert np.linalg.norm(start) == pytest.approx(math.sqrt(1.04 + 0.4 * math.cos(2.0)))
+    runs = _runs(arc, 1.0, time_tol=1e-9)
+    assert [inside for _, _, inside in runs] == [True, False, True]
+    # |p| = 1 where 1.04 + 0.4 sin(phi) = 1: phi = -asin(0.1) and pi + asin(0.1)
+    phi = -math.asin(0.1)
+    assert math.isclose(runs[0][1], (phi - (math.pi / 2 - 2.0)) / 0.5, abs_tol=1e-8)
+    assert math.isclose(runs[1][1], (math.pi - phi - (math.pi / 2 - 2.0)) / 0.5, abs_tol=1e-8)
