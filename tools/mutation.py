@@ -144,7 +144,9 @@ def mutant_diffs(cfg: Config, path: str) -> dict[str, tuple[str, str, str]]:
         base, _, tag = name.rpartition("__mutmut_")
         if tag == "orig" or f"{base}__mutmut_orig" not in defs:
             continue
-        before, after = changed_lines(defs[f"{base}__mutmut_orig"].split("\n", 1)[1], text.split("\n", 1)[1])
+        # the two copies differ in their names: compare them under the original's
+        before, after = changed_lines(defs[f"{base}__mutmut_orig"].replace(f"{base}__mutmut_orig", base, 1),
+                                      text.replace(name, base, 1))
         out[f"{dotted(path)}.{name}"] = (readable(base), before, after)
     return out
 
@@ -153,7 +155,10 @@ def mutant_results(cfg: Config, path: str) -> dict[str, int | None]:
     meta = cfg.work / (path + ".meta")
     if not meta.exists():
         return {}
-    return json.loads(meta.read_text())["exit_code_by_key"]
+    try:
+        return json.loads(meta.read_text())["exit_code_by_key"]
+    except (json.JSONDecodeError, KeyError):
+        raise UsageError(f"{meta.relative_to(ROOT)}: not a mutmut result file (is a run writing it?)") from None
 
 
 def mutant_names(cfg: Config, path: str) -> list[str]:
