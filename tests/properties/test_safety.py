@@ -9,7 +9,7 @@ import reference
 from properties import Options, Semantics, Status, check_agent_safety, check_obstacle_safety
 from properties.arcs import arc_positions
 
-from .builders import scenario, still, trace
+from .builders import half_turn, scenario, still, trace
 
 EXACT = Options(safety_slack=0.0)
 SAMPLES_ONLY = Options(between_samples=False, safety_slack=0.0)
@@ -332,3 +332,80 @@ def test_several_agents_and_obstacles_report_the_closest_approach_and_the_first_
     assert h.status is Status.HOLDS and h.count == 0
     assert h.worst.agents == (2,) and h.worst.obstacle == 1 and h.worst.step == 1
     assert h.margin == pytest.approx(0.15 - 0.1, abs=1e-9) and h.worst.t == pytest.approx(3.0, abs=1e-4)
+
+
+def test_obstacle_verdict_fields_slack_and_samples_only():
+    disc = reference.Circle((10.0, 5.0), 0.5)
+    # agent 0 rests 0.1 - 5e-10 m from the disc: inside d_m by less than the default slack of 1e-9 m
+    s = scenario([(11.0, 5.0, 0.0), (13.0, 5.0, 0.0)], goals=[(40, 40), (43, 40)], groups=[0, 1], obstacles=[disc])
+    tr = trace(s, still(2, 2), poses=np.repeat(np.array([[(10.6 - 5e-10, 5.0, 0.0), (13.0, 5.0, 0.0)]]), 3, axis=0))
+    h = check_obstacle_safety(tr)
+    assert h.status is Status.HOLDS and h.count == 0 and h.units == "m" and h.property_id == "safety.obstacles"
+    assert h.margin == pytest.approx(5e-10, abs=1e-15)
+    w = h.worst
+    assert (w.step, w.t, w.agents, w.obstacle, w.semantics) == (0, 0.0, (0,), 0, Semantics.SAMPLE)
+    assert h.details["obstacles"] == 1 and h.details["threshold_m"] == pytest.approx(0.1 - 1e-9, abs=1e-18)
+    assert "agent-obstacle distance" in h.message and "certified to 1e-09 m" in h.message
+    s = check_obstacle_safety(tr, SAMPLES_ONLY)
+    assert s.details["candidates"] == 0 and s.details["evaluations"] == 0 and s.details["semantics"] == "samples only"
+    one = check_obstacle_safety(trace(tr.scenario, poses=tr.poses[:1]))  # a single sample
+    assert one.status is Status.HOLDS and one.details["candidates"] == 0
+    none = check_obstacle_safety(trace(scenario([(0, 0, 0)], goals=[(1, 1)]), still(1, 1)))
+    assert none.status is Status.NOT_APPLICABLE and none.units == "m" and "no obstacles" in none.message
+
+
+def test_the_closest_sample_is_named_when_it_is_the_minimum():
+    # three agents, two obstacles; the closest approach is agent 2 to obstacle 1 at t_2 (0.5 m), at a sample
+    box = reference.Box((20.0, -3.0), (21.0, -2.0))
+    disc = reference.Circle((30.0, 4.0), 0.5)
+    starts = [(18.0, 0.0, 0.0), (25.0, 0.0, 0.0), (31.0, 6.0, -math.pi / 2)]
+    tr = straight(starts, [[0, 0, 0.25], [0, 0, 0.25], [0, 0, 0]], dt=2.0, obstacles=[box, disc])
+    h = check_obstacle_safety(tr, EXACT)
+    assert h.status is Status.HOLDS and h.margin == pytest.approx(math.hypot(1.0, 1.0) - 0.5 - 0.1, abs=1e-9)
+    w = h.worst
+    assert (w.step, w.t, w.agents, w.obstacle, w.semantics) == (2, 4.0, (2,), 1, Semantics.SAMPLE)
+
+
+def test_a_sample_violation_comes_before_a_pass_in_the_same_period_at_the_same_step():
+    # agent 0 closes on the disc in period 0 and rests 0.05 m from it (sample violations at steps 1, 2);
+    # agent 1 passes over the box in period 1 at 0.02 m (between samples only, step 1 as well): at step 1
+    # the sample comes first in time
+    disc = reference.Circle((10.0, 5.0), 0.5)
+    box = reference.Box((20.0, 4.0), (21.0, 5.0))
+    starts = [(11.55, 5.0, math.pi), (19.0, 5.02, 0.0)]
+    tr = straight(starts, [[0.5, 0], [0, 1.5]], dt=2.0, obstacles=[disc, box])
+    v = check_obstacle_safety(tr, EXACT)
+    assert v.details["margin_at_samples"] == pytest.approx(-0.05, abs=1e-9)
+    assert v.details["violating_samples"] == 2 and v.details["violating_between_samples_only"] == 1
+    assert v.count == 3 and v.witness.step == 1 and v.witness.semantics is Semantics.SAMPLE
+    assert v.witness.agents == (0,) and v.worst.agents == (1,) and v.worst.obstacle == 1
+
+
+def test_a_turning_pass_whose_chord_stays_away_is_still_searched():
+    # agent 0 half-turns (radius 0.3) around C = (10, 5.3) in 0.1 s, from (10, 5) to (10, 5.6); a disc of
+    # radius 0.05 sits 0.4 m from C at the angle -pi/6, which the arc passes at s = 0.1 / 3: the arc
+    # comes within 0.05 m of it, the chord x = 10 within 0.296 m, the samples 0.31 m.  Agent 1 rests
+    # 0.15 m from a box, so that the cutoff is 0.15 m
+    centre = (10.0 + 0.4 * math.cos(-math.pi / 6), 5.3 + 0.4 * math.sin(-math.pi / 6))
+    disc = reference.Circle(centre, 0.05)
+    box = reference.Box((20.0, 4.0), (21.0, 5.0))
+    s = scenario([(10.0, 5.0, 0.0), (21.15, 4.5, 0.0)], goals=[(40, 40), (43, 40)], groups=[0, 1],
+                 obstacles=[disc, box], v_max=50.0, omega_max=50.0)
+    u = np.zeros((1, 2, 2))
+    u[0, 0] = half_turn(0.3, 0.1)
+    v = check_obstacle_safety(trace(s, u), EXACT)
+    assert v.status is Status.VIOLATED and v.count == 1
+    assert v.margin == pytest.approx(0.05 - 0.1, abs=1e-9)
+    assert v.witness.semantics is Semantics.BETWEEN_SAMPLES and v.witness.t == pytest.approx(0.1 / 3, abs=1e-6)
+
+
+def test_a_pass_in_a_later_period_after_a_far_start_is_found():
+    # agent 0 starts 2.45 m from the disc (10, 5) r = 0.5 and rests in period 0; in period 1 it drives
+    # to (9.4, 5.55); in period 2 along y = 5.55 to (10.6, 5.55), 0.05 m from the disc at x = 10
+    disc = reference.Circle((10.0, 5.0), 0.5)
+    poses = np.array([[[9.4, 8.0, 0.0]], [[9.4, 8.0, 0.0]], [[9.4, 5.55, 0.0]], [[10.6, 5.55, 0.0]]])
+    controls = np.array([[[0.0, 0.0]], [[0.0, 0.0]], [[0.6, 0.0]]])  # only period 2's arc matters
+    s = scenario([(9.4, 8.0, 0.0)], goals=[(40, 40)], obstacles=[disc], dt=2.0)
+    v = check_obstacle_safety(trace(s, controls, poses=poses), EXACT)
+    assert v.status is Status.VIOLATED and v.witness.step == 2
+    assert v.margin == pytest.approx(0.05 - 0.1, abs=1e-9) and v.witness.t == pytest.approx(5.0, abs=1e-6)
