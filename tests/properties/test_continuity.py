@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import reference
-from properties import Continuity, Options, Status, check_trace, strict_complementarity
+from properties import Continuity, Options, Semantics, Status, check_trace, strict_complementarity
 from properties.continuity import _default_rows, _excluded_jump, _through_goal
 from reference.qp import LocalSolution, SolveStatus
 
@@ -233,3 +233,228 @@ def test_calling_the_property_is_checking_it_with_the_options():
     checked = Continuity(Smooth()).check(tr, opts)
     assert called.details["points"] == checked.details["points"] == 1
     assert called.margin == checked.margin and called.details["solves"] == checked.details["solves"]
+
+
+# -- the problems probed, the accounting of solves and probes, thresholds, exclusions --------------
+ONE_POINT = dict(continuity_random_directions=0)
+
+
+def pair_trace(n_steps=3, columns=None, edges=None, events=None):
+    """Agents 0 (4, 3) and 1 (4.6, 3) driving +x at 0.1 and 0.2 m/s; agent 1's goal (7, 4)."""
+    s = scenario([(4.0, 3.0, 0.0), (4.6, 3.0, 0.0)], goals=[(7, 3), (7, 4)])
+    u = np.tile([[0.1, 0.0], [0.2, 0.05]], (n_steps, 1, 1))
+    return trace(s, u, columns=columns, edges=edges, events=events)
+
+
+def test_the_problem_is_rebuilt_from_the_trace_as_documented():
+    tr = pair_trace()
+    make = Continuity.problem_factory(tr, Options(), 0)
+    p = make(np.zeros(3), 1)
+    assert p.agent == 1 and np.array_equal(p.pose, tr.poses[0, 1]) and p.goal.tolist() == [7.0, 4.0]
+    assert p.u_prev.tolist() == [0.0, 0.0]  # nothing was applied before step 0
+    assert Continuity.problem_factory(tr, Options(), 1)(np.zeros(3), 1).u_prev.tolist() == [0.2, 0.05]
+    later = Continuity.problem_factory(tr, Options(neighbour_velocity="previous"), 2)(np.array([0.5, -0.25, 0.125]), 0)
+    assert later.u_prev.tolist() == [0.1, 0.0]  # the control of step 1
+    assert np.allclose(later.pose, tr.poses[2, 0] + [0.5, -0.25, 0.125])
+    assert later.neighbour_ids.tolist() == [1] and later.neighbour_controls.tolist() == [[0.2, 0.05]]
+    zero = Continuity.problem_factory(tr, Options(), 2)(np.zeros(3), 0)
+    assert zero.neighbour_controls.tolist() == [[0.0, 0.0]]
+
+
+def test_the_recorded_temporary_goal_replaces_the_goal_where_it_is_given():
+    nan = np.nan
+    cols = {"temp_goal_x": np.array([[5.0, nan]] * 4), "temp_goal_y": np.array([[2.5, 1.0]] * 4)}
+    tr = pair_trace(columns=cols)
+    make = Continuity.problem_factory(tr, Options(), 1)
+    assert make(np.zeros(3), 0).goal.tolist() == [5.0, 2.5]
+    assert make(np.zeros(3), 1).goal.tolist() == [7.0, 4.0]  # agent 1's temporary goal is incomplete
+    only_x = pair_trace(columns={"temp_goal_x": cols["temp_goal_x"]})
+    assert Continuity.problem_factory(only_x, Options(), 1)(np.zeros(3), 0).goal.tolist() == [7.0, 3.0]
+
+
+def test_the_maintained_graph_is_the_one_before_the_steps_auction():
+    ev = [{"step": 1, "kind": "auction", "group": 0, "safe_sets": {}, "choices": {}, "bids": {}, "rounds": 1,
+           "winner": 0, "removed": [0, 1]}]
+    tr = pair_trace(edges=[[(0, 1)], [], []], events=ev)
+    conn = [Continuity.problem_factory(tr, Options(), k)(np.zeros(3), 0).n_connected for k in range(3)]
+    assert conn == [1, 1, 0]  # step 1's QPs still had the edge its auction removed
+    assert Continuity.problem_factory(pair_trace(edges=[[], [], []]), Options(), 1)(np.zeros(3), 0).n_connected == 0
+    assert Continuity.problem_factory(pair_trace(), Options(), 1)(np.zeros(3), 0).n_connected == 1  # no edges.csv
+
+
+def _quadratic(base_y):
+    """u = (0.1 + 0.5 x, 2 (y - y0) + 500 (y - y0)^2 + 0.3 sin(theta)): slopes 0.5 (x), 2 (y), 0.3 (theta)."""
+
+    def solve(problem):
+        x, y, th = problem.pose
+        dy = y - base_y
+        return LocalSolution(u=np.array([0.1 + 0.5 * x, 2 * dy + 500 * dy * dy + 0.3 * math.sin(th)]),
+                             status=SolveStatus.OPTIMAL)
+
+    return solve
+
+
+def test_a_smooth_map_is_accounted_probe_by_probe():
+    tr = pair_trace()
+    v = Continuity(_quadratic(3.0)).check(tr, Options(continuity_points=((0, 0), (2, 0)), **ONE_POINT))
+    assert v.status is Status.HOLDS and v.count == 0 and v.units == "1" and v.property_id == "continuity"
+    # per point: 1 base solve, 6 slopes at the resolution, 6 probes at the radius; slopes [0.5, 0.5, 2, 2, 0.3,
+    # 0.3] have the median 0.5, so the threshold is 100 x 0.5 x 1e-3 = 0.05; the worst probe is +y (agent 0
+    # drives along y = y0): 2e-3 + 500e-6
+    d = dict(v.details)
+    err = d.pop("max_reproduction_error")
+    assert d == {"points": 2, "solves": 26, "failed_solves": 0, "base_failures": 0, "probes": 12, "jumps": 0}
+    assert err == pytest.approx(0.5 * tr.poses[2, 0, 0], rel=1e-12)  # u_v = 0.1 + 0.5 x against the recorded 0.1
+    assert v.margin == pytest.approx(1 - 2.5e-3 / 0.05, abs=1e-6)
+    w = v.witness
+    assert v.worst == w and (w.step, w.t, w.agents, w.semantics) == (0, 0.0, (0,), Semantics.SAMPLE)
+    assert w.value == pytest.approx(2.5e-3, rel=1e-6) and "direction (0, 1, 0)" in w.note
+    assert "no jump in 12 probes at 2 (step, agent) points" in v.message and "outside" not in v.message
+
+
+def test_failed_solves_are_counted_and_skipped():
+    base = pair_trace()
+
+    def fails_on_plus_theta(problem):
+        if problem.pose[2] > 5e-4:  # the +theta probe at the radius (1e-3); the slope probe is 1e-8
+            return LocalSolution(u=np.zeros(2), status=SolveStatus.ERROR)
+        return _quadratic(3.0)(problem)
+
+    v = Continuity(fails_on_plus_theta).check(base, Options(continuity_points=((0, 0), (1, 0)), **ONE_POINT))
+    assert v.details["failed_solves"] == 2 and v.details["probes"] == 10 and v.details["base_failures"] == 0
+
+    def always_fails(problem):
+        return LocalSolution(u=np.zeros(2), status=SolveStatus.ERROR)
+
+    na = Continuity(always_fails).check(base, Options(continuity_points=((0, 0), (1, 1)), **ONE_POINT))
+    assert na.status is Status.NOT_APPLICABLE and na.units == "1" and "2 base solves failed" in na.message
+    assert na.details["base_failures"] == 2 and na.details["failed_solves"] == 2 and na.details["solves"] == 2
+
+
+def test_not_applicable_without_a_period_and_applicable_with_one():
+    s = scenario([(4.0, 3.0, 0.0), (4.6, 3.0, 0.0)], goals=[(7, 3), (7, 4)])
+    none = Continuity(_quadratic(3.0)).check(trace(s, poses=np.array([s.starts])))
+    assert none.status is Status.NOT_APPLICABLE and none.units == "1" and "no control period" in none.message
+    one = Continuity(_quadratic(3.0)).check(pair_trace(n_steps=1), Options(**ONE_POINT))
+    assert one.status is Status.HOLDS and one.details["points"] == 2  # step 0, both agents
+    solverless = Continuity().check(pair_trace())
+    assert solverless.units == "1" and "no QP solver" in solverless.message
+
+
+def _step(x0, size):
+    """u jumps by ``size`` (exact binary values) when the agent's x crosses x0."""
+
+    def solve(problem):
+        return LocalSolution(u=np.array([0.5 + (size if problem.pose[0] >= x0 else 0.0), 0.0]),
+                             status=SolveStatus.OPTIMAL)
+
+    return solve
+
+
+def test_a_jump_is_a_change_above_the_threshold_not_at_it():
+    tr = pair_trace()
+    x = tr.poses[1, 0, 0]
+    opts = Options(continuity_points=((1, 0),), continuity_jump=2.0**-10, **ONE_POINT)
+    at = Continuity(_step(x + 4e-4, 2.0**-10)).check(tr, opts)
+    assert at.status is Status.HOLDS and at.details["jumps"] == 0 and at.margin == 0.0
+    assert "over 0.001 along direction (1, 0, 0)" in at.witness.note  # not bisected: the change is not above it
+    above = Continuity(_step(x + 4e-4, 1.5 * 2.0**-10)).check(tr, opts)
+    assert above.status is Status.VIOLATED and above.count == 1 and above.margin == pytest.approx(-0.5)
+    assert above.details["first_jump"]["width"] <= 1e-8 and above.details["first_jump"]["direction"] == [1.0, 0.0, 0.0]
+    assert above.witness.t == pytest.approx(0.1) and above.witness.semantics is Semantics.SAMPLE
+    assert above.worst == above.witness and above.units == "1" and above.property_id == "continuity"
+    assert "1 jumps of the QP solution map found; first at step 1, agent 0" in above.message
+    assert "(strict complementarity unknown)" in above.message
+
+
+def test_the_first_jump_is_the_earliest_point_whatever_the_order_of_the_points():
+    tr = pair_trace()
+
+    def jumps_near_both(problem):
+        k = 1 if abs(problem.pose[0] - tr.poses[1, 0, 0]) < 0.01 else 2
+        x0 = tr.poses[k, problem.agent, 0] + 4e-4
+        return _step(x0, 0.25)(problem)
+
+    v = Continuity(jumps_near_both).check(tr, Options(continuity_points=((2, 1), (1, 0)), **ONE_POINT))
+    assert v.count == 2 and (v.witness.step, v.witness.agents) == (1, (0,))
+
+
+def test_strict_complementarity_of_the_two_sides_of_a_jump_is_reported():
+    tr = pair_trace()
+    x0 = tr.poses[1, 0, 0] + 4e-4
+    rows = lambda p: (np.array([[1.0]]), np.array([0.0]), np.array([np.inf]))  # noqa: E731
+
+    def with_duals(multiplier):
+        def solve(problem):
+            jumped = problem.pose[0] >= x0
+            return LocalSolution(u=np.array([0.75 if jumped else 0.5, 0.0]), status=SolveStatus.OPTIMAL,
+                                 z=np.array([0.0]), duals=np.array([multiplier]))
+        return solve
+
+    opts = Options(continuity_points=((1, 0),), **ONE_POINT)
+    strict = Continuity(with_duals(-1.0), rows=rows).check(tr, opts)
+    assert strict.details["jumps_with_strict_complementarity"] == 1
+    assert strict.details["first_jump"]["strict_complementarity"] == [True, True]
+    assert "unknown" not in strict.message and "holds, holds" in strict.witness.note
+    weak = Continuity(with_duals(0.0), rows=rows).check(tr, opts)
+    assert weak.details["jumps_with_strict_complementarity"] == 0 and "fails, fails" in weak.witness.note
+    assert weak.details["first_jump"]["strict_complementarity"] == [False, False]
+    assert weak.details["first_jump"]["change"] == 0.25
+
+
+def test_jumps_at_the_goal_or_at_a_neighbour_change_are_counted_apart():
+    tr = pair_trace()
+    x = tr.poses[1, 1, 0]
+    # agent 1's goal moved onto its path 4e-4 m ahead; the map jumps there
+    goals = np.array(tr.goals, float)
+    goals[1, 1] = tr.poses[1, 1, :2] + [4e-4, 0.0]
+    at_goal = trace(tr.scenario, tr.controls, goals=goals)
+    v = Continuity(_step(x + 4e-4, 0.25)).check(at_goal, Options(continuity_points=((1, 1),), **ONE_POINT))
+    assert v.status is Status.HOLDS and v.details["jumps_at_goal"] == 1 and "jumps_at_neighbour_change" not in v.details
+    assert "; 1 on lines through the agent's goal -- outside Theorem 1's claim" in v.message
+    # agent 1 moved so that agent 0 is 4e-4 m inside R_s behind it: the +x probe loses the neighbour
+    poses = np.array(tr.poses)
+    poses[1, 1, :2] = poses[1, 0, :2] + [tr.scenario.params.sensing_radius - 4e-4, 0.0]
+    away = trace(tr.scenario, tr.controls, poses=poses)
+
+    def by_neighbours(problem):
+        return LocalSolution(u=np.array([0.5 + 0.25 * len(problem.neighbour_ids), 0.0]), status=SolveStatus.OPTIMAL)
+
+    v = Continuity(by_neighbours).check(away, Options(continuity_points=((1, 1),), **ONE_POINT))
+    assert v.status is Status.HOLDS and v.details["jumps_at_neighbour_change"] == 1
+    assert "; 1 where the neighbour or obstacle set changes -- outside" in v.message
+
+
+def test_bisection_stops_at_the_resolution_and_keeps_the_side_with_the_larger_change():
+    tr = pair_trace()
+    x = tr.poses[1, 0, 0]
+    # binary radius and resolution: twenty halvings reach the resolution exactly
+    opts = Options(continuity_points=((1, 0),), continuity_radius=2.0**-10, continuity_resolution=2.0**-30,
+                   **ONE_POINT)
+    v = Continuity(_step(x + 2.0**-12, 0.25)).check(tr, opts)
+    assert v.details["first_jump"]["width"] == 2.0**-30
+    assert v.details["first_jump"]["offset"] <= 2.0**-12 <= v.details["first_jump"]["offset"] + 2.0**-30
+
+    # two equal steps, at 2e-4 and 7e-4: the midpoint 5e-4 is 0.25 from both ends; the lower half is kept
+    def staircase(problem):
+        dx = problem.pose[0] - x
+        return LocalSolution(u=np.array([0.5 + 0.25 * (dx >= 2e-4) + 0.25 * (dx >= 7e-4), 0.0]),
+                             status=SolveStatus.OPTIMAL)
+
+    v = Continuity(staircase).check(tr, Options(continuity_points=((1, 0),), **ONE_POINT))
+    jump = v.details["first_jump"]
+    assert jump["direction"] == [1.0, 0.0, 0.0] and jump["offset"] <= 2e-4 <= jump["offset"] + jump["width"]
+
+
+def test_without_any_slope_the_threshold_is_the_jump_size():
+    tr = pair_trace()
+    base = tr.poses[1, 0]
+
+    def no_slopes(problem):
+        near = 0 < np.abs(problem.pose - base).max() < 1e-6  # the slope probes at the resolution fail
+        if near:
+            return LocalSolution(u=np.zeros(2), status=SolveStatus.ERROR)
+        return _step(base[0] + 4e-4, 0.05)(problem)
+
+    v = Continuity(no_slopes).check(tr, Options(continuity_points=((1, 0),), **ONE_POINT))
+    assert v.details["failed_solves"] == 6 and v.count == 1 and v.margin == pytest.approx(1 - 0.05 / 1e-3)
