@@ -286,3 +286,31 @@ def test_farkas_scale_of_the_stationarity_tolerance_is_at_least_one():
 def test_farkas_is_scale_free_for_tiny_certificates():
     b = batch([INFEASIBLE])
     assert farkas_certificate_ok(b, 0, 1e-7 * DY)  # support -1e-7 before scaling, -1/2 after
+
+
+def test_row_violations_are_scaled_by_the_row_norm_below_one_and_not_for_an_empty_row():
+    # row 0 of UPPER halved: v - dp <= 1 with coefficients 1/2 (0.5 v - 0.5 dp <= 0.5); z violates it by
+    # 2 eps in v - dp, i.e. eps in 0.5 v - 0.5 dp, which is 2 eps in units of z
+    eps = 1e-3
+    half = dict(UPPER, A=[[0.5, 0, -0.5, 0], [0, 1.0, 0, -1.0], [1.0, 0, 0, 0], [0, 1.0, 0, 0]], u=[0.5, 3.0, 1.5, 1.0])
+    assert residuals([half], Z_UPPER + [2 * eps, 0, 0, 0], 2 * Y_UPPER).primal[0] == pytest.approx(2 * eps, rel=1e-9)
+    # a row with no coefficient and bounds 0.25 <= 0 z <= 1: violated by 0.25 whatever z is
+    empty = dict(UPPER, A=[[2.0, 0, -2.0, 0], [0, 0.0, 0, 0.0], [1.0, 0, 0, 0], [0, 1.0, 0, 0]],
+                 l=[-INF, 0.25, -1.0, -1.0], u=[2.0, 1.0, 1.5, 1.0])
+    assert residuals([empty], Z_UPPER, Y_UPPER).primal[0] == pytest.approx(0.25)
+
+
+def test_held_zero_rows_keep_the_lower_slack_too():
+    y = Y_UPPER + [0, 0, 0, -0.25]
+    held = np.zeros((1, 4), int)
+    assert residuals([UPPER], Z_UPPER, y, held=held).complementarity[0] == pytest.approx(0.25)
+    held[0, 3] = 1
+    assert residuals([UPPER], Z_UPPER, y, held=held).complementarity[0] == pytest.approx(0.25)
+
+
+def test_an_infinite_point_fails_without_a_warning():
+    z = np.array([Z_UPPER, Z_LOWER])
+    z[0, 0] = -math.inf  # v: A z of row 0 (no lower bound) is -inf, and l - A z = -inf + inf
+    res = residuals([UPPER, LOWER], z, [Y_UPPER, Y_LOWER])  # RuntimeWarnings from reference are errors
+    assert np.isnan([res.primal[0], res.dual[0], res.complementarity[0]]).all()
+    assert res.passed(KKTTolerances()).tolist() == [False, True]
