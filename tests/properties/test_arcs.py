@@ -1,6 +1,7 @@
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -40,3 +41,21 @@ def test_speed_and_acceleration_bound_the_arc(v, w):
     assert np.all(step <= speeds(u) + 1e-6)
     second = np.linalg.norm(pts[2:] - 2 * pts[1:-1] + pts[:-2], axis=1) / np.diff(s)[0] ** 2
     assert np.all(second <= accelerations(u) * (1 + 1e-4) + 1e-6)
+
+
+def test_small_turns_follow_the_chord_formula_to_the_last_digits():
+    # omega s / 2 below 1e-4 takes the series of sin(a) / a; the chord length v s sinc(a) against the
+    # closed form 2 (v / omega) sin(omega s / 2), both to a few units in the last place
+    v, s = 1.0, 1.0
+    for omega in (1e-4, 1.8e-4, -1.8e-4, 1.9998e-4):
+        a = omega * s / 2
+        p = arc_positions(np.array([[3.0, -2.0, 0.0]]), np.array([[v, omega]]), s)[0]
+        chord = 2 * v / omega * math.sin(a)
+        assert math.hypot(p[0] - 3.0, p[1] + 2.0) == pytest.approx(chord, rel=4e-16, abs=0)
+        assert math.atan2(p[1] + 2.0, p[0] - 3.0) == pytest.approx(a, rel=1e-12)
+
+
+def test_speeds_and_accelerations_of_several_controls():
+    u = np.array([[[0.5, -2.0], [-0.25, 4.0]], [[0.0, 3.0], [2.0, 0.0]]])
+    assert speeds(u).tolist() == [[0.5, 0.25], [0.0, 2.0]]
+    assert accelerations(u).tolist() == [[1.0, 1.0], [0.0, 0.0]]
