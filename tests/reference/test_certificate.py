@@ -149,3 +149,19 @@ def test_clarabel_optima_are_certified_with_and_without_their_duals(problem):
     z[0] += 1e-2 if z[0] < 0 else -1e-2  # move v by 1 cm/s inside the box
     off = certify(problem, with_z(sol, z))
     assert not off.ok, "a 1 cm/s change of v must not be certified optimal"
+
+
+def test_estimated_multipliers_report_the_better_of_the_two_active_sets():
+    # alpha of the (3d) row raised by 4e-3: the row is 0.025 x 4e-3 = 1e-4 slack, outside the strict
+    # active set (slack <= 10 tol) but inside the wide one (<= 1e3 tol).  Without (3d) no multipliers
+    # explain stationarity (residual ~5); with it stationarity nearly holds and complementarity fails by
+    # y s / (1 + y) ~ s = 1e-4 (|y| ~ 59): the second, better set is reported
+    problem = head_on()
+    sol = SOLVER.solve(problem)
+    z = sol.z.copy()
+    z[problem.layout.block("alpha_agent_p").start] += 4e-3
+    cert = certify(problem, dataclasses.replace(with_z(sol, z), duals=None))
+    assert not cert.ok and cert.duals_estimated
+    assert cert.stationarity < 1e-2 and "stationarity" in cert.reason
+    assert cert.complementarity == pytest.approx(1e-4, rel=0.03) and "complementarity" in cert.reason
+    assert cert.duals[row_labels(problem).index("3d[0]")] < -50  # the (3d) row carries the multiplier
