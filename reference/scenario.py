@@ -9,6 +9,7 @@ at t = 0) so that nothing downstream ever sees an invalid start.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -21,9 +22,12 @@ from .fields import vector
 from .obstacles import Obstacle, distances, obstacle_from_json
 from .params import Params
 
-__all__ = ["SCHEMA", "Agent", "Scenario", "load_scenario", "save_scenario", "scenario_from_json"]
+__all__ = ["SCHEMA", "SCHEMA_FILE", "Agent", "Scenario", "load_scenario", "premise_slack", "save_scenario",
+           "scenario_from_json"]
 
 SCHEMA = "scenario/1"
+SCHEMA_FILE = Path(__file__).with_name("scenario-1.schema.json")
+"""The JSON Schema of ``scenario/1``; the loader checks more (its ``description`` says what)."""
 
 
 @dataclass(frozen=True)
@@ -162,6 +166,57 @@ def _validate(s: Scenario) -> None:
             )
 
 
+def premise_slack(s: Scenario) -> dict[str, float]:
+    """How far the scenario is from each of Problem 1's preconditions (m).
+
+    Every value is >= 0 for a valid scenario (0: on the boundary the
+    validator still admits); +inf where the precondition is void (one
+    agent, no obstacle).
+
+    Returns
+    -------
+    dict with keys
+        ``agent_spacing`` (smallest start distance minus 2 d_m),
+        ``goal_spacing`` (smallest goal distance minus 2 d_m),
+        ``start_clearance``, ``goal_clearance`` (smallest distance of a start,
+        a goal to an obstacle, minus d_m), ``group_connectivity`` (R_s minus
+        the longest hop a group needs to be connected at t = 0: the longest
+        edge of its minimum spanning tree).
+    """
+    p = s.params
+    starts, goals = s.starts[:, :2], s.goals
+
+    def spacing(points: np.ndarray) -> float:
+        d = np.linalg.norm(points[:, None] - points[None], axis=-1)
+        np.fill_diagonal(d, np.inf)
+        return float(d.min()) - 2 * p.safety_distance if len(points) > 1 else math.inf
+
+    def clearance(points: np.ndarray) -> float:
+        return min((float(distances(o, points).min()) for o in s.obstacles), default=math.inf) - p.safety_distance
+
+    hop = max((_bottleneck(starts[s.group_members(g)]) for g in s.group_ids), default=0.0)
+    return {"agent_spacing": spacing(starts), "goal_spacing": spacing(goals), "start_clearance": clearance(starts),
+            "goal_clearance": clearance(goals), "group_connectivity": p.sensing_radius - hop}
+
+
+def _bottleneck(points: np.ndarray) -> float:
+    """Longest edge of the Euclidean minimum spanning tree of ``points`` (Prim), 0 for one point."""
+    n = len(points)
+    if n < 2:
+        return 0.0
+    d = np.linalg.norm(points[:, None] - points[None], axis=-1)
+    inside = np.zeros(n, dtype=bool)
+    inside[0] = True
+    best = d[0].copy()
+    longest = 0.0
+    for _ in range(n - 1):
+        k = int(np.argmin(np.where(inside, np.inf, best)))
+        longest = max(longest, float(best[k]))
+        inside[k] = True
+        best = np.minimum(best, d[k])
+    return longest
+
+
 def _unreached(points: np.ndarray, radius: float) -> list[int]:
     """Indices not reached from point 0 by hops of length <= radius (BFS)."""
     n = len(points)
@@ -186,6 +241,8 @@ def _agent_from_json(data: Any, where: str) -> Agent:
     if extra:
         raise ScenarioError(f"{where}.{extra[0]}: unknown field (known: start, goal, group)")
     group = data.get("group", 0)
+    if isinstance(group, float) and group.is_integer():
+        group = int(group)  # JSON has one number type: 2.0 is the integer 2 (as for max_steps)
     if isinstance(group, bool) or not isinstance(group, int) or group < 0:
         raise ScenarioError(f"{where}.group: expected a non-negative integer, got {group!r}")
     start = vector(f"{where}.start", data["start"], 3, "x, y, theta")

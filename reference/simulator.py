@@ -87,6 +87,7 @@ def simulate(
     edges: list[np.ndarray | None] = []
     qp_rows: list[dict[str, Any]] = []
     events: list[dict[str, Any]] = []
+    decisions: list[dict[str, Any]] = []
     columns: dict[str, list[np.ndarray]] = {}
     step_times: list[float] = []
     last = np.zeros((n, 2))
@@ -107,6 +108,8 @@ def simulate(
             qp_rows.append({"step": k, **record})
         for event in decision.events:
             events.append({"step": k, **event})
+        for record in decision.decisions:
+            decisions.append({"step": k, **(record.to_json() if hasattr(record, "to_json") else dict(record))})
         extra = dict(decision.columns)
         if decision.leaders is not None:
             extra["leader"] = np.asarray(decision.leaders)
@@ -129,13 +132,14 @@ def simulate(
         recorded_edges = tuple(np.empty((0, 2), dtype=int) if e is None else e for e in edges)
     trace = Trace(
         scenario=scenario,
-        t=np.arange(k1) * p.dt,
+        t=np.round(np.arange(k1) * p.dt, 9),  # whole nanoseconds: 11.1 s, not 11.100000000000001
         poses=np.stack(poses),
         controls=np.stack(controls),
         goals=np.stack(goals),
         edges=recorded_edges,
         qp=pd.DataFrame(qp_rows) if qp_rows else None,
         events=tuple(events),
+        decisions=tuple(decisions),
         columns={name: np.stack(values) for name, values in columns.items()},
         step_times=np.asarray(step_times),
     )
@@ -148,7 +152,7 @@ def _finite_or_none(x: float) -> float | None:
 
 
 def summarize(trace: Trace, *, controller: str, solver: str | None, seed: int) -> dict[str, Any]:
-    """The headline figures of ``summary.json`` (DESIGN.md §4), at the samples.
+    """The headline figures of ``summary.json`` (docs/trace-format.md), at the samples.
 
     Distances are in m; infinities (no pair, no obstacle) are written as null.
     """

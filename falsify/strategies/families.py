@@ -3,7 +3,13 @@
 Every strategy yields *valid* scenarios -- Problem 1's preconditions hold:
 agents at least 2 d_m apart and d_m from obstacles, goals outside obstacles,
 each group connected within R_s at t = 0 -- because candidates that fail
-``reference.Scenario`` validation are rejected.  Counts are drawn as small
+``reference.Scenario`` validation are rejected.  They also keep
+``PREMISE_MARGIN`` (2 cm) from each of these limits
+(``reference.scenario.premise_slack``: goals not exactly 2 d_m apart, a
+group not connected by a hop of exactly R_s), so that shrinking does not
+end on the boundary of the premises, where a violation is about the
+boundary rather than the controller; the built-in scenarios perturbed by
+``perturbed-builtin`` keep it too.  Counts are drawn as small
 integers and coordinates on grids (``primitives``), so that shrinking goes
 toward fewer agents, fewer obstacles and rounder numbers.
 
@@ -30,6 +36,10 @@ Families:
 ``turn-around``
     Agents facing away from their goals, exactly or to within a few
     milliradians: the heading error sits at its wrap-around, +-pi (A15).
+``disc-ahead``
+    The situation of the paper's Fig. 2: a group of 3-5 agents abreast,
+    heading straight at a disc of radius 0.2-0.5 m in its way, goals in the
+    same formation beyond the disc.
 """
 
 from __future__ import annotations
@@ -43,10 +53,12 @@ from hypothesis import strategies as st
 
 import reference
 from reference import Agent, Box, Circle, Params, Polygon, Scenario, ScenarioError
+from reference.scenario import premise_slack
 
 from .primitives import headings, lengths, points
 
 __all__ = [
+    "PREMISE_MARGIN",
     "FAMILIES",
     "family_names",
     "scenarios",
@@ -58,18 +70,24 @@ __all__ = [
     "doorways",
     "obstacles_facing",
     "turn_arounds",
+    "discs_ahead",
 ]
 
 DEFAULT_STEPS = 300
+PREMISE_MARGIN = 0.02
+"""Least slack (m) a generated scenario keeps from each precondition of Problem 1."""
 
 
 def _build(name: str, agents: Sequence[Agent], obstacles: Sequence = (), *, max_steps: int, params: Params | None = None) -> Scenario:
-    """A validated scenario, or a hypothesis rejection of the candidate."""
+    """A validated scenario with ``PREMISE_MARGIN`` of slack, or a hypothesis rejection of the candidate."""
     try:
-        return Scenario(name, (params or Params()).replace(max_steps=max_steps), tuple(agents), tuple(obstacles))
+        scenario = Scenario(name, (params or Params()).replace(max_steps=max_steps), tuple(agents), tuple(obstacles))
     except ScenarioError:
         reject()
         raise AssertionError("unreachable")  # reject() raises
+    if min(premise_slack(scenario).values()) < PREMISE_MARGIN:
+        reject()
+    return scenario
 
 
 def _heading_to(start: tuple[float, float], goal: tuple[float, float]) -> float:
@@ -95,7 +113,10 @@ def open_fields(draw, *, min_agents: int = 2, max_agents: int = 6, max_groups: i
     n = draw(st.integers(min_agents, max_agents))
     starts = draw(_cluster(n, spacing=lengths(min_value=0.3, max_value=0.6, resolution=0.05)))
     groups = sorted(draw(st.lists(st.integers(0, max_groups - 1), min_size=n, max_size=n)))
-    goals = [draw(points(min_coord=-1.0, max_coord=3.0, resolution=0.05)) for _ in range(n)]
+    # each goal an offset from its start: it shrinks toward the start, where the goals keep the
+    # starts' spacing (independent goal points shrink onto one point, which the premises refuse)
+    offset = st.integers(-30, 60).map(lambda k: round(k * 0.05, 10))
+    goals = [(round(x + draw(offset), 10), round(y + draw(offset), 10)) for x, y in starts]
     head = headings()
     agents = [Agent((x, y, draw(st.one_of(st.just(_heading_to((x, y), g)), head))), g, grp)
               for (x, y), g, grp in zip(starts, goals, groups)]
@@ -221,6 +242,25 @@ def turn_arounds(draw, *, min_agents: int = 1, max_agents: int = 4, max_steps: i
     return _build("turn-around", agents, max_steps=max_steps)
 
 
+@st.composite
+def discs_ahead(draw, *, min_agents: int = 3, max_agents: int = 5, max_steps: int = DEFAULT_STEPS) -> Scenario:
+    """A group of 3-5 abreast heading straight at a disc of radius 0.2-0.5 m in its way (Fig. 2).
+
+    The group is at x = 0 heading +x, the disc 0.8-2 m ahead and centred on
+    the group to within 0.1 m; the goals keep the formation 1-2 m beyond it.
+    """
+    n = draw(st.integers(min_agents, max_agents))
+    spacing = draw(lengths(min_value=0.3, max_value=0.5, resolution=0.05))
+    radius = draw(lengths(min_value=0.2, max_value=0.5, resolution=0.05))
+    ahead = draw(lengths(min_value=0.8, max_value=2.0, resolution=0.1))
+    beyond = draw(lengths(min_value=1.0, max_value=2.0, resolution=0.1))
+    lateral = draw(lengths(min_value=-0.1, max_value=0.1, resolution=0.02))
+    ys = [round((k - (n - 1) / 2) * spacing, 10) for k in range(n)]
+    goal_x = round(ahead + radius + beyond, 10)
+    agents = [Agent((0.0, y, 0.0), (goal_x, y), 0) for y in ys]
+    return _build("disc-ahead", agents, (Circle((ahead, lateral), radius),), max_steps=max_steps)
+
+
 FAMILIES: dict[str, Callable[..., st.SearchStrategy[Scenario]]] = {
     "open-field": open_fields,
     "obstacle-field": obstacle_fields,
@@ -230,6 +270,7 @@ FAMILIES: dict[str, Callable[..., st.SearchStrategy[Scenario]]] = {
     "doorway": doorways,
     "facing-obstacle": obstacles_facing,
     "turn-around": turn_arounds,
+    "disc-ahead": discs_ahead,
 }
 
 
