@@ -165,3 +165,88 @@ def test_a_bulge_outside_inside_a_long_period_is_found():
     phi = -math.asin(0.1)
     assert math.isclose(runs[0][1], (phi - (math.pi / 2 - 2.0)) / 0.5, abs_tol=1e-8)
     assert math.isclose(runs[1][1], (math.pi - phi - (math.pi / 2 - 2.0)) / 0.5, abs_tol=1e-8)
+
+
+# -- certified_minimum / certified_maximum: evaluation counts, cutoffs at the value, depth limit ------
+
+
+def _norm(i, p):
+    return np.linalg.norm(p, axis=1)
+
+
+def _origin_segment(i, a, b):
+    return segment_origin_distances(a, b)
+
+
+def _minimum(curve, **kw):
+    position, lip, acc, w, start, end = curve
+    kw.setdefault("cutoff", np.inf)
+    kw.setdefault("tol", 1e-9)
+    return certified_minimum(w, lip, acc, position, _norm, _origin_segment, start, end, **kw)
+
+
+def _maximum(curve, **kw):
+    position, lip, acc, w, start, end = curve
+    kw.setdefault("cutoff", -np.inf)
+    kw.setdefault("tol", 1e-9)
+    return certified_maximum(w, lip, acc, position, start, end, **kw)
+
+
+def test_a_straight_pass_is_solved_by_its_chord_in_one_evaluation():
+    # p(s) = (s - 0.25, 1): the chord bound is exact, its closest point s = 0.25 is evaluated and the
+    # search stops: the two ends and that point
+    res = _minimum(_line(-0.25, 1.0, 1.0, 1.0))
+    assert res.value.tolist() == [1.0] and res.s.tolist() == [0.25] and res.bound.tolist() == [1.0]
+    assert res.evaluations == 3 and res.exhausted is False
+    # an interval whose bound equals the best value found cannot improve it, even with tol = 0
+    assert _minimum(_line(-0.25, 1.0, 1.0, 1.0), tol=0.0).evaluations == 3
+
+
+def test_a_straight_edge_is_longest_at_an_end_and_the_first_end_on_a_tie():
+    two = [_line(-0.5, 1.0, 1.0, 1.0), _line(-0.25, 1.0, 1.0, 1.0)]
+    position = lambda idx, s: np.where(np.asarray(idx)[:, None] == 0, two[0][0](idx, s), two[1][0](idx, s))  # noqa: E731
+    w = np.array([1.0, 1.0])
+    start = np.vstack((two[0][4], two[1][4]))
+    end = np.vstack((two[0][5], two[1][5]))
+    res = certified_maximum(w, np.ones(2), np.zeros(2), position, start, end, cutoff=-np.inf, tol=1e-9)
+    assert res.value == pytest.approx([math.hypot(0.5, 1.0), math.hypot(0.75, 1.0)])
+    assert res.s.tolist() == [0.0, 1.0]  # equal ends: the first
+    assert res.evaluations == 4 and res.exhausted is False and np.array_equal(res.bound, res.value)
+    assert _maximum(_line(-0.25, 1.0, 1.0, 1.0), tol=0.0).evaluations == 2
+
+
+def test_a_minimum_at_both_ends_is_reported_at_the_first():
+    # p(s) = (0, 1 + s (1 - s)) on [0, 1]: |p| = 1 at both ends exactly, larger between; |p'| <= 1, |p''| = 2
+    def position(idx, s):
+        s = np.asarray(s, float)
+        return np.column_stack((np.zeros_like(s), 1.0 + s * (1.0 - s)))
+
+    ends = position(None, [0.0, 1.0])
+    res = certified_minimum(np.array([1.0]), np.array([1.0]), np.array([2.0]), position, _norm, _origin_segment,
+                            ends[:1], ends[1:], cutoff=np.inf, tol=1e-9)
+    assert res.value.tolist() == [1.0] and res.s.tolist() == [0.0]
+
+
+def test_the_depth_limit_leaves_a_valid_but_looser_bound():
+    # the dip of test_a_dip_hidden...: the minimum 0.999 is at s = 2 of the 4 s period
+    arc = _arc((0.0, 1.999), 1.0, -math.pi / 2 - 0.5, 0.25, 4.0)
+    deep = _minimum(arc)
+    assert deep.exhausted is False and deep.value[0] == pytest.approx(0.999, abs=1e-9)
+    assert deep.value[0] - 1e-9 <= deep.bound[0] <= 0.999
+    shallow = _minimum(arc, max_depth=1)
+    assert shallow.exhausted is True and shallow.bound[0] < deep.bound[0] - 1e-6 and shallow.bound[0] <= 0.999
+    assert shallow.evaluations < deep.evaluations
+    bulge = _arc((0.0, 0.2), 1.0, math.pi / 2 - 2.0, 0.5, 8.0)
+    top = _maximum(bulge)
+    assert top.exhausted is False and top.value[0] == pytest.approx(1.2, abs=1e-9) and top.s[0] == pytest.approx(4.0)
+    cut = _maximum(bulge, max_depth=1)
+    assert cut.exhausted is True and cut.bound[0] > top.bound[0] + 1e-6 and cut.bound[0] >= 1.2
+
+
+def test_no_candidates_no_search():
+    empty = np.empty((0, 2))
+    res = certified_minimum(np.empty(0), np.empty(0), np.empty(0), None, _norm, _origin_segment, empty, empty,
+                            cutoff=np.inf, tol=1e-9)
+    assert res.value.shape == res.bound.shape == (0,) and res.evaluations == 0 and res.exhausted is False
+    res = certified_maximum(np.empty(0), np.empty(0), np.empty(0), None, empty, empty, cutoff=-np.inf, tol=1e-9)
+    assert res.value.shape == (0,) and res.evaluations == 0 and res.exhausted is False
