@@ -22,7 +22,6 @@ when it finishes.
 from __future__ import annotations
 
 import json
-import os
 import time
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -37,7 +36,8 @@ from .campaign_summary import Status, aggregate, phase_counts, read_results, unf
 from .checkpoint import RunLog, log_path, remove_leftovers, result_path
 from .engines.result import RunPhase, RunRecord
 from .errors import FalsifyError
-from .shard import THREAD_VARIABLES, draw_example, run_shard
+from .shard import draw_example, run_shard
+from .threads import one_blas_thread
 
 __all__ = ["CampaignConfig", "Cell", "ShardSpec", "CampaignProgress", "run_shard", "run_campaign", "aggregate",
            "draw_example", "ENGINES", "OPTIMIZER_TARGETS"]
@@ -198,34 +198,27 @@ def _poll_logs(out: Path, running: Mapping[Future, ShardSpec], tally: _Tally) ->
 
 def _run_pool(pending: Sequence[ShardSpec], config_json: Mapping[str, Any], out: Path, workers: int,
               deadline: float | None, finish: Callable[[dict[str, Any]], None], tally: _Tally) -> None:
-    saved = {name: os.environ.get(name) for name in THREAD_VARIABLES}
-    os.environ.update({name: "1" for name in THREAD_VARIABLES})
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
-    try:
-        queue = list(pending)
-        running: dict[Future, ShardSpec] = {}
-        while queue or running:
-            while queue and len(running) < 2 * workers and (deadline is None or time.time() < deadline):
-                shard = queue.pop(0)
-                running[pool.submit(run_shard, shard.to_json(), config_json, str(out), deadline)] = shard
-            if not running:
-                break  # the deadline has passed: start nothing more
-            finished, _ = wait(running, timeout=_POLL_S, return_when=FIRST_COMPLETED)
-            for future in finished:
-                del running[future]
-                finish(future.result())
-            if not finished:
-                _poll_logs(out, running, tally)
-        pool.shutdown(wait=True)
-    except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    finally:
-        for name, value in saved.items():
-            if value is None:
-                os.environ.pop(name, None)
-            else:
-                os.environ[name] = value
+    with one_blas_thread():  # workers are spawned on submit, so the whole loop runs inside
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+        try:
+            queue = list(pending)
+            running: dict[Future, ShardSpec] = {}
+            while queue or running:
+                while queue and len(running) < 2 * workers and (deadline is None or time.time() < deadline):
+                    shard = queue.pop(0)
+                    running[pool.submit(run_shard, shard.to_json(), config_json, str(out), deadline)] = shard
+                if not running:
+                    break  # the deadline has passed: start nothing more
+                finished, _ = wait(running, timeout=_POLL_S, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    del running[future]
+                    finish(future.result())
+                if not finished:
+                    _poll_logs(out, running, tally)
+            pool.shutdown(wait=True)
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
 
 
 def _run_dask(pending: Sequence[ShardSpec], config_json: Mapping[str, Any], address: str, deadline: float | None,

@@ -27,7 +27,6 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import os
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field, replace
 from multiprocessing import get_context
@@ -43,6 +42,7 @@ from reference.readings import READING_SETS, ReadingError, reading
 
 from .errors import FalsifyError
 from .paper import Budget, Method, run_one
+from .threads import one_blas_thread
 
 __all__ = ["SweepConfig", "Run", "Combination", "quick_config", "full_config", "grid", "plan", "run_job",
            "run_sweep", "load_run", "sample", "restrict", "DEFAULT_VARY", "QUICK_VARY", "CONTROLLERS"]
@@ -51,7 +51,6 @@ DEFAULT_VARY = ("heading_scope", "probe", "temp_goal_set", "follower_target", "m
 """The readings the full grid varies by default (3 x 4 x 2 x 3 x 3 = 216 combinations)."""
 QUICK_VARY = ("heading_scope", "probe", "follower_target")
 _QUICK_VALUES = {"heading_scope": ("all", "radius"), "probe": ("step", "turned"), "follower_target": ("leader", "standoff")}
-_THREADS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 CONTROLLERS = ("hierarchical", "cbfqp")
 
 
@@ -295,23 +294,14 @@ def _write_finished(out: Path, combos: Sequence[Combination], finished: set[str]
 
 def _pool(jobs: list[dict[str, Any]], workers: int, finish: Callable[[dict[str, Any]], None]) -> None:
     """``run_job`` over ``jobs`` on a spawned process pool, one BLAS thread per process."""
-    saved = {name: os.environ.get(name) for name in _THREADS}
-    os.environ.update({name: "1" for name in _THREADS})
-    try:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-            queue, running = list(jobs), set()  # type: list, set[Future]
-            while queue or running:
-                while queue and len(running) < 2 * workers:
-                    running.add(pool.submit(run_job, queue.pop(0)))
-                finished, running = wait(running, return_when=FIRST_COMPLETED)
-                for future in finished:
-                    finish(future.result())
-    finally:
-        for name, value in saved.items():
-            if value is None:
-                os.environ.pop(name, None)
-            else:
-                os.environ[name] = value
+    with one_blas_thread(), ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+        queue, running = list(jobs), set()  # type: list, set[Future]
+        while queue or running:
+            while queue and len(running) < 2 * workers:
+                running.add(pool.submit(run_job, queue.pop(0)))
+            finished, running = wait(running, return_when=FIRST_COMPLETED)
+            for future in finished:
+                finish(future.result())
 
 
 def sample(combos: Sequence[Combination], n: int, seed: int) -> list[Combination]:

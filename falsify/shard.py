@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -28,10 +27,9 @@ from .counterexample import Counterexample, confirm
 from .engines.result import Failure, RunPhase, RunRecord, SearchResult
 from .evaluate import FAULT, Evaluation, evaluate
 from .horizon import bounded_violations, cut_short
+from .threads import default_one_blas_thread
 
-__all__ = ["StopRequested", "ShardRunner", "scenario_key", "draw_example", "run_shard", "THREAD_VARIABLES"]
-
-THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+__all__ = ["StopRequested", "ShardRunner", "scenario_key", "draw_example", "run_shard"]
 
 
 class StopRequested(BaseException):
@@ -190,8 +188,7 @@ def run_shard(shard_json: Mapping[str, Any], config_json: Mapping[str, Any], out
     A result with ``"stopped": true`` holds the runs made before the
     deadline; the shard is not finished (its log is its state).
     """
-    for name in THREAD_VARIABLES:
-        os.environ.setdefault(name, "1")
+    default_one_blas_thread()
     shard = ShardSpec.from_json(shard_json)
     config = CampaignConfig.from_json(config_json)
     log = RunLog(log_path(Path(out), shard.index), shard.to_json()) if out is not None else None
