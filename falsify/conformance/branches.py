@@ -200,9 +200,11 @@ def _group_hints(event: Mapping[str, Any], after: set[tuple[int, int]], observat
     theirs = next((e for e in observation.events
                    if e.get("kind") == "auction" and int(e.get("group", -1)) == group), None)
     if theirs is not None:
-        hint = {_choice_key(int(a)): (None if c is None else int(c)) for a, c in (theirs.get("choices") or {}).items()
-                if c is not None and (event.get("choices") or {}).get(str(a), (event.get("choices") or {}).get(a)) != c}
-        if theirs.get("winner") is not None and theirs.get("winner") != event.get("winner"):
+        # every choice and the winner, also those the default run already shares: forcing
+        # other choices changes the bids (the boost K_i of (4b)), and with them the winner;
+        # a forced value that the run takes anyway is not a branch (DecisionLog)
+        hint = {_choice_key(int(a)): int(c) for a, c in (theirs.get("choices") or {}).items() if c is not None}
+        if theirs.get("winner") is not None:
             hint[_winner_key(group)] = int(theirs["winner"])
         return [hint]
     if observation.edges is None:

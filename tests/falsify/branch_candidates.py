@@ -52,3 +52,24 @@ class FlipAt:
             controls[self.agent, 0] = -controls[self.agent, 0]
             return reference.Decision(**{**d.__dict__, "controls": controls})
         return d
+
+
+class OtherChoicesSameWinners:
+    """Takes the other branch at every near-tie of the auction's choices (4a)
+    but keeps, where it is still a near-tie, the winner the reference's own
+    branch elects: the other choices change the bids (the boost K_i of (4b)),
+    so that winner is no longer the one the bids alone would give -- as when a
+    build's rounding splits both the choices and a bid tie of one group."""
+
+    def __init__(self, scenario: reference.Scenario, solver: str = "daqp") -> None:
+        self.inner = reference.make_controller("hierarchical", scenario, solver=solver)
+
+    def step(self, state: reference.State) -> reference.Decision:
+        before = self.inner.snapshot()
+        own = self.inner.step(state, DecisionLog())
+        self.inner.restore(before)
+        winners = {(DecisionKind.AUCTION_WINNER.value, (int(e["group"]),), "argmax"): int(e["winner"])
+                   for e in own.events if e.get("kind") == "auction" and e.get("winner") is not None}
+        log = ContrarianLog([DecisionKind.AUCTION_CHOICE])
+        log.forced.update(winners)
+        return self.inner.step(state, log)

@@ -15,7 +15,7 @@ from falsify.conformance import Aspect, ConformanceStatus, check_conformance
 from falsify.controllers import ControllerSpec
 from reference.decisions import DecisionKind
 
-from .branch_candidates import Contrarian, FlipAt
+from .branch_candidates import Contrarian, FlipAt, OtherChoicesSameWinners
 
 DATA = Path(__file__).resolve().parent / "data"
 CORPUS = Path(__file__).resolve().parents[2] / "falsify" / "corpus"
@@ -51,6 +51,21 @@ def test_ties_broken_the_other_way_conform_through_the_near_ties(disc):
     assert report.status is ConformanceStatus.CONFORMS
     assert report.taken and all(b.step == 0 and b.record.kind.value.startswith("auction.") for b in report.taken)
     assert all(b.record.margin <= b.record.epsilon for b in report.taken)
+
+
+def test_other_choices_under_the_winners_of_the_own_branch_conform_on_the_authors_narrow():
+    """Regression: the OSQP build's run of the built-in narrow was inconclusive
+    at step 30 (32 branches tried).  Its four groups' auctions tie exactly; the
+    build chose other edges (4a) but elected group 3's default winner, whom the
+    bids alone no longer elect once the other choices change them (4b): the
+    hint must force the candidate's winner too, not only where it differs."""
+    narrow = reference.builtin_scenario("narrow")
+    trace = reference.simulate(narrow, OtherChoicesSameWinners(narrow), steps=31)
+    own = reference.simulate(narrow, EXACT.build(narrow), steps=31)
+    assert set(map(tuple, trace.edges[30])) != set(map(tuple, own.edges[30]))
+    report = check_conformance(trace, EXACT)
+    assert report.status is ConformanceStatus.CONFORMS and report.steps == 31
+    assert any(b.step == 30 and b.record.kind is DecisionKind.AUCTION_CHOICE for b in report.taken)
 
 
 def test_a_trace_without_the_discrete_state_keeps_the_branches_apart_until_the_trajectory_decides(disc):
