@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, note, settings
+from hypothesis import event, given, note, settings
 from hypothesis import strategies as st
 
 from falsify.qp_strategies import local_qp_problems, qp_params
@@ -187,16 +187,25 @@ def test_free_alphas_keep_every_problem_off_the_boundary_feasible(problem):
     qp = dense_qp(problem)
     cbf = [k for k, label in enumerate(qp.labels) if label[:2] in ("3b", "3c", "3d", "3e", "3f", "3g")]
     barrier_values = [qp.A[k][2:-2][qp.A[k][2:-2] != 0] for k in cbf]
-    if any(len(v) == 0 or np.min(np.abs(v)) < 1e-3 for v in barrier_values):
-        # a barrier on (or within 1e-3 of) its boundary: feasibility there is
-        # Theorem 1's assumption, not a fact, and with B ~ 1e-6 the optimal
-        # alpha ~ 1/B makes the objective ~1e8, beyond a certified optimum at
-        # 1e-6 relative accuracy (such solves are INACCURATE, with the reason)
-        return
-    if 0 < np.linalg.norm(problem.goal - problem.pose[:2]) < 1e-12:
-        return  # V_theta's gradient ~ 1 / distance: see test_goal_within_1e_14_m_is_an_error_status
     sol = SOLVER.solve(problem)
-    assert sol.status is SolveStatus.OPTIMAL, dict(sol.info)
+    off_boundary = all(len(v) and np.min(np.abs(v)) >= 1e-3 for v in barrier_values)
+    # V_theta's gradient ~ 1 / distance: see test_goal_within_1e_14_m_is_an_error_status
+    bearing_defined = not 0 < np.linalg.norm(problem.goal - problem.pose[:2]) < 1e-12
+    event("off the boundary" if off_boundary and bearing_defined else "on or near a boundary")
+    if off_boundary and bearing_defined:
+        assert sol.status is SolveStatus.OPTIMAL, dict(sol.info)
+        assert sol.info["certificate"] == "ok"
+        return
+    # a barrier on (or within 1e-3 of) its boundary: feasibility there is
+    # Theorem 1's assumption, not a fact, and with B ~ 1e-6 the optimal
+    # alpha ~ 1/B makes the objective ~1e8, beyond a certified optimum at
+    # 1e-6 relative accuracy: such a solve may be INACCURATE, but says why
+    if sol.status is SolveStatus.OPTIMAL:
+        assert sol.info["certificate"] == "ok"
+    elif sol.z is not None:
+        assert sol.status is SolveStatus.INACCURATE and sol.info["certificate"] != "ok"
+    else:
+        assert np.isnan(sol.u).all() and ("cvxpy_status" in sol.info or "message" in sol.info)
 
 
 def test_goal_within_1e_14_m_is_an_error_status():

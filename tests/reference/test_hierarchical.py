@@ -61,7 +61,12 @@ def test_decision_carries_every_diagnostic_of_the_contract():
     d = c.step(reference.State(0, 0.0, s.starts.copy(), np.zeros((5, 2))))
     assert d.controls.shape == (5, 2)
     assert np.array_equal(d.goals, s.goals)
-    assert d.maintained_edges.tolist() == [[0, 1], [1, 2], [3, 4]] or len(d.maintained_edges) <= 4
+    # step 0 is an auction step: group 0's triangle loses the one edge its auction removed (every
+    # edge of a triangle is safe, A16); group 1's single edge is on no cycle and stays
+    edges = {tuple(e) for e in d.maintained_edges.tolist()}
+    removed = next(tuple(sorted(e["removed"])) for e in d.events if e["kind"] == "auction" and e["group"] == 0)
+    assert removed in {(0, 1), (0, 2), (1, 2)}
+    assert edges == {(0, 1), (0, 2), (1, 2), (3, 4)} - {removed}
     assert d.leaders.tolist() == [-1] * 5
     assert set(d.columns) == {"temp_goal_x", "temp_goal_y"}
     assert np.allclose(np.c_[d.columns["temp_goal_x"], d.columns["temp_goal_y"]], s.goals)
