@@ -40,7 +40,14 @@ __all__ = [
     "connectivity_heading_barrier",
     "goal_distance_lyapunov",
     "goal_heading_lyapunov",
+    "GOAL_RESOLUTION",
 ]
+
+GOAL_RESOLUTION = 1e-8
+"""Distance (m) within which an agent is at its goal for V_theta (A8): the
+bearing's gradient ``g_g`` has size ``1 / ||p_gi - p_i||``, so that closer
+than this the rows of (3i) carry coefficients beyond 1e8 that no two
+assemblies of QP (3) round alike; the bearing is taken as undefined there."""
 
 _NO_NEIGHBOUR = np.zeros(2)
 
@@ -319,9 +326,12 @@ def goal_heading_lyapunov(pose: np.ndarray, goal: np.ndarray, theta_goal_thresho
     -------
     BarrierValue
         With ``g_g = perp(p_gi - p_i) / ||p_gi - p_i||^2``:
-        ``grad = (-eps_g g_g, eps_g)``.  At the goal eps_g = 0, g_g = 0.
+        ``grad = (-eps_g g_g, eps_g)``.  At the goal -- within
+        :data:`GOAL_RESOLUTION` of it -- eps_g = 0, g_g = 0.
     """
     pose = np.asarray(pose, dtype=float)
-    eps, g = _heading_error(pose, goal)
+    offset = np.asarray(goal, dtype=float) - pose[:2]
+    at_goal = math.hypot(float(offset[0]), float(offset[1])) <= GOAL_RESOLUTION
+    eps, g = (0.0, np.zeros(2)) if at_goal else _heading_error(pose, goal)
     value = 0.5 * eps**2 - 0.5 * theta_goal_threshold**2
     return BarrierValue(value, np.array([-eps * g[0], -eps * g[1], eps]))

@@ -41,6 +41,7 @@ __all__ = ["Padding", "BlockPattern", "QPBatch", "pattern_for", "assemble", "pad
 
 INF = math.inf
 _TWO_PI = 2.0 * math.pi
+_GOAL_RESOLUTION = 1e-8  # m: closer than this the goal has no bearing (docs/formalization.md, A8)
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -501,12 +502,13 @@ def assemble(problems: Sequence[LocalProblem], padding: Padding) -> QPBatch:
     qq = qx * qx + qy * qy
     norm = np.sqrt(qq)
     zero = norm == 0.0
+    zero[:, S - 1] = norm[:, S - 1] <= _GOAL_RESOLUTION  # at the goal (A8)
     cos_t, sin_t = np.cos(theta), np.sin(theta)          # (K, 1)
     eps = np.where(zero, 0.0, _wrap(theta - np.arctan2(qy, qx)))
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         den = norm * np.where(is_point, norm, scale)      # 0 * inf (agent on a flat face) -> nan -> g = 0
         inv = 1.0 / den                                   # a subnormal den overflows: inv = inf
-        inv = np.where((den > 0.0) & np.isfinite(inv), inv, 0.0)
+        inv = np.where((den > 0.0) & np.isfinite(inv) & ~zero, inv, 0.0)
     gx, gy = qy * inv, -qx * inv                          # g = perp(q) / (||q|| s)
     d_e = -(qx * cos_t + qy * sin_t)                      # d . e_i, d = -q
     ge = gx * cos_t + gy * sin_t                          # g . e_i

@@ -189,10 +189,8 @@ def test_free_alphas_keep_every_problem_off_the_boundary_feasible(problem):
     barrier_values = [qp.A[k][2:-2][qp.A[k][2:-2] != 0] for k in cbf]
     sol = SOLVER.solve(problem)
     off_boundary = all(len(v) and np.min(np.abs(v)) >= 1e-3 for v in barrier_values)
-    # V_theta's gradient ~ 1 / distance: see test_goal_within_1e_14_m_is_an_error_status
-    bearing_defined = not 0 < np.linalg.norm(problem.goal - problem.pose[:2]) < 1e-12
-    event("off the boundary" if off_boundary and bearing_defined else "on or near a boundary")
-    if off_boundary and bearing_defined:
+    event("off the boundary" if off_boundary else "on or near a boundary")
+    if off_boundary:
         assert sol.status is SolveStatus.OPTIMAL, dict(sol.info)
         assert sol.info["certificate"] == "ok"
         return
@@ -208,20 +206,27 @@ def test_free_alphas_keep_every_problem_off_the_boundary_feasible(problem):
         assert np.isnan(sol.u).all() and ("cvxpy_status" in sol.info or "message" in sol.info)
 
 
-def test_goal_within_1e_14_m_is_an_error_status():
-    """Known limitation: grad V_theta = eps_g perp(p_g - p) / ||p_g - p||^2 has
-    norm |eps_g| / ||p_g - p||; at 1e-15 m Clarabel cannot solve to the
-    certificate's accuracy (coefficients ~ 1e15).  The failure is reported
-    (INACCURATE or ERROR with the reason), never raised or passed off as
-    optimal; exactly at the goal eps_g := 0 and the QP is fine."""
-    near = make_problem([0.0, 0.0, 0.0], [1e-15 * math.cos(1.0), 1e-15 * math.sin(1.0)])
-    sol = SOLVER.solve(near)
-    assert sol.status in (SolveStatus.INACCURATE, SolveStatus.ERROR)
-    assert sol.info.get("certificate", "") != "ok" or sol.info.get("message")
-    at = make_problem([0.0, 0.0, 0.0], [0.0, 0.0])
-    assert SOLVER.solve(at).status is SolveStatus.OPTIMAL
-    close = make_problem([0.0, 0.0, 0.0], [1e-6 * math.cos(1.0), 1e-6 * math.sin(1.0)])
-    assert SOLVER.solve(close).status is SolveStatus.OPTIMAL
+def test_a_goal_within_its_resolution_is_reached():
+    """grad V_theta = eps_g perp(p_g - p) / ||p_g - p||^2 has norm |eps_g| / ||p_g - p||:
+    at 1e-15 m from the goal (3i) had coefficients ~1e15 that no assembly
+    could round alike and Clarabel could not certify.  Within
+    GOAL_RESOLUTION = 1e-8 m the agent is at its goal (A8: eps_g := 0,
+    g_g := 0), so the QP is the one exactly at the goal: with u_prev = 0,
+    (3h) reads -delta_p <= 0 and (3i) -delta_theta <= thr^2 / 2, so u = 0,
+    delta = (0, -thr^2 / 2)."""
+    thr = QPParams().theta_goal_threshold
+    for distance in (0.0, 1e-15, 1e-9):
+        sol = SOLVER.solve(make_problem([0.0, 0.0, 0.0], [distance * math.cos(1.0), distance * math.sin(1.0)]))
+        assert sol.status is SolveStatus.OPTIMAL, distance
+        np.testing.assert_allclose(sol.u, [0.0, 0.0], atol=1e-9)
+        np.testing.assert_allclose(sol.z[-2:], [0.0, -0.5 * thr**2], atol=1e-9)
+    # 1e-6 m away the bearing counts: eps_g = -1 and c_v = sin(1) / 1e-6 in (3i), which v meets
+    # at a cost ~1e-12 (v ~ -1.8e-6; the optimum is that flat in v, so Clarabel's v is good to
+    # ~1e-5 only), leaving delta_theta free at -1 instead of -thr^2 / 2
+    close = SOLVER.solve(make_problem([0.0, 0.0, 0.0], [1e-6 * math.cos(1.0), 1e-6 * math.sin(1.0)]))
+    assert close.status is SolveStatus.OPTIMAL
+    assert close.z[-1] == pytest.approx(-1.0, abs=1e-8)
+    assert -1e-4 < close.u[0] < 0.0
 
 
 @settings(max_examples=15)

@@ -78,6 +78,24 @@ def test_false_infeasibility_claim_is_recovered():
     assert np.abs(sol.u - exact.u).max() <= 1e-7
 
 
+def test_a_connected_pair_one_ulp_inside_r_c_is_feasible_and_certified():
+    """Found by hypothesis: agent 0 at its goal, its connected neighbour 2.2e-16 m
+    inside R_c and moving away at 0.25 m/s.  The connectivity barrier is
+    ~1e-15 > 0, so the free alpha of (3f) can be ~1/B: QP (3) is feasible,
+    with an objective ~1e30.  The build and the arbiter find that optimum and
+    the certificate (another assembly) accepts it; Clarabel, at that scale,
+    calls the QP infeasible.  A disagreement of rounding, settled for the
+    build by the certificate (tests/reference/test_osqp_differential.py)."""
+    from reference.qp.certificate import certify
+
+    p = LocalProblem.from_json(json.loads((DATA / "pair-one-ulp-inside-r_c.json").read_text()))
+    gap = p.params.connect_radius - float(np.linalg.norm(p.neighbour_poses[0, :2] - p.pose[:2]))
+    assert 0 < gap < 1e-15
+    for sol in (OSQPBuildSolver().solve(p), DAQPArbiter().solve(p)):
+        assert sol.status is SolveStatus.OPTIMAL and sol.objective > 1e25
+        assert certify(p, sol).ok
+
+
 def test_touching_agents_are_solved_exactly():
     # from a campaign (3 agents on a circle, touching at 2 d_m: B ~ 0, multipliers ~3e5):
     # ADMM, DAQP and the reduced method each missed the KKT check by rounding; one

@@ -11,7 +11,9 @@ Bounds, chosen with the arbiter (``falsify bench`` and the measurements in
   reference's: Clarabel at its default tolerances is off from the exact
   solution by up to ~4e-5 in u here (up to 7e-4 reported on QPs of this
   shape), the build by ~1e-10.
-* Status: when both are decisive (OPTIMAL or INFEASIBLE) they agree; when
+* Status: when both are decisive (OPTIMAL or INFEASIBLE) they agree, or the
+  build's OPTIMAL answer is certified (A13) where the reference claims
+  INFEASIBLE (a barrier at rounding level, alpha ~ 1/B); when
   the reference is INACCURATE or ERROR where the arbiter is OPTIMAL, the
   reference is the one that is off (recorded as a hypothesis event, not a
   failure of the build).
@@ -36,7 +38,11 @@ U_CVXPY = 1e-3
 OBJ_CVXPY = 1e-4
 DECISIVE = (SolveStatus.OPTIMAL, SolveStatus.INFEASIBLE)
 
-OSQP = OSQPBuildSolver()                      # shared: each example is hot-started from the last one's active set
+# each test its own solvers: an example is hot-started from the previous one's active set, so a
+# solver shared by two tests would make one test's examples depend on which ran before it (and on
+# how pytest-xdist spreads the tests over its workers)
+OSQP = OSQPBuildSolver()
+OSQP_AGAINST_CVXPY = OSQPBuildSolver()
 OSQP_COLD = OSQPBuildSolver(hot_start=False)  # ADMM (and the recovery) alone
 OSQP_BLOCK = OSQPBuildSolver(mode="block")
 ARBITER = DAQPArbiter()
@@ -84,11 +90,17 @@ def test_block_diagonal_mode_matches_the_exact_arbiter(problems):
 
 @given(problem=PROBLEMS)
 def test_osqp_build_and_cvxpy_reference_agree(problem):
-    sol = OSQP.solve(problem)
+    sol = OSQP_AGAINST_CVXPY.solve(problem)
     ref = CVXPY.solve(problem)
     note(f"build: {sol.status} u={sol.u}; reference: {ref.status} u={ref.u} info={ref.info}")
-    if sol.status in DECISIVE and ref.status in DECISIVE:
-        assert sol.status is ref.status
+    if sol.status in DECISIVE and ref.status in DECISIVE and sol.status is not ref.status:
+        # a certified optimum refutes an infeasibility claim: the certificate assembles QP (3)
+        # by its own hand (A13); it happens where a barrier is ~1e-15 (a pair exactly at R_c)
+        # and alpha ~ 1/B, which rounding alone makes feasible or not
+        assert sol.status is SolveStatus.OPTIMAL and ref.status is SolveStatus.INFEASIBLE
+        cert = certify(problem, sol)
+        assert cert.ok, cert.reason
+        event("reference infeasible where the build's optimum is certified")
     elif sol.status is SolveStatus.OPTIMAL:
         exact = ARBITER.solve(problem)
         if exact.status is SolveStatus.OPTIMAL:
