@@ -91,3 +91,16 @@ def test_kkt_check_rejects_a_point_outside_a_row():
     res = kkt_residuals(batch, z, y)
     assert not res.passed(KKTTolerances())[0]
     assert res.primal[0] > 0
+
+
+def test_both_assemblies_read_the_goal_bearing_to_the_same_resolution():
+    """A8 is stated twice, on purpose (the build shares no assembly code with
+    the reference): the two statements must say the same."""
+    from reference import barriers
+    from reference.qp import osqp_assembly
+
+    assert osqp_assembly._GOAL_RESOLUTION == barriers.GOAL_RESOLUTION == 1e-8
+    pose = np.array([0.0, 0.0, 1.0])
+    for distance, at_goal in ((0.9e-8, True), (1.1e-8, False)):
+        value = barriers.goal_heading_lyapunov(pose, np.array([distance, 0.0]), 0.05)
+        assert value.grad[2] == (0.0 if at_goal else 1.0)  # eps_g: 0 at the goal, else theta_i - 0 = 1 rad
