@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import numpy as np
@@ -7,7 +8,7 @@ from hypothesis import strategies as st
 
 import reference
 from properties import Options, Semantics, Status, check_agent_safety, check_obstacle_safety
-from properties.arcs import arc_positions
+from properties.arcs import arc_poses, arc_positions
 
 from .builders import half_turn, scenario, still, trace
 
@@ -409,3 +410,112 @@ def test_a_pass_in_a_later_period_after_a_far_start_is_found():
     v = check_obstacle_safety(trace(s, controls, poses=poses), EXACT)
     assert v.status is Status.VIOLATED and v.witness.step == 2
     assert v.margin == pytest.approx(0.05 - 0.1, abs=1e-9) and v.witness.t == pytest.approx(5.0, abs=1e-6)
+
+
+# -- the message, the details, periods of unequal length, several passes in one period ------------
+
+
+def test_the_message_and_the_note_say_where_the_first_violation_is():
+    # between samples: agents 0.6 m apart at both samples meet at t = 0.05 s
+    between = check_agent_safety(head_on(6.0, 0.6), EXACT)
+    assert "first at step 0 (t=0.05 s, between samples)" in between.message
+    assert "at a sample" not in between.message
+    assert between.witness.note.endswith("m < 0.2 m (between samples)")
+    # at a sample: agent 0 ends the period 0.19 m from agent 1, at t_1 = 0.1 s
+    s = scenario([(0, 0, 0), (0.22, 0, 0)], goals=[(5, 0), (5, 1)])
+    sample = check_agent_safety(trace(s, np.array([[[0.3, 0.0], [0.0, 0.0]]])), EXACT)
+    assert "first at step 1 (t=0.1 s, at a sample)" in sample.message
+    assert sample.witness.note == "inter-agent distance 0.19 m < 0.2 m (at a sample)"
+    # the same for an obstacle: circle (3, 2) r = 0.5, the agent reaches 0.05 m from it at t_3 = 4.5 s
+    disc = reference.Circle((3.0, 2.0), 0.5)
+    tr = straight([(5.0, 2.0, math.pi)], [[0], [0.6], [0.3666666666666667]], dt=1.5, obstacles=[disc])
+    obstacle = check_obstacle_safety(tr, EXACT)
+    assert "first at step 3 (t=4.5 s, at a sample)" in obstacle.message
+    assert obstacle.witness.note.endswith("m < 0.1 m (at a sample)")
+    # circle (10, 5) r = 0.5: agent 0 passes 0.05 m from it at t = 2 s, 1.57 m away at both samples
+    disc = reference.Circle((10.0, 5.0), 0.5)
+    tr = straight([(8.0, 5.55, 0.0), (10.0, 4.3, 0.0)], [[1.0, 0.0]], dt=4.0, obstacles=[disc])
+    obstacle = check_obstacle_safety(tr, EXACT)
+    assert "first at step 0 (t=2 s, between samples)" in obstacle.message
+    assert obstacle.witness.note.endswith("m < 0.1 m (between samples)")
+
+
+def test_obstacle_details_count_the_search():
+    # circle (10, 5) r = 0.5; agent 0 drives along y = 5.55 from x = 8 to 12 in 4 s; agent 1 rests 0.2 m
+    # from the circle, so that the cutoff is 0.2 m.  Agent 0's period is the one candidate (Lipschitz
+    # bound (1.574 + 1.574 - 4) / 2 < 0, chord 0.05 m); agent 1's is not (bound (0.2 + 0.2) / 2 = cutoff).
+    # Straight motion: the chord bound is exact, so the search evaluates the two ends and the chord's
+    # closest point and stops there, the tolerance met
+    disc = reference.Circle((10.0, 5.0), 0.5)
+    tr = straight([(8.0, 5.55, 0.0), (10.0, 4.3, 0.0)], [[1.0, 0.0]], dt=4.0, obstacles=[disc])
+    d = check_obstacle_safety(tr, EXACT).details
+    assert d["candidates"] == 1 and d["evaluations"] == 3
+    assert d["search_exhausted"] is False
+    assert d["obstacles"] == 1
+
+
+def uneven(starts, speeds, widths, **kw):
+    """Like :func:`straight`, with periods of the given lengths (s): t_k is their running sum."""
+    speeds = np.asarray(speeds, float)
+    u = np.stack((speeds, np.zeros_like(speeds)), axis=-1)
+    goals = [(x + 40.0 + 3.0 * k, y + 40.0) for k, (x, y, _) in enumerate(starts)]
+    s = scenario(starts, goals=goals, groups=range(len(starts)), v_max=5.0, **kw)
+    poses = [s.starts.copy()]
+    for uk, wk in zip(u, widths):
+        poses.append(arc_poses(poses[-1], uk, wk))
+    tr = trace(s, u, poses=np.stack(poses))
+    return dataclasses.replace(tr, t=np.concatenate(([0.0], np.cumsum(widths))))
+
+
+def test_a_pass_in_the_longest_of_unequal_periods_is_a_candidate():
+    # periods 0.5 s then 4 s (t = 0, 0.5, 4.5 s).  Agents 0 (12, 7) and 1 (15, 7.125) rest in period 0 and
+    # drive toward each other at 0.5 m/s in period 1 on lines 0.125 m apart: 3.0026 m apart at t_0 and t_1,
+    # 1.0078 m at t_2, crossing at t = 0.5 + 3 = 3.5 s.  Agents 2 and 3 rest 0.25 m apart (the cutoff).
+    # A pair can close by 2 * 0.5 m/s * 4 s = 4 m in the long period (by only 0.5 m in the short one)
+    starts = [(12.0, 7.0, 0.0), (15.0, 7.125, math.pi), (20.0, 3.0, 0.0), (20.25, 3.0, 0.0)]
+    tr = uneven(starts, [[0, 0, 0, 0], [0.5, 0.5, 0, 0]], [0.5, 4.0])
+    assert np.allclose(tr.poses[2, :2, :2], [(14.0, 7.0), (13.0, 7.125)], atol=1e-12)
+    v = check_agent_safety(tr, EXACT)
+    assert v.status is Status.VIOLATED and v.count == 1
+    assert v.margin == pytest.approx(0.125 - 0.2, abs=1e-9)
+    w = v.witness
+    assert w.agents == (0, 1) and w.step == 1 and w.semantics is Semantics.BETWEEN_SAMPLES
+    assert w.t == pytest.approx(3.5, abs=1e-4) and w.value == pytest.approx(0.125, abs=1e-9)
+    assert v.details["violating_samples"] == 0 and v.details["violating_between_samples_only"] == 1
+    assert v.details["margin_at_samples"] == pytest.approx(0.25 - 0.2, abs=1e-12)
+    assert v.details["certified_lower_margin"] <= 0.125 - 0.2 + 1e-12
+
+
+def test_the_certified_margin_is_the_lowest_over_several_passes():
+    # dt = 2 s, one period.  Agents 0 (4, -6) and 1 (5, -5.875) drive toward each other at 0.5 m/s on lines
+    # 0.125 m apart, agents 2 (10, -6) and 3 (11, -5.8125) on lines 0.1875 m apart: both pairs cross at
+    # t = 1 s and are 1 m apart along x at both samples (hypot(1, 0.125) = 1.0078 m is the sample minimum,
+    # the cutoff); the pairs are 5 m apart, beyond the reach 1.0078 + 2 m.  Two candidates, straight
+    # motion: the bound of each is its exact minimum, 0.125 m and 0.1875 m
+    starts = [(4.0, -6.0, 0.0), (5.0, -5.875, math.pi), (10.0, -6.0, 0.0), (11.0, -5.8125, math.pi)]
+    v = check_agent_safety(straight(starts, [[0.5, 0.5, 0.5, 0.5]], dt=2.0), EXACT)
+    assert v.details["candidates"] == 2
+    assert v.status is Status.VIOLATED and v.count == 2
+    assert v.details["violating_between_samples_only"] == 2
+    assert v.details["margin_at_samples"] == pytest.approx(math.hypot(1.0, 0.125) - 0.2, abs=1e-12)
+    assert v.margin == pytest.approx(0.125 - 0.2, abs=1e-9)
+    assert v.worst.agents == (0, 1) and v.witness.agents == (0, 1) and v.witness.t == pytest.approx(1.0, abs=1e-4)
+    # a lower bound of the true margin: at most the smaller pass's, within the tolerance of it
+    assert v.details["certified_lower_margin"] <= 0.125 - 0.2 + 1e-12
+    assert v.details["certified_lower_margin"] == pytest.approx(0.125 - 0.2, abs=2e-9)
+
+
+@pytest.mark.xfail(strict=True, reason="with two agents at the same point the k-d tree may list the other agent "
+                   "before the point itself, and the closest pair at the samples is then reported as (i, i)")
+def test_agents_meeting_at_a_sample_are_named_as_the_closest_pair():
+    # dt = 2 s: agent 1 drives down from (5, 3), agent 2 up from (5, 1), both at 0.5 m/s; at t_1 = 2 s both
+    # are at (5, 2), distance 0; agent 0 rests 2 m away at (3, 2).  The worst point is the pair (1, 2) at t_1
+    starts = [(3.0, 2.0, 0.0), (5.0, 3.0, -math.pi / 2), (5.0, 1.0, math.pi / 2)]
+    tr = straight(starts, [[0.0, 0.5, 0.5]], dt=2.0)
+    assert np.array_equal(tr.poses[1, 1, :2], tr.poses[1, 2, :2])
+    for opts in (EXACT, SAMPLES_ONLY):
+        v = check_agent_safety(tr, opts)
+        assert v.status is Status.VIOLATED and v.margin == pytest.approx(-0.2, abs=1e-12)
+        assert v.witness.agents == (1, 2) and v.witness.step == 1 and v.witness.semantics is Semantics.SAMPLE
+        assert v.worst.step == 1 and v.worst.value == 0.0
+        assert v.worst.agents == (1, 2)
