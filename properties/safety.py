@@ -120,8 +120,11 @@ def check_agent_safety(trace, options: Options | None = None) -> Verdict:
     scale = 2.0 * spread + 1.0
     tree = cKDTree(np.column_stack((flat, np.repeat(np.arange(k1, dtype=float) * scale, n))))
     dist, nearest = tree.query(tree.data, k=2)
+    # the nearest other point: on a tie at distance 0 (two agents at one point) the tree may
+    # list the other point before the point itself
+    other = np.where(nearest[:, 0] == np.arange(len(flat)), nearest[:, 1], nearest[:, 0])
     best = int(np.argmin(dist[:, 1]))
-    k, i, j = best // n, best % n, int(nearest[best, 1]) % n
+    k, i, j = best // n, best % n, int(other[best]) % n
     sample_min = _Record(k, 0, float(t[k]), tuple(sorted((i, j))), None, float(dist[best, 1]), Semantics.SAMPLE)
     sk, si, sj = pairs_within(pos, threshold)
     sd = np.linalg.norm(pos[sk, si] - pos[sk, sj], axis=1)

@@ -505,9 +505,9 @@ def test_the_certified_margin_is_the_lowest_over_several_passes():
     assert v.details["certified_lower_margin"] == pytest.approx(0.125 - 0.2, abs=2e-9)
 
 
-@pytest.mark.xfail(strict=True, reason="with two agents at the same point the k-d tree may list the other agent "
-                   "before the point itself, and the closest pair at the samples is then reported as (i, i)")
 def test_agents_meeting_at_a_sample_are_named_as_the_closest_pair():
+    # regression: the k-d tree may list the other agent before the point itself on a tie at
+    # distance 0, and the closest pair at the samples was then reported as (i, i)
     # dt = 2 s: agent 1 drives down from (5, 3), agent 2 up from (5, 1), both at 0.5 m/s; at t_1 = 2 s both
     # are at (5, 2), distance 0; agent 0 rests 2 m away at (3, 2).  The worst point is the pair (1, 2) at t_1
     starts = [(3.0, 2.0, 0.0), (5.0, 3.0, -math.pi / 2), (5.0, 1.0, math.pi / 2)]
