@@ -41,7 +41,6 @@ from reference.reading_apply import applies, select
 from reference.readings import READING_SETS, ReadingError, reading
 
 from .errors import FalsifyError
-from .paper import Budget, Method, run_one
 from .threads import one_blas_thread
 
 __all__ = ["SweepConfig", "Run", "Combination", "quick_config", "full_config", "grid", "plan", "run_job",
@@ -215,6 +214,8 @@ def plan(config: SweepConfig) -> list[Combination]:
 
 def run_job(run_json: Mapping[str, Any]) -> dict[str, Any]:
     """Execute one run (a process-pool task): the ``falsify.paper`` result record."""
+    from .paper import Budget, Method, run_one  # the simulation stack loads in the worker, not with the CLI
+
     run = Run(**{**run_json, "readings": dict(run_json["readings"])})
     scenario = reference.builtin_scenario(run.scenario)
     method = Method(run.controller, run.controller, run.controller, run.solver)

@@ -6,7 +6,6 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from ..counterexample import Counterexample
 from ..errors import UsageError
 
 NAME = "assess"
@@ -31,6 +30,7 @@ def run(args: argparse.Namespace) -> int:
     from reference.atomic import write_json_atomic
 
     from ..assessment import assess
+    from ..counterexample import Counterexample
 
     if args.trials < 1 or args.factor < 2 or not 0 < args.threshold <= 1:
         raise UsageError("--trials must be >= 1, --factor >= 2 and --threshold in (0, 1]")

@@ -15,7 +15,8 @@ from falsify.family_catalog import FAMILY_DESCRIPTIONS
 
 FALSIFY = [sys.executable, "-m", "falsify"]
 COMMAND_NAMES = [module.NAME for module in COMMANDS]
-HEAVY = ("scipy", "pandas", "networkx", "hypothesis", "shapely", "cvxpy", "osqp", "matplotlib", "casadi")
+HEAVY = ("scipy", "pandas", "networkx", "hypothesis", "shapely", "cvxpy", "osqp", "matplotlib", "casadi",
+         "reference.qp")  # the last: the QP stack
 
 
 def _help(argv: list[str], columns: int) -> str:
