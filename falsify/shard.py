@@ -44,18 +44,18 @@ def scenario_key(scenario: reference.Scenario) -> str:
     return hashlib.sha256(json.dumps(scenario.to_json(), sort_keys=True).encode()).hexdigest()[:16]
 
 
-def draw_example(strategy, seed_value: int, *, index: int = 0) -> reference.Scenario:
-    """The ``index``-th example hypothesis draws from ``strategy`` with seed ``seed_value``.
+def draw_example(strategy, seed_value: int) -> reference.Scenario:
+    """The example hypothesis draws from ``strategy`` for the seed ``seed_value``.
 
-    Example 0 is the strategy's simplest example whatever the seed (hypothesis
-    tries it first); from 1 on, the examples depend on the seed.  A strategy
-    with fewer distinct examples gives its last one.
+    That is its second example: the first is the strategy's simplest one
+    whatever the seed (hypothesis tries it first), so it would make every
+    seed draw the same scenario.
     """
     from hypothesis import HealthCheck, Phase, given, seed, settings
 
     drawn: list[reference.Scenario] = []
 
-    @settings(max_examples=index + 1, database=None, deadline=None, phases=[Phase.generate],
+    @settings(max_examples=2, database=None, deadline=None, phases=[Phase.generate],
               suppress_health_check=list(HealthCheck))
     @seed(seed_value)
     @given(strategy)
@@ -63,7 +63,7 @@ def draw_example(strategy, seed_value: int, *, index: int = 0) -> reference.Scen
         drawn.append(scenario)
 
     grab()
-    return drawn[min(index, len(drawn) - 1)]
+    return drawn[-1]  # a strategy with a single example gives that one
 
 
 class ShardRunner:
@@ -173,7 +173,7 @@ def _search(config: CampaignConfig, shard: ShardSpec, runner: ShardRunner) -> Se
     if shard.engine == "hypothesis":
         return hypothesis_search(strategy, runner, max_examples=shard.examples, seed_value=shard.seed,
                                  property_ids=watched, shrink=config.shrink)
-    base = draw_example(strategy, shard.seed, index=1)  # the seed's own base, not the family's simplest scenario
+    base = draw_example(strategy, shard.seed)
     return optimizer_search(base, runner, property_id=shard.target or config.properties[0], budget=shard.examples,
                             seed_value=shard.seed, stop_property_ids=watched)
 

@@ -30,7 +30,7 @@ def _drawn(family: str, seed_value: int) -> reference.Scenario:
     from ..shard import draw_example
     from ..strategies import FAMILIES
 
-    return draw_example(FAMILIES[family](), seed_value, index=1)
+    return draw_example(FAMILIES[family](), seed_value)
 
 
 def run(args: argparse.Namespace) -> int:

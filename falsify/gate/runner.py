@@ -68,7 +68,7 @@ from .external import ExternalCommand, contain
 from .qp_check import diagnose_rows, differential_qp, sample_problems
 from .regressions import bounds_finding, compare_verdicts, conformance_finding
 
-__all__ = ["GateTarget", "GateOptions", "run_gate"]
+__all__ = ["GateTarget", "GateOptions", "run_gate", "generated_scenarios"]
 
 SCHEMA = "gate/1"
 # Properties a regression is judged on: the paper's guarantees and the
@@ -348,15 +348,22 @@ def _departure(trace: reference.Trace, ref_trace: reference.Trace, tol: float = 
     return int(over[0]) if over.size else None
 
 
-def _gate_generated(impl: ControllerSpec, ledger: _Ledger) -> tuple[CheckResult, CheckResult]:
-    options = ledger.options
+def generated_scenarios(options: GateOptions) -> list[tuple[str, reference.Scenario]]:
+    """The gate's generated cases: ``options.budget`` scenarios dealt over
+    ``options.families`` in turn, each drawn with its own seed of
+    ``options.seed`` (so that every case and every gate seed is another scenario)."""
     seeds = np.random.SeedSequence(options.seed).generate_state(max(options.budget, 1), dtype=np.uint32)
     kwargs = {} if options.steps is None else {"max_steps": options.steps}
-    findings, known, cases, apart = [], [], [], []
+    out = []
     for k in range(options.budget):
         family = options.families[k % len(options.families)]
-        scenario = draw_example(FAMILIES[family](**kwargs), int(seeds[k]))
-        case = f"generated/{family}/{k}"
+        out.append((f"generated/{family}/{k}", draw_example(FAMILIES[family](**kwargs), int(seeds[k]))))
+    return out
+
+
+def _gate_generated(impl: ControllerSpec, ledger: _Ledger) -> tuple[CheckResult, CheckResult]:
+    findings, known, cases, apart = [], [], [], []
+    for case, scenario in generated_scenarios(ledger.options):
         cases.append(case)
         result = _gate_case(impl, scenario, None, case, "properties", ledger, None)
         findings += result.findings

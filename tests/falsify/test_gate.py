@@ -4,6 +4,7 @@ with the right finding, the faithful one passes."""
 from __future__ import annotations
 
 import json
+import math
 import re
 import shutil
 import subprocess
@@ -182,3 +183,24 @@ def test_a_violation_through_a_near_tie_is_known_not_a_failure(tmp_path, chain_c
     assert "violation through a near-tie at step" in known["connectivity.proximity"]["message"]
     conformance = next(c for c in summary["checks"] if c["name"] == "conformance")
     assert "through 1 near-tie(s)" in conformance["info"]["corpus/edge-stretched-chain"]
+
+
+def test_every_generated_case_and_every_seed_is_another_scenario() -> None:
+    """Regression: the gate drew each family's simplest example whatever the
+    seed, so that its generated cases were four scenarios, the same for every
+    --seed (open fields whose agents start at their goals: one step each)."""
+    from falsify.gate import GateOptions, generated_scenarios
+
+    def drawn(seed):
+        return [(case, json.dumps(s.to_json(), sort_keys=True)) for case, s in
+                generated_scenarios(GateOptions(budget=8, seed=seed, steps=20))]
+
+    one, two = drawn(1), drawn(2)
+    assert [c for c, _ in one] == [f"generated/{f}/{k}" for k, f in
+                                   enumerate(["open-field", "obstacle-field", "head-on", "doorway"] * 2)]
+    assert len({s for _, s in one}) == 8                        # each case its own scenario
+    assert not {s for _, s in one} & {s for _, s in two}          # and each seed its own cases
+    assert drawn(1) == one                                        # the same for the same seed
+    for _, text in one[:2]:                                       # not the agents-at-their-goals example
+        scenario = json.loads(text)
+        assert any(math.dist(a["start"][:2], a["goal"]) > 0.1 for a in scenario["agents"])
