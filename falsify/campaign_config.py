@@ -19,6 +19,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .controllers import ControllerSpec
+from .engines.optimizers import DEFAULT_OPTIMIZER, OPTIMIZERS
 from .errors import FalsifyError
 from .evaluate import DEFAULT_PROPERTIES
 from .family_catalog import FAMILY_NAMES
@@ -27,7 +28,7 @@ from .horizon import BOUNDED_PROPERTIES
 __all__ = ["CONFIG_SCHEMA", "ENGINES", "OPTIMIZER_TARGETS", "Cell", "ShardSpec", "CampaignConfig"]
 
 ENGINES = ("hypothesis", "optimizer")
-CONFIG_SCHEMA = "campaign/2"
+CONFIG_SCHEMA = "campaign/3"
 # Margins the optimizer engine minimises, one per shard of a cell in turn.
 OPTIMIZER_TARGETS = ("safety.agents", "safety.obstacles", "connectivity.proximity", "no-deadlock", "goal-reaching")
 
@@ -103,6 +104,11 @@ class CampaignConfig:
     count_bounded : bool
         Count goal-reaching and no-deadlock violations of runs cut short by
         ``steps`` (``falsify.horizon``) as violations.
+    optimizer : str
+        The optimizer of the optimizer engine (``falsify.engines.optimizers``).
+    requirements : tuple of (name, formula)
+        The user's STL requirements (``--spec``, ``properties.stl``); their
+        ids are among ``properties`` and they are the optimizer's targets.
     """
 
     families: tuple[str, ...]
@@ -116,9 +122,12 @@ class CampaignConfig:
     confirm: bool = True
     shrink: bool = True
     count_bounded: bool = False
+    optimizer: str = DEFAULT_OPTIMIZER
+    requirements: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "families", tuple(self.families))
+        object.__setattr__(self, "requirements", tuple((str(n), str(f)) for n, f in self.requirements))
         object.__setattr__(self, "properties", tuple(self.properties))
         object.__setattr__(self, "engines", tuple(self.engines))
         unknown = [f for f in self.families if f not in FAMILY_NAMES]
@@ -134,6 +143,8 @@ class CampaignConfig:
                 raise FalsifyError(f"--{name.replace('_', '-')}: expected a positive integer, got {value}")
         if not self.properties:
             raise FalsifyError("--properties: no property selected")
+        if self.optimizer not in OPTIMIZERS:
+            raise FalsifyError(f"--optimizer: unknown optimizer {self.optimizer!r} (known: {', '.join(OPTIMIZERS)})")
 
     def cells(self) -> list[Cell]:
         """Every family x engine with its share of the budget (module docstring); shares may be 0."""
@@ -145,9 +156,17 @@ class CampaignConfig:
         """The cells the budget is too small to reach."""
         return [c for c in self.cells() if c.scenarios == 0]
 
+    def stl_requirements(self) -> tuple:
+        """The requirements as ``properties.stl.Requirement`` (to register where the runs are checked)."""
+        from properties.stl import Requirement
+
+        return tuple(Requirement(name, formula) for name, formula in self.requirements)
+
     def optimizer_targets(self) -> tuple[str, ...]:
-        """The margins the optimizer shards minimise in turn: those of
-        ``OPTIMIZER_TARGETS`` that count, else the first property."""
+        """The robustness the optimizer shards minimise in turn: the STL requirements' when there
+        are any, else those of ``OPTIMIZER_TARGETS`` that count, else the first property."""
+        if self.requirements:
+            return tuple(f"stl.{name}" for name, _ in self.requirements)
         bounded = () if self.steps is None or self.count_bounded else BOUNDED_PROPERTIES
         targets = tuple(t for t in OPTIMIZER_TARGETS if t in self.properties and t not in bounded)
         return targets or self.properties[:1]
@@ -171,7 +190,9 @@ class CampaignConfig:
         return {"schema": CONFIG_SCHEMA, "families": list(self.families), "controller": self.controller.to_json(),
                 "properties": list(self.properties), "budget": self.budget, "seed": self.seed,
                 "shard_size": self.shard_size, "engines": list(self.engines), "steps": self.steps,
-                "confirm": self.confirm, "shrink": self.shrink, "count_bounded": self.count_bounded}
+                "confirm": self.confirm, "shrink": self.shrink, "count_bounded": self.count_bounded,
+                "optimizer": self.optimizer,
+                "requirements": [{"name": n, "formula": f} for n, f in self.requirements]}
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> "CampaignConfig":
@@ -182,4 +203,6 @@ class CampaignConfig:
                    properties=tuple(data["properties"]), budget=int(data["budget"]), seed=int(data["seed"]),
                    shard_size=int(data["shard_size"]), engines=tuple(data["engines"]), steps=data.get("steps"),
                    confirm=bool(data["confirm"]), shrink=bool(data["shrink"]),
-                   count_bounded=bool(data.get("count_bounded", False)))
+                   count_bounded=bool(data.get("count_bounded", False)),
+                   optimizer=str(data.get("optimizer", DEFAULT_OPTIMIZER)),
+                   requirements=tuple((r["name"], r["formula"]) for r in data.get("requirements", ())))

@@ -101,6 +101,9 @@ class Counterexample:
     assessment : dict or None
         What the counterexample refutes (``falsify assess``: sturdiness,
         sampling, theorem premises, readings, and the resulting standing).
+    requirement : str or None
+        The STL formula of a user's requirement (``property`` ``stl.NAME``),
+        so that the file replays where the requirement is not registered.
     """
 
     property: str
@@ -117,6 +120,7 @@ class Counterexample:
     versions: Mapping[str, str] = field(default_factory=tool_versions)
     violated: tuple[str, ...] = ()
     assessment: Mapping[str, Any] | None = None
+    requirement: str | None = None
 
     @property
     def key(self) -> str:
@@ -150,6 +154,7 @@ class Counterexample:
             "engine": self.engine,
             "versions": dict(self.versions),
             "assessment": None if self.assessment is None else dict(self.assessment),
+            "requirement": self.requirement,
             "scenario": self.scenario.to_json(),
         }
 
@@ -196,12 +201,15 @@ class Counterexample:
         assessment = data.get("assessment")
         if assessment is not None and not isinstance(assessment, Mapping):
             raise FalsifyError(f"{source}: assessment: expected an object or null")
+        requirement = data.get("requirement")
+        if requirement is not None:
+            _register_requirement(data["property"], requirement, source)
         return cls(
             property=data["property"], margin=float(margin), witness=dict(witness), scenario=scenario,
             controller=ControllerSpec.from_json(data["controller"], f"{source}: controller"),
             steps=steps, seed=seed, family=str(data.get("family", "")), engine=str(data.get("engine", "")),
             label=label, reference=data.get("reference"), versions=dict(data.get("versions") or {}),
-            violated=tuple(data.get("violated") or ()), assessment=assessment,
+            violated=tuple(data.get("violated") or ()), assessment=assessment, requirement=requirement,
         )
 
     @classmethod
@@ -230,7 +238,31 @@ class Counterexample:
         if evaluation.error and property_id.startswith("controller."):
             witness.setdefault("note", evaluation.error)
         return cls(property=property_id, margin=evaluation.margins[property_id], witness=witness, scenario=scenario,
-                   controller=spec, steps=steps, seed=seed, family=family, engine=engine, violated=evaluation.violated)
+                   controller=spec, steps=steps, seed=seed, family=family, engine=engine, violated=evaluation.violated,
+                   requirement=_formula(property_id))
+
+
+def _formula(property_id: str) -> str | None:
+    """The STL formula of a registered requirement ``stl.NAME``; None for another property."""
+    from properties.stl import STL_PREFIX
+
+    if not property_id.startswith(STL_PREFIX):
+        return None
+    import properties
+
+    return properties.get_property(property_id).formula
+
+
+def _register_requirement(property_id: Any, formula: Any, source: str) -> None:
+    """Register the requirement a counterexample file carries (its property must be ``stl.NAME``)."""
+    from properties.stl import STL_PREFIX, Requirement, RequirementError, register_requirements
+
+    if not isinstance(formula, str) or not str(property_id).startswith(STL_PREFIX):
+        raise FalsifyError(f"{source}: requirement: expected the STL formula of a property stl.NAME, got {formula!r}")
+    try:
+        register_requirements([Requirement(str(property_id)[len(STL_PREFIX):], formula)])
+    except RequirementError as exc:
+        raise FalsifyError(f"{source}: requirement: {exc}") from None
 
 
 # properties judged on the whole run: conformance must cover every step

@@ -61,6 +61,8 @@ class Evaluation:
         The controller's exception, when it raised or returned garbage.
     trace : reference.Trace or None
         Kept only when asked (``keep_trace``); never serialised.
+    robustness : dict of str to float
+        Search robustness of every applicable property (``Verdict.robustness``).
     """
 
     margins: dict[str, float]
@@ -70,6 +72,7 @@ class Evaluation:
     wall_time: float
     error: str | None = None
     trace: reference.Trace | None = field(default=None, repr=False)
+    robustness: dict[str, float] = field(default_factory=dict)
 
     def verdict(self, property_id: str) -> dict[str, Any] | None:
         return next((v for v in self.verdicts if v["property"] == property_id), None)
@@ -89,6 +92,7 @@ class Evaluation:
             "steps": self.steps,
             "wall_time": self.wall_time,
             "error": self.error,
+            "robustness": {k: _finite(v) for k, v in self.robustness.items()},
         }
 
 
@@ -158,15 +162,17 @@ def evaluate(
         return Evaluation(
             margins={FAULT: -1.0}, violated=(FAULT,),
             verdicts=({"property": FAULT, "verdict": "violated", "margin": -1.0, "message": message, "witness": None},),
-            steps=0, wall_time=time.perf_counter() - began, error=message,
+            steps=0, wall_time=time.perf_counter() - began, error=message, robustness={FAULT: -1.0},
         )
     verdicts = properties.check_trace(trace, ids=list(property_ids), options=_with_probe_solver(spec, scenario, property_ids, options))
     margins: dict[str, float] = {}
+    robustness: dict[str, float] = {}
     violated = []
     for v in verdicts:
         if v.status is properties.Status.NOT_APPLICABLE:
             continue
         margins[v.property_id] = float(v.margin)
+        robustness[v.property_id] = float(v.robustness)
         if v.status is properties.Status.VIOLATED:
             violated.append(v.property_id)
     return Evaluation(
@@ -176,4 +182,5 @@ def evaluate(
         steps=trace.n_steps,
         wall_time=time.perf_counter() - began,
         trace=trace if keep_trace else None,
+        robustness=robustness,
     )

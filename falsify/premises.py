@@ -26,8 +26,19 @@ import numpy as np
 
 import reference
 from reference.obstacles import distances
+from reference.scenario import premise_slack
 
-__all__ = ["Premise", "BrokenPremise", "broken_premises"]
+__all__ = ["PREMISE_MARGIN", "least_slack", "Premise", "BrokenPremise", "broken_premises"]
+
+PREMISE_MARGIN = 0.02
+"""Least slack (m) a generated, perturbed or shrunk scenario keeps from each precondition of Problem 1
+(``reference.scenario.premise_slack``), so that a search does not end on the boundary of the premises,
+where a violation is about the boundary rather than the controller."""
+
+
+def least_slack(scenario: reference.Scenario) -> float:
+    """The smallest of the scenario's slacks from Problem 1's preconditions (m; ``premise_slack``)."""
+    return min(premise_slack(scenario).values())
 
 
 class Premise(str, enum.Enum):

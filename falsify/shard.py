@@ -100,7 +100,8 @@ class ShardRunner:
         else:
             self._answers[run.key] = Evaluation(margins=dict(run.margins), violated=run.violated,
                                                 verdicts=tuple(entry["verdicts"]), steps=run.steps,
-                                                wall_time=run.wall_time, error=run.error)
+                                                wall_time=run.wall_time, error=run.error,
+                                                robustness=dict(run.robustness))
 
     def _record(self, run: RunRecord, **extra: Any) -> None:
         if self.log is not None:
@@ -130,7 +131,7 @@ class ShardRunner:
         # What a replay from the log can give back: margins, counted violations, their verdicts.
         answer = replace(full, violated=counted, verdicts=verdicts, trace=None)
         run = RunRecord(self.shard.family, phase, key, scenario.n_agents, len(scenario.obstacles), answer.margins,
-                        counted, bounded, answer.steps, answer.wall_time, answer.error)
+                        counted, bounded, answer.steps, answer.wall_time, answer.error, answer.robustness)
         self._record(run, verdicts=list(verdicts))
         self._answers[key] = answer
         if counted:
@@ -175,7 +176,14 @@ def _search(config: CampaignConfig, shard: ShardSpec, runner: ShardRunner) -> Se
                                  property_ids=watched, shrink=config.shrink)
     base = draw_example(strategy, shard.seed)
     return optimizer_search(base, runner, property_id=shard.target or config.properties[0], budget=shard.examples,
-                            seed_value=shard.seed, stop_property_ids=watched)
+                            seed_value=shard.seed, optimizer=config.optimizer, stop_property_ids=watched)
+
+
+def _shrunk(result: SearchResult, runner: ShardRunner, shrink: bool) -> list[Failure]:
+    """The failures, each shrunk by deletion (fewest agents, then obstacles) when ``shrink``."""
+    from .engines.shrink import shrink_by_deletion
+
+    return [shrink_by_deletion(f, runner).failure if shrink else f for f in result.failures]
 
 
 def run_shard(shard_json: Mapping[str, Any], config_json: Mapping[str, Any], out: str | None = None,
@@ -191,12 +199,16 @@ def run_shard(shard_json: Mapping[str, Any], config_json: Mapping[str, Any], out
     default_one_blas_thread()
     shard = ShardSpec.from_json(shard_json)
     config = CampaignConfig.from_json(config_json)
+    if config.requirements:
+        from properties.stl import register_requirements
+
+        register_requirements(config.stl_requirements())  # a worker process checks them too
     log = RunLog(log_path(Path(out), shard.index), shard.to_json()) if out is not None else None
     runner = ShardRunner(config, shard, log, deadline=deadline, on_run=on_run)
     try:
         result = _search(config, shard, runner)
         counterexamples = []
-        for failure in result.failures:
+        for failure in _shrunk(result, runner, config.shrink):
             cex = Counterexample.from_evaluation(failure.property, failure.scenario, config.controller,
                                                  failure.evaluation, steps=config.steps, seed=shard.seed,
                                                  family=shard.family, engine=shard.engine)

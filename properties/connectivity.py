@@ -35,6 +35,7 @@ import numpy as np
 from .arcs import accelerations, arc_positions, speeds
 from .extrema import certified_maximum, within_intervals
 from .geometry import segment_origin_distances
+from .graded import ROBUSTNESS_SUBSTEPS, arc_bottleneck, maintained_bottleneck
 from .graphs import GraphFacts, bottlenecks, graph_facts
 from .options import Options
 from .tracedata import arc_ends, group_of, pairs_within, periods
@@ -282,7 +283,11 @@ def check_proximity_connectivity(trace, options: Options | None = None) -> Verdi
         ck, ci, cj = ck[same], ci[same], cj[same]
         between = _between_samples(trace, opts, facts, groups, (ck, ci, cj), radius, w, extra,
                                    lambda k, g: bool(sample_ok[k, g] and sample_ok[k + 1, g]), "")
-    return _verdict(pid, facts, samples, between, opts, extra, "proximity graph")
+    verdict = _verdict(pid, facts, samples, between, opts, extra, "proximity graph")
+    substeps = ROBUSTNESS_SUBSTEPS if opts.between_samples else 0
+    graded = [arc_bottleneck(trace, facts.members[g], substeps) for g in multi
+              if len(facts.members[g]) <= BOTTLENECK_LIMIT]
+    return verdict.graded(radius - max(graded)) if graded else verdict
 
 
 def _maintained_edges(trace) -> tuple[list[np.ndarray], int]:
@@ -341,7 +346,10 @@ def check_maintained_connectivity(trace, options: Options | None = None) -> Verd
         w = periods(trace)
         between = _between_samples(trace, opts, facts, groups, (ck, ci, cj), radius, w, extra,
                                    lambda k, g: sample_ok[(k, g)], " (maintained edges within R_s)")
-    return _verdict(pid, facts, samples, between, opts, extra, "maintained graph")
+    verdict = _verdict(pid, facts, samples, between, opts, extra, "maintained graph")
+    widest = max((maintained_bottleneck(pos[k][facts.members[g]], facts.local[e[groups[e[:, 0]] == g]])
+                  for k, e in enumerate(per_step) for g in multi), default=None)
+    return verdict if widest is None else verdict.graded(radius - min(widest, 2.0 * radius))
 
 
 def check_edge_range(trace, options: Options | None = None) -> Verdict:

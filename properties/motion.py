@@ -54,6 +54,18 @@ def _away(trace, options: Options) -> np.ndarray:
     return d > goal_tolerance(trace, options)
 
 
+def _graded_windows(s: np.ndarray, win: int, peak: np.ndarray, threshold: float) -> np.ndarray:
+    """Search robustness (m/s) of each window: ``(peak - threshold) * mean / peak`` above the threshold.
+
+    The margin ``peak - threshold`` stays near v_max until a whole window is
+    stopped; scaled by the window's mean speed over its peak it falls as the
+    team slows, keeps the margin's sign, and is continuous at the threshold.
+    """
+    excess = peak - threshold
+    mean = sliding_window_view(s, win).mean(axis=1)
+    return np.where(excess > 0, excess * mean / np.where(peak > 0, peak, 1.0), excess)
+
+
 def check_no_deadlock(trace, options: Options | None = None) -> Verdict:
     """``no-deadlock``: no window of ``deadlock_window`` s with mean speed below
     ``deadlock_speed`` while some agent is away from its goal (module docstring).
@@ -81,6 +93,7 @@ def check_no_deadlock(trace, options: Options | None = None) -> Verdict:
     values = np.where(qualifies, peak - opts.deadlock_speed, np.inf)
     worst = int(np.argmin(values))
     margin = float(values[worst])
+    robustness = float(np.where(qualifies, _graded_windows(s, win, peak, opts.deadlock_speed), np.inf).min())
 
     def witness(j: int, note: str) -> Witness:
         agents = tuple(np.flatnonzero(away[j]).tolist())
@@ -99,10 +112,10 @@ def check_no_deadlock(trace, options: Options | None = None) -> Verdict:
                f"{end - 1} while {int(away[j].sum())} agent(s) are away from their goals")
         return Verdict(pid, Status.VIOLATED, margin, msg,
                        witness(j, f"stopped for {float(t[end] - t[j]):.6g} s (peak mean speed {peak[j]:.6g} m/s)"),
-                       worst_w, "m/s", len(dead), details)
+                       worst_w, "m/s", len(dead), details).graded(robustness)
     msg = (f"no deadlock: every {opts.deadlock_window:g} s window with an agent away from its goal has a mean speed "
            f">= {opts.deadlock_speed:g} m/s at some step (lowest peak {peak[worst]:.6g} m/s)")
-    return Verdict(pid, Status.HOLDS, margin, msg, worst_w, worst_w, "m/s", 0, details)
+    return Verdict(pid, Status.HOLDS, margin, msg, worst_w, worst_w, "m/s", 0, details).graded(robustness)
 
 
 def check_no_livelock(trace, options: Options | None = None) -> Verdict:

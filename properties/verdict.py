@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import enum
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any, Mapping
 
@@ -190,6 +190,15 @@ class Verdict:
         Number of violating items (pair-samples, steps, records, ...).
     details : mapping
         Further figures (read-only), e.g. the margin at the samples only.
+    robustness : float
+        The search robustness: a quantity continuous in the scenario that
+        grades how close the trace comes to a violation before it happens
+        (distances in m, speeds in m/s; ``docs/properties.md`` defines it
+        per property).  It has the margin's sign -- ``< 0`` exactly when
+        the verdict is VIOLATED -- but not its value: it does not decide
+        the verdict (:meth:`graded` keeps the sign).  Defaults to the margin
+        when the property has no better graded quantity; NaN when
+        NOT_APPLICABLE.
     """
 
     property_id: str
@@ -201,9 +210,14 @@ class Verdict:
     units: str = ""
     count: int = 0
     details: Mapping[str, Any] = field(default_factory=dict)
+    robustness: float = math.nan
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "margin", float(self.margin))
+        robustness = float(self.robustness)
+        if math.isnan(robustness) and self.status is not Status.NOT_APPLICABLE:
+            robustness = self.margin
+        object.__setattr__(self, "robustness", robustness)
         object.__setattr__(self, "count", int(self.count))
         object.__setattr__(self, "details", MappingProxyType(dict(self.details)))
         m = self.margin
@@ -211,6 +225,26 @@ class Verdict:
             raise ValueError(f"{self.property_id}: a violated verdict needs a negative margin, got {m!r}")
         if self.status is Status.HOLDS and not m >= 0:
             raise ValueError(f"{self.property_id}: a holding verdict needs a non-negative margin, got {m!r}")
+        r = self.robustness
+        if self.status is Status.VIOLATED and not r < 0:
+            raise ValueError(f"{self.property_id}: a violated verdict needs a negative robustness, got {r!r}")
+        if self.status is Status.HOLDS and not r >= 0:
+            raise ValueError(f"{self.property_id}: a holding verdict needs a non-negative robustness, got {r!r}")
+
+    def graded(self, robustness: float) -> "Verdict":
+        """This verdict with the search robustness ``robustness``, its sign made the verdict's.
+
+        A graded quantity sampled more coarsely than the verdict decides (the
+        arcs at a few instants, say) can sit on the wrong side of 0 by a
+        rounding or a sampling gap; the verdict decides, so the value is
+        clipped to ``[0, inf]`` when it holds and below 0 when it is violated.
+        A NOT_APPLICABLE verdict is returned unchanged.
+        """
+        if not self.applicable or math.isnan(robustness):
+            return self
+        if self.violated:
+            return replace(self, robustness=min(float(robustness), -math.ulp(0.0)))
+        return replace(self, robustness=max(float(robustness), 0.0))
 
     @property
     def holds(self) -> bool:
@@ -235,6 +269,7 @@ class Verdict:
         out: dict[str, Any] = {
             "verdict": self.status.value,
             "margin": json_number(self.margin),
+            "robustness": json_number(self.robustness),
             "units": self.units,
             "count": self.count,
             "message": self.message,

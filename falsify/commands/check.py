@@ -17,6 +17,7 @@ import reference
 
 from ..errors import UsageError
 from ..horizon import BOUNDED_PROPERTIES
+from ..spec_arg import add_spec_argument, register_spec, spec_requirements
 
 NAME = "check"
 HELP = "check the paper's properties on a trace directory (read only; --out records the verdicts and reports)"
@@ -34,7 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         + " and ".join(BOUNDED_PROPERTIES) + " violations are a bounded horizon and do not count unless "
         "--count-bounded. Ids: " + ", ".join(properties.property_ids()) + ". "
         "Exit codes: 0 no property selected by --fail-on is violated, 1 at least one is, 2 bad usage or bad input "
-        "(unknown property, unreadable trace, --out not writable)."
+        "(unknown property, unreadable trace, a --spec that does not parse, --out not writable)."
     )
     parser.add_argument("trace", type=Path, metavar="TRACE_DIR", help="a trace directory (docs/trace-format.md)")
     parser.add_argument("--properties", metavar="IDS",
@@ -45,6 +46,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(default: %(default)s, as for simulate; 'all' for every property)")
     parser.add_argument("--count-bounded", action="store_true",
                         help="count " + " and ".join(BOUNDED_PROPERTIES) + " violations of a trace cut short")
+    add_spec_argument(parser, "is checked and fails the check when violated")
     parser.add_argument("--solver", metavar="NAME",
                         help="local-QP solver for the continuity property (Theorem 1); without it continuity is "
                              f"not applicable (registered: {', '.join(reference.solver_names()) or 'none'})")
@@ -85,8 +87,9 @@ def run(args: argparse.Namespace) -> int:
     from ..horizon import bounded_violations, cut_short
     from ..verdicts import merged_summary_fields, render_table
 
-    ids = _selected(args.properties, "")
-    gate = _selected(args.fail_on, "--fail-on")
+    required = register_spec(spec_requirements(args.spec))
+    ids = (*_selected(args.properties, ""), *required)
+    gate = (*_selected(args.fail_on, "--fail-on"), *required)
     try:
         options = properties.Options.parse(args.option)
     except properties.PropertyError as exc:

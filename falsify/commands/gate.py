@@ -9,6 +9,7 @@ from pathlib import Path
 from ..errors import UsageError
 from ..family_catalog import FAMILY_NAMES
 from ..reading_args import add_reading_arguments, reading_choice
+from ..spec_arg import add_spec_argument, register_spec, spec_requirements
 from .report import write_report
 
 NAME = "gate"
@@ -34,6 +35,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="reference controller (default: hierarchical)")
     parser.add_argument("--reference-solver", default="cvxpy", metavar="S",
                         help="QP solver of the reference (default: cvxpy, the oracle)")
+    add_spec_argument(parser, "is judged by the properties check like the built-in properties (a violation the "
+                              "reference shares is known, not a finding)")
     parser.add_argument("--tolerance", type=float, default=1e-3, metavar="TOL",
                         help="largest allowed control difference to the reference, m/s and rad/s (default: 1e-3)")
     parser.add_argument("--step-timeout", type=float, default=10.0, metavar="SEC",
@@ -71,8 +74,10 @@ def run(args: argparse.Namespace) -> int:
         target.implementation(args.reference)  # validates names and imports plug-ins now
         ControllerSpec(args.reference, args.reference_solver)
     readings = reading_choice(args).for_controller(args.reference)
+    required = register_spec(spec_requirements(args.spec))
     defaults = GateOptions()
     options = GateOptions(budget=args.budget, seed=args.seed, reference_kind=args.reference,
+                          property_ids=(*defaults.property_ids, *required),
                           reference_solver=args.reference_solver, tolerance=args.tolerance,
                           step_timeout=args.step_timeout, steps=args.steps,
                           families=tuple(args.family or defaults.families),

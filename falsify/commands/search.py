@@ -15,6 +15,7 @@ from ..family_catalog import FAMILY_NAMES
 from ..horizon import BOUNDED_PROPERTIES
 from ..progress import Progress, duration_text
 from ..reading_args import add_reading_arguments, reading_choice
+from ..spec_arg import add_spec_argument, register_spec, spec_requirements
 
 NAME = "search"
 HELP = "search for counterexamples: a parallel, resumable falsification campaign"
@@ -37,6 +38,7 @@ _DASK_ADDRESS = re.compile(r"^(?:[a-z]+://)?(?:\[[0-9a-fA-F:]+\]|[^:/\s\[\]]+):\
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..campaign_config import ENGINES
+    from ..engines.optimizers import DEFAULT_OPTIMIZER, OPTIMIZERS
     from ..evaluate import DEFAULT_PROPERTIES
 
     parser.epilog = EPILOG
@@ -60,6 +62,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="run the shards on the Dask scheduler at ADDRESS (tcp://HOST:PORT) instead")
     parser.add_argument("--engine", action="append", choices=ENGINES, metavar="E",
                         help="search engine: hypothesis and/or optimizer (repeatable; default: both)")
+    parser.add_argument("--optimizer", default=DEFAULT_OPTIMIZER, choices=list(OPTIMIZERS), metavar="NAME",
+                        help=f"optimizer of the optimizer engine: {', '.join(OPTIMIZERS)} (default: %(default)s; "
+                             "random is uniform sampling of the same perturbation box, the baseline)")
+    add_spec_argument(parser, "is searched for a violation: the optimizer engine minimises its robustness, and "
+                              "a violation is a counterexample; without --properties only the requirements count")
     parser.add_argument("--shard-size", type=int, default=10, metavar="N",
                         help="largest number of scenarios per shard (default: 10)")
     parser.add_argument("--steps", type=int, metavar="N", help="override every scenario's max_steps")
@@ -118,11 +125,16 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--reading: an external candidate (--controller-cmd) runs under its own readings")
     controller = (command_spec(args.controller_cmd) if args.controller_cmd is not None
                   else ControllerSpec(kind, args.solver, readings=choice.for_controller(kind)))
+    requirements = spec_requirements(args.spec)
     config = CampaignConfig(
         families=tuple(args.family or FAMILY_NAMES), controller=controller,
-        properties=parse_properties(args.properties), budget=args.budget, seed=args.seed,
+        properties=(*register_spec(requirements),
+                    *(parse_properties(args.properties) if args.properties or not requirements else ())),
+        budget=args.budget,
+        seed=args.seed, requirements=tuple((r.name, r.formula) for r in requirements),
         shard_size=args.shard_size, engines=tuple(args.engine or ENGINES), steps=args.steps,
         confirm=not args.no_confirm, shrink=not args.no_shrink, count_bounded=args.count_bounded,
+        optimizer=args.optimizer,
     )
     unreachable = config.unreachable()
     if unreachable:

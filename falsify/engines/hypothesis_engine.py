@@ -1,8 +1,13 @@
 """Hypothesis as a falsification engine.
 
 Each generated scenario is simulated and checked; ``hypothesis.target()``
-receives the negated margin of every property (hypothesis maximises
-targets), so generation climbs toward violations.
+receives the negated search robustness of every property
+(``Verdict.robustness``, a distance or a speed that falls before the
+violation; hypothesis maximises targets), so generation climbs toward
+violations.  The budget counts simulations: a scenario hypothesis
+generates twice is answered by the evaluator's cache and costs nothing,
+and generation ends when ``max_examples`` distinct scenarios have been
+simulated (or, with ``stop_at``, at the first violation of that property).
 
 The search runs in passes, so that its result depends on the seed and the
 evaluations only -- never on how fast the machine is (hypothesis ends its
@@ -38,7 +43,10 @@ from .result import Evaluator, Failure, RunPhase, SearchResult
 __all__ = ["PropertyViolation", "hypothesis_search", "MAX_SHRINK_RUNS"]
 
 _TARGET_CLIP = 1e6
-MAX_SHRINK_RUNS = 150
+_EXAMPLES_PER_SIMULATION = 3
+"""Examples hypothesis may draw per simulation of the budget: repeated scenarios are free, and
+generation ends at the budget of distinct ones."""
+MAX_SHRINK_RUNS = 60
 """Calls of one shrink pass after its failure is found (per property and shard)."""
 
 
@@ -54,6 +62,10 @@ class PropertyViolation(Exception):
 
 class _ShrinkCapReached(BaseException):
     """Ends a shrink pass early (a BaseException, so that hypothesis lets it through)."""
+
+
+class _GenerationOver(BaseException):
+    """Ends generation: the simulation budget is spent, or ``stop_at`` is violated."""
 
 
 def _run_hypothesis(strategy, body: Callable[[reference.Scenario], None], *, max_examples: int, seed_value: int,
@@ -83,9 +95,9 @@ def _target(evaluation: Evaluation, priority: Sequence[str]) -> None:
     from hypothesis import target
 
     for pid in priority:
-        margin = evaluation.margins.get(pid)
-        if margin is not None and not math.isnan(margin):
-            target(-max(-_TARGET_CLIP, min(_TARGET_CLIP, margin)), label=pid)
+        value = evaluation.robustness.get(pid, evaluation.margins.get(pid))
+        if value is not None and not math.isnan(value):
+            target(-max(-_TARGET_CLIP, min(_TARGET_CLIP, value)), label=pid)
 
 
 def _size(scenario: reference.Scenario) -> tuple[int, int]:
@@ -134,6 +146,7 @@ def hypothesis_search(
     property_ids: Sequence[str],
     shrink: bool = True,
     max_shrink_runs: int = MAX_SHRINK_RUNS,
+    stop_at: str | None = None,
 ) -> SearchResult:
     """Generate ``max_examples`` scenarios, then shrink each violated property's smallest failure.
 
@@ -144,7 +157,7 @@ def hypothesis_search(
         ``evaluate(scenario, phase) -> Evaluation``; it must answer a repeated
         scenario as it did the first time (the shrink passes replay).
     max_examples : int
-        Generated scenarios (shrinking runs come on top).
+        Simulations of the generation (shrinking runs come on top).
     seed_value : int
         Hypothesis seed; with the database disabled the search is
         deterministic for a deterministic evaluator.
@@ -153,28 +166,46 @@ def hypothesis_search(
     shrink : bool
         Whether to minimise the failures (else each is its smallest generated violating scenario).
     max_shrink_runs : int
+    stop_at : str, optional
+        End generation at the first violation of this property.
 
     Returns
     -------
     SearchResult
         One failure per violated property, in priority order.
     """
+    from ..shard import scenario_key  # shard imports the engines
+
     priority = list(property_ids)
     smallest: dict[str, Failure] = {}
+    seen: set[str] = set()
+    first: list[int] = []
 
     def generate(scenario: reference.Scenario) -> None:
+        key = scenario_key(scenario)
+        if key not in seen and len(seen) >= max_examples:
+            raise _GenerationOver
+        seen.add(key)
         evaluation = evaluate(scenario, RunPhase.GENERATE)
         _target(evaluation, priority)
         for pid in priority:
             if pid in evaluation.violated and (pid not in smallest or _size(scenario) < _size(smallest[pid].scenario)):
                 smallest[pid] = Failure(pid, scenario, evaluation)
+        if stop_at is not None and stop_at in evaluation.violated:
+            first.append(len(seen))
+            raise _GenerationOver
 
-    note = _run_hypothesis(strategy, generate, max_examples=max_examples, seed_value=seed_value, shrink=False)
+    try:
+        note = _run_hypothesis(strategy, generate, max_examples=_EXAMPLES_PER_SIMULATION * max_examples,
+                               seed_value=seed_value, shrink=False)
+    except _GenerationOver:
+        note = ""
     failures = []
     for pid in (p for p in priority if p in smallest):
         shrunk = None
         if shrink:
-            shrunk = _shrink(strategy, evaluate, smallest[pid], priority, max_examples=max_examples,
+            shrunk = _shrink(strategy, evaluate, smallest[pid], priority,
+                             max_examples=_EXAMPLES_PER_SIMULATION * max_examples,
                              seed_value=seed_value, max_shrink_runs=max_shrink_runs)
         failures.append(shrunk or smallest[pid])
-    return SearchResult(tuple(failures), note)
+    return SearchResult(tuple(failures), note, len(seen), first[0] if first else None)

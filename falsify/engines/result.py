@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import enum
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Mapping, Protocol
 
 import reference
@@ -67,6 +67,8 @@ class RunRecord:
     wall_time : float
         Seconds for simulation and checks.
     error : str or None
+    robustness : dict of str to float
+        Search robustness of every applicable property (what the engines climb).
     """
 
     family: str
@@ -80,6 +82,7 @@ class RunRecord:
     steps: int = 0
     wall_time: float = 0.0
     error: str | None = None
+    robustness: Mapping[str, float] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -87,6 +90,7 @@ class RunRecord:
             "obstacles": self.obstacles, "margins": {k: encode_margin(v) for k, v in self.margins.items()},
             "violated": list(self.violated), "bounded": list(self.bounded), "steps": self.steps,
             "wall_time": self.wall_time, "error": self.error,
+            "robustness": {k: encode_margin(v) for k, v in self.robustness.items()},
         }
 
     @classmethod
@@ -94,7 +98,8 @@ class RunRecord:
         return cls(str(data["family"]), RunPhase(data["phase"]), str(data["key"]), int(data["agents"]),
                    int(data["obstacles"]), {k: decode_margin(v) for k, v in data["margins"].items()},
                    tuple(data["violated"]), tuple(data.get("bounded", ())), int(data.get("steps", 0)),
-                   float(data.get("wall_time", 0.0)), data.get("error"))
+                   float(data.get("wall_time", 0.0)), data.get("error"),
+                   {k: decode_margin(v) for k, v in data.get("robustness", {}).items()})
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,7 +113,19 @@ class Failure:
 
 @dataclass(frozen=True, eq=False)
 class SearchResult:
-    """The failures an engine kept, in priority order, and a note on how it ended."""
+    """The failures an engine kept, in priority order, and how it ended.
+
+    Attributes
+    ----------
+    failures : tuple of Failure
+    note : str
+    simulations : int
+        Distinct scenarios the engine simulated (answers from a cache not counted).
+    first_violation : int or None
+        The simulation (1-based) that first violated the engine's target; None when none did.
+    """
 
     failures: tuple[Failure, ...]
     note: str = ""
+    simulations: int = 0
+    first_violation: int | None = None

@@ -53,8 +53,7 @@ from hypothesis import strategies as st
 
 import reference
 from reference import Agent, Box, Circle, Params, Polygon, Scenario, ScenarioError
-from reference.scenario import premise_slack
-
+from ..premises import PREMISE_MARGIN, least_slack
 from .primitives import headings, lengths, points
 
 __all__ = [
@@ -74,10 +73,6 @@ __all__ = [
 ]
 
 DEFAULT_STEPS = 300
-PREMISE_MARGIN = 0.02
-"""Least slack (m) a generated scenario keeps from each precondition of Problem 1."""
-
-
 def _build(name: str, agents: Sequence[Agent], obstacles: Sequence = (), *, max_steps: int, params: Params | None = None) -> Scenario:
     """A validated scenario with ``PREMISE_MARGIN`` of slack, or a hypothesis rejection of the candidate."""
     try:
@@ -85,7 +80,7 @@ def _build(name: str, agents: Sequence[Agent], obstacles: Sequence = (), *, max_
     except ScenarioError:
         reject()
         raise AssertionError("unreachable")  # reject() raises
-    if min(premise_slack(scenario).values()) < PREMISE_MARGIN:
+    if least_slack(scenario) < PREMISE_MARGIN:
         reject()
     return scenario
 

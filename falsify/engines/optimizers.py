@@ -1,0 +1,181 @@
+"""Black-box optimizers behind one interface, for the optimizer engine.
+
+Each optimizer minimises ``problem.objective(x)`` over the unit cube
+``[0, 1]^dim`` and never returns on its own: when its method has converged
+(or its library says it should stop) it restarts, so that it uses the whole
+budget.  The search ends when ``objective`` raises (the budget is spent or
+a violation was found).  ``problem.valid(x)`` says whether a point is a
+valid scenario; the objective repairs invalid points before it simulates,
+so an optimizer may propose anything in the cube; uniform random sampling
+rejects invalid points instead, so that its samples stay uniform over the
+valid set.
+
+Optimizers:
+
+``random``
+    uniform random sampling (the baseline every result is compared to);
+``de``
+    differential evolution (rand/1/bin, F = 0.7, CR = 0.9, a population of
+    ``max(5, min(dim + 1, 10))``), restarted from a fresh population (the
+    best point kept) when the population's values or points have converged;
+``cma``
+    CMA-ES of the ``cma`` package (N. Hansen's ``cma.CMAEvolutionStrategy``,
+    ask/tell with box bounds, sigma0 = 0.3), restarted from a random mean
+    whenever its own termination criteria fire;
+``annealing``
+    dual annealing of SciPy (``scipy.optimize.dual_annealing``, with its
+    L-BFGS-B local search on finite differences, as psy-taliro runs it:
+    every difference is a simulation and counts), restarted from a random
+    point when it ends its iterations.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Protocol
+
+import numpy as np
+
+__all__ = ["SearchProblem", "Optimizer", "OPTIMIZERS", "DEFAULT_OPTIMIZER", "make_optimizer",
+           "UniformRandom", "DifferentialEvolution", "CMAES", "DualAnnealing"]
+
+_REJECTION_TRIES = 1000
+"""Uniform draws before random sampling falls back on a repaired point (a nearly void valid set)."""
+
+
+class SearchProblem(Protocol):
+    """What an optimizer sees: the dimension, the objective and the validity of a point."""
+
+    dim: int
+
+    def objective(self, x: np.ndarray) -> float:  # pragma: no cover - protocol
+        """The value to minimise at ``x`` in [0, 1]^dim (one simulation); raises to end the search."""
+        ...
+
+    def valid(self, x: np.ndarray) -> bool:  # pragma: no cover - protocol
+        ...
+
+
+class Optimizer(Protocol):
+    """``run(problem, rng)``: call ``problem.objective`` until it raises."""
+
+    name: str
+
+    def run(self, problem: SearchProblem, rng: np.random.Generator) -> None:  # pragma: no cover - protocol
+        ...
+
+
+class UniformRandom:
+    """Uniform samples of the valid part of the cube (rejection before simulation)."""
+
+    name = "random"
+
+    def run(self, problem: SearchProblem, rng: np.random.Generator) -> None:
+        while True:
+            for _ in range(_REJECTION_TRIES):
+                x = rng.uniform(size=problem.dim)
+                if problem.valid(x):
+                    break
+            problem.objective(x)
+
+
+class DifferentialEvolution:
+    """rand/1/bin differential evolution with restarts on convergence."""
+
+    name = "de"
+
+    def __init__(self, weight: float = 0.7, crossover: float = 0.9, value_tol: float = 1e-9,
+                 point_tol: float = 1e-3) -> None:
+        self.weight, self.crossover = weight, crossover
+        self.value_tol, self.point_tol = value_tol, point_tol
+
+    def _converged(self, pop: np.ndarray, values: np.ndarray) -> bool:
+        spread = float(np.ptp(values)) if np.all(np.isfinite(values)) else np.inf
+        return spread <= self.value_tol * (1.0 + float(np.abs(values).min())) or float(np.ptp(pop, axis=0).max()) <= self.point_tol
+
+    def run(self, problem: SearchProblem, rng: np.random.Generator) -> None:
+        dim = problem.dim
+        size = max(5, min(dim + 1, 10))
+        best: tuple[float, np.ndarray] | None = None
+        while True:
+            pop = rng.uniform(size=(size, dim))
+            if best is not None:
+                pop[0] = best[1]  # a restart keeps the best point (already evaluated: answered from the cache)
+            values = np.array([problem.objective(x) for x in pop])
+            while not self._converged(pop, values):
+                for i in range(size):
+                    a, b, c = pop[rng.choice([k for k in range(size) if k != i], 3, replace=False)]
+                    mutant = np.clip(a + self.weight * (b - c), 0.0, 1.0)
+                    cross = rng.uniform(size=dim) < self.crossover
+                    cross[rng.integers(dim)] = True
+                    trial = np.where(cross, mutant, pop[i])
+                    value = problem.objective(trial)
+                    if value <= values[i]:
+                        pop[i], values[i] = trial, value
+            k = int(np.argmin(values))
+            if best is None or values[k] < best[0]:
+                best = (float(values[k]), pop[k].copy())
+
+
+class CMAES:
+    """CMA-ES (the ``cma`` package) with restarts."""
+
+    name = "cma"
+
+    def __init__(self, sigma0: float = 0.3) -> None:
+        self.sigma0 = sigma0
+
+    def run(self, problem: SearchProblem, rng: np.random.Generator) -> None:
+        import cma
+
+        dim = problem.dim
+        x0 = np.full(dim, 0.5)
+        while True:
+            # cma seeds numpy's global generator from its 'seed' option: drawn from ours, so runs repeat
+            options = {"bounds": [0.0, 1.0], "seed": int(rng.integers(1, 2**31 - 1)), "verbose": -9,
+                       "verb_log": 0, "verb_disp": 0}
+            if dim == 1:
+                x0 = np.append(x0, 0.5)  # cma needs two coordinates; the second is ignored
+            es = cma.CMAEvolutionStrategy(x0, self.sigma0, options)
+            while not es.stop():
+                points = es.ask()
+                es.tell(points, [problem.objective(np.asarray(p)[:dim]) for p in points])
+            x0 = rng.uniform(size=dim)
+
+
+class DualAnnealing:
+    """SciPy's dual annealing (with its local search) with restarts."""
+
+    name = "annealing"
+
+    def run(self, problem: SearchProblem, rng: np.random.Generator) -> None:
+        from scipy.optimize import dual_annealing
+
+        dim = problem.dim
+        x0 = np.full(dim, 0.5)
+        while True:
+            dual_annealing(lambda x: problem.objective(np.clip(x, 0.0, 1.0)), [(0.0, 1.0)] * dim, x0=x0,
+                           seed=np.random.default_rng(int(rng.integers(2**32))))
+            x0 = rng.uniform(size=dim)
+
+
+OPTIMIZERS: dict[str, Callable[[], Optimizer]] = {
+    "random": UniformRandom,
+    "de": DifferentialEvolution,
+    "cma": CMAES,
+    "annealing": DualAnnealing,
+}
+DEFAULT_OPTIMIZER = "cma"
+
+
+def make_optimizer(name: str) -> Optimizer:
+    """The optimizer registered under ``name``.
+
+    Raises
+    ------
+    KeyError
+        With the known names, for an unknown one.
+    """
+    try:
+        return OPTIMIZERS[name]()
+    except KeyError:
+        raise KeyError(f"unknown optimizer {name!r} (known: {', '.join(OPTIMIZERS)})") from None

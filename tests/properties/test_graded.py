@@ -1,0 +1,117 @@
+"""Search robustness (``Verdict.robustness``): the margin's sign, values computed by hand, grading before a violation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from properties import Options, Status, Verdict, check_no_deadlock, check_trace
+from properties.graded import arc_positions_between, maintained_bottleneck
+
+from .builders import scenario, trace
+
+R_S = 1.7
+
+
+def _drift_apart(gap: float, speed: float, steps: int = 10):
+    """Two agents ``gap`` m apart on the x axis; agent 1 drives away along +x at ``speed``."""
+    u = np.zeros((steps, 2, 2))
+    u[:, 1, 0] = speed
+    return trace(scenario([(0.0, 0.0, 0.0), (gap, 0.0, 0.0)]), u)
+
+
+def test_a_violated_verdict_needs_a_negative_robustness_and_a_holding_one_a_non_negative_one() -> None:
+    with pytest.raises(ValueError, match="violated verdict needs a negative robustness"):
+        Verdict("p", Status.VIOLATED, -1.0, "m", robustness=0.0)
+    with pytest.raises(ValueError, match="holding verdict needs a non-negative robustness"):
+        Verdict("p", Status.HOLDS, 1.0, "m", robustness=-1e-9)
+    assert Verdict("p", Status.HOLDS, 2.0, "m").robustness == 2.0  # defaults to the margin
+    assert math.isnan(Verdict.not_applicable("p", "no data").robustness)
+
+
+def test_graded_takes_the_value_and_gives_it_the_verdicts_sign() -> None:
+    holds = Verdict("p", Status.HOLDS, 1.0, "m")
+    assert holds.graded(0.25).robustness == 0.25 and holds.graded(-0.5).robustness == 0.0
+    violated = Verdict("p", Status.VIOLATED, -1.0, "m")
+    assert violated.graded(-0.25).robustness == -0.25
+    assert violated.graded(0.5).robustness < 0 and violated.graded(0.0).robustness < 0
+    assert holds.graded(math.nan) is holds and holds.graded(0.25).margin == 1.0
+
+
+def test_proximity_robustness_is_the_sensing_radius_minus_the_widest_spanning_tree_edge() -> None:
+    # 1.0 m apart, agent 1 leaves at 0.3 m/s for 1 s: the widest moment is the last sample, 1.3 m
+    verdict = check_trace(_drift_apart(1.0, 0.3), ids=["connectivity.proximity"])[0]
+    assert verdict.status is Status.HOLDS
+    assert verdict.robustness == pytest.approx(R_S - 1.3, abs=1e-12)
+    assert verdict.margin != pytest.approx(verdict.robustness)  # the margin is lambda2, not a distance
+
+
+def test_proximity_robustness_grades_scenarios_that_all_hold() -> None:
+    # lambda2 of two agents within range is the same for every gap: the robustness is not
+    margins, robustness = [], []
+    for gap in (0.5, 0.9, 1.3):
+        verdict = check_trace(_drift_apart(gap, 0.0, steps=3), ids=["connectivity.proximity"])[0]
+        margins.append(verdict.margin)
+        robustness.append(verdict.robustness)
+    assert margins[0] == pytest.approx(margins[2])
+    assert robustness == pytest.approx([R_S - 0.5, R_S - 0.9, R_S - 1.3])
+
+
+def test_proximity_robustness_is_negative_once_the_pair_is_out_of_range() -> None:
+    verdict = check_trace(_drift_apart(1.5, 0.3), ids=["connectivity.proximity"])[0]
+    assert verdict.status is Status.VIOLATED
+    assert verdict.robustness == pytest.approx(R_S - 1.8, abs=1e-12)
+
+
+def test_the_between_sample_instants_lie_on_the_arcs() -> None:
+    tr = _drift_apart(1.0, 0.3, steps=2)
+    between = arc_positions_between(tr, substeps=3)
+    assert between.shape == (6, 2, 2)
+    # agent 1 at 1.0 + 0.3 t, t = k dt + dt j / 4
+    expected = [1.0 + 0.3 * (k * 0.1 + 0.1 * j / 4) for k in range(2) for j in (1, 2, 3)]
+    np.testing.assert_allclose(between[:, 1, 0], expected, atol=1e-12)
+    np.testing.assert_allclose(between[:, 0], 0.0, atol=1e-12)
+
+
+def test_the_maintained_bottleneck_follows_the_recorded_edges_only() -> None:
+    points = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.5]])
+    # the path 0-1-2 needs its 1.5 m edge, the triangle does not need more than its two shortest
+    assert maintained_bottleneck(points, [[0, 1], [1, 2]]) == pytest.approx(1.5)
+    assert maintained_bottleneck(points, [[0, 1], [1, 2], [0, 2]]) == pytest.approx(1.5)
+    assert maintained_bottleneck(points, [[0, 2], [1, 2]]) == pytest.approx(math.hypot(1.0, 1.5))
+    assert maintained_bottleneck(points, [[0, 1]]) == math.inf  # agent 2 is cut off
+    assert maintained_bottleneck(points, []) == math.inf
+    assert maintained_bottleneck(points[:1], []) == 0.0
+    assert maintained_bottleneck(np.zeros((2, 2)), [[0, 1]]) == 0.0  # coincident, still an edge
+
+
+def _team(speeds: np.ndarray):
+    u = np.zeros((len(speeds), 2, 2))
+    u[:, :, 0] = speeds[:, None]
+    return trace(scenario([(0.0, 0.0, 0.0), (0.0, 1.0, 0.0)], goals=((5.0, 0.0), (5.0, 1.0))), u)
+
+
+def test_no_deadlock_robustness_falls_as_the_team_slows_while_the_margin_stays() -> None:
+    # a team that stops for 40 periods of every 50-period window but one: the peak, the margin, is the same
+    threshold = Options().deadlock_speed
+    values = []
+    for crawl in (0.2, 0.05, 0.01):
+        speeds = np.r_[np.full(10, 0.3), np.full(40, crawl), np.full(10, 0.3)]
+        verdict = check_no_deadlock(_team(speeds))
+        assert verdict.status is Status.HOLDS and verdict.margin == pytest.approx(0.3 - threshold)
+        values.append(verdict.robustness)
+        # worst window: periods 10..59 (40 crawling, 10 at 0.3): (peak - thr) * mean / peak
+        mean = (40 * crawl + 10 * 0.3) / 50
+        assert verdict.robustness == pytest.approx((0.3 - threshold) * mean / 0.3)
+    assert values[0] > values[1] > values[2] > 0
+
+
+def test_no_deadlock_robustness_is_continuous_at_the_threshold_and_negative_below_it() -> None:
+    threshold = Options().deadlock_speed
+    above = check_no_deadlock(_team(np.full(60, threshold * (1 + 1e-9))))
+    below = check_no_deadlock(_team(np.full(60, threshold * (1 - 1e-9))))
+    assert above.status is Status.HOLDS and below.status is Status.VIOLATED
+    assert 0 <= above.robustness < 1e-11 and -1e-11 < below.robustness < 0
+    assert check_no_deadlock(_team(np.zeros(60))).robustness == pytest.approx(-threshold)
