@@ -6,7 +6,10 @@ engines outermost -- ``(f1, hypothesis), (f2, hypothesis), ..., (f1,
 optimizer), ...`` -- so that a small budget reaches every family before it
 reaches the second engine; a cell that gets nothing is *not reachable* and
 the command says so before it starts.  Each cell's share is cut into shards
-of at most ``shard_size`` scenarios, and the shards of all cells are
+of at most ``shard_size`` scenarios (an optimizer cell's into shards of at
+least ``OPTIMIZER_MIN_SHARD``: an optimizer that starts afresh every few
+scenarios never gets past its first population, and is random sampling),
+and the shards of all cells are
 interleaved (every cell's first shard, then every cell's second, ...), so
 that a campaign stopped early has sampled every cell.
 """
@@ -25,10 +28,12 @@ from .evaluate import DEFAULT_PROPERTIES
 from .family_catalog import FAMILY_NAMES
 from .horizon import BOUNDED_PROPERTIES
 
-__all__ = ["CONFIG_SCHEMA", "ENGINES", "OPTIMIZER_TARGETS", "Cell", "ShardSpec", "CampaignConfig"]
+__all__ = ["CONFIG_SCHEMA", "ENGINES", "OPTIMIZER_MIN_SHARD", "OPTIMIZER_TARGETS", "Cell", "ShardSpec", "CampaignConfig"]
 
 ENGINES = ("hypothesis", "optimizer")
 CONFIG_SCHEMA = "campaign/3"
+OPTIMIZER_MIN_SHARD = 40
+"""Least scenarios of an optimizer shard (four generations of a ten-member population), whatever ``shard_size``."""
 # Margins the optimizer engine minimises, one per shard of a cell in turn.
 OPTIMIZER_TARGETS = ("safety.agents", "safety.obstacles", "connectivity.proximity", "no-deadlock", "goal-reaching")
 
@@ -175,9 +180,10 @@ class CampaignConfig:
         """The deterministic shard plan (module docstring)."""
         pieces = []  # (round, cell order, cell, scenarios)
         for order, cell in enumerate(self.cells()):
-            sizes = [self.shard_size] * (cell.scenarios // self.shard_size)
-            if cell.scenarios % self.shard_size:
-                sizes.append(cell.scenarios % self.shard_size)
+            size = self.shard_size if cell.engine != "optimizer" else max(self.shard_size, OPTIMIZER_MIN_SHARD)
+            sizes = [size] * (cell.scenarios // size)
+            if cell.scenarios % size:
+                sizes.append(cell.scenarios % size)
             pieces.extend((r, order, cell, n) for r, n in enumerate(sizes))
         pieces.sort(key=lambda piece: piece[:2])
         seeds = np.random.SeedSequence(self.seed).generate_state(len(pieces), dtype=np.uint32)

@@ -27,9 +27,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field, replace
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
@@ -41,7 +39,7 @@ from reference.reading_apply import applies, select
 from reference.readings import READING_SETS, ReadingError, reading
 
 from .errors import FalsifyError
-from .threads import one_blas_thread
+from .pool import run_pool
 
 __all__ = ["SweepConfig", "Run", "Combination", "quick_config", "full_config", "grid", "plan", "run_job",
            "run_sweep", "load_run", "sample", "restrict", "DEFAULT_VARY", "QUICK_VARY", "CONTROLLERS"]
@@ -278,7 +276,7 @@ def run_sweep(config: SweepConfig, out: str | Path, *, workers: int = 1, combina
         for run in pending:
             finish(run_job(run.to_json()))
     else:
-        _pool([r.to_json() for r in pending], workers, finish)
+        run_pool(run_job, [r.to_json() for r in pending], workers, finish)
     return combos
 
 
@@ -291,18 +289,6 @@ def _write_finished(out: Path, combos: Sequence[Combination], finished: set[str]
         records = {f"{s}/{c}": load_run(out, r.key) for (s, c), r in combo.runs.items()}
         write_json_atomic(path, {"schema": "reading-combination/1", "key": combo.key, "varied": dict(combo.varied),
                                  "runs": {k: v["result"] for k, v in records.items() if v is not None}})
-
-
-def _pool(jobs: list[dict[str, Any]], workers: int, finish: Callable[[dict[str, Any]], None]) -> None:
-    """``run_job`` over ``jobs`` on a spawned process pool, one BLAS thread per process."""
-    with one_blas_thread(), ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-        queue, running = list(jobs), set()  # type: list, set[Future]
-        while queue or running:
-            while queue and len(running) < 2 * workers:
-                running.add(pool.submit(run_job, queue.pop(0)))
-            finished, running = wait(running, return_when=FIRST_COMPLETED)
-            for future in finished:
-                finish(future.result())
 
 
 def sample(combos: Sequence[Combination], n: int, seed: int) -> list[Combination]:

@@ -13,7 +13,8 @@ from importlib import import_module
 
 from .errors import OptionError, PropertyError, UnknownPropertyError
 from .options import Options
-from .registry import PROPERTIES, FunctionProperty, Property, check_trace, get_property, property_ids, register_property, select
+from .registry import (PROPERTIES, FunctionProperty, Property, check_trace, get_property, property_ids, register_property,
+                       select, temporarily_registered)
 from .verdict import Semantics, Status, Verdict, Witness
 
 # The checks import SciPy, shapely, pandas and networkx: they are imported on
@@ -46,6 +47,6 @@ __all__ = [
     "check_goal_reaching", "check_input_bounds", "check_maintained_connectivity", "check_no_deadlock",
     "check_no_livelock", "check_obstacle_safety", "check_planner_tree", "check_planner_trigger", "check_proximity_connectivity",
     "check_safe_sets", "check_single_removal", "check_swap_events", "check_trace", "get_property", "mean_speeds",
-    "property_ids", "register_property", "safe_neighbour_sets", "safe_neighbours", "select",
+    "property_ids", "register_property", "safe_neighbour_sets", "safe_neighbours", "select", "temporarily_registered",
     "strict_complementarity", "two_hop_neighbourhood", "verify_single_removal",
 ]

@@ -7,9 +7,10 @@ selector is an id, a family (``safety`` selects ``safety.agents`` and
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 from importlib import import_module
-from typing import Any, Callable, Iterable, Mapping, Protocol, runtime_checkable
+from typing import Any, Callable, Iterable, Iterator, Mapping, Protocol, runtime_checkable
 
 from .continuity import Continuity
 from .errors import PropertyError, UnknownPropertyError
@@ -17,7 +18,7 @@ from .options import Options
 from .verdict import Verdict
 
 __all__ = ["Property", "FunctionProperty", "PROPERTIES", "property_ids", "get_property", "select", "check_trace",
-           "register_property"]
+           "register_property", "temporarily_registered"]
 
 
 class _LazyModule:
@@ -118,6 +119,20 @@ def register_property(prop: Property, *, replace: bool = False) -> None:
     if prop.id in PROPERTIES and not replace:
         raise PropertyError(f"property {prop.id!r} is already registered")
     PROPERTIES[prop.id] = prop
+
+
+@contextlib.contextmanager
+def temporarily_registered(*props: Property) -> Iterator[tuple[str, ...]]:
+    """Register ``props`` for the ``with`` block only (their ids are yielded); the registry is
+    restored afterwards, whatever else the block registered."""
+    saved = dict(PROPERTIES)
+    try:
+        for prop in props:
+            register_property(prop)
+        yield tuple(p.id for p in props)
+    finally:
+        PROPERTIES.clear()
+        PROPERTIES.update(saved)
 
 
 def property_ids() -> tuple[str, ...]:

@@ -14,9 +14,9 @@ premises.  :func:`assess` collects the evidence:
   (``theorems``); if broken, *outside the premises*;
 * **horizon** -- for goal reaching, whether a run five times longer
   still misses a goal (``horizon``); if not, a *bounded horizon*;
-* **readings** -- under which readings of the paper the violation persists
-  (added by ``falsify.assessment.readings`` where readings are searched);
-  if not under all of them, *reading-dependent*.
+* **readings** -- whether the violation persists under each of the
+  charitable reading sets (``readings``: default, literal, heading barriers
+  within a radius); if not under all of them, *reading-dependent*.
 
 The standing is ``refutation`` when none of these qualifies it.
 """
@@ -29,6 +29,7 @@ from typing import Any, Mapping
 
 from ..counterexample import Counterexample, Label
 from .horizon import HorizonCheck, horizon_check
+from .readings import CHARITABLE_SETS, readings_check
 from .sampling import SamplingCheck, sampling_check
 from .sturdiness import Perturbation, Sturdiness, SturdinessLabel, sturdiness
 from .theorems import PremiseCheck, theorem_premises
@@ -98,11 +99,15 @@ def qualifiers_of(label: Label, sturdy: Sturdiness | None, sampling: SamplingChe
 
 
 def assess(cex: Counterexample, *, trials: int = 20, seed: int = 0, threshold: float = 0.5, factor: int = 10,
-           perturbation: Perturbation = Perturbation(), readings: Mapping[str, Any] | None = None) -> Assessment:
-    """Collect the evidence on ``cex`` (its label is taken as it is in the file)."""
+           perturbation: Perturbation = Perturbation(),
+           reading_sets: Mapping[str, tuple[str, Mapping[str, Any]]] | None = CHARITABLE_SETS) -> Assessment:
+    """Collect the evidence on ``cex`` (its label is taken as it is in the file); ``reading_sets=None``
+    skips the readings check."""
     sturdy = sturdiness(cex, trials=trials, seed=seed, threshold=threshold, perturbation=perturbation)
     sampled = sampling_check(cex, factor=factor)
     premises = theorem_premises(cex)
     horizon = horizon_check(cex)
+    checked = None if reading_sets is None else readings_check(cex, reading_sets)
+    readings = None if checked is None else checked.to_json()
     return Assessment(cex.label, sturdy, sampled, premises, horizon, readings,
                       qualifiers_of(cex.label, sturdy, sampled, premises, horizon, readings))

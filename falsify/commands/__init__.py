@@ -5,8 +5,8 @@ Each module defines ``NAME``, ``HELP``, ``add_arguments(parser)`` and
 divergences found, 2 bad usage or bad input).
 """
 
-from . import assess, bench, check, gate, paper, readings, replay, report, scenarios, search, simulate
+from . import assess, bench, check, gate, paper, readings, replay, report, scenarios, search, search_bench, simulate
 
-COMMANDS = (scenarios, simulate, check, search, replay, assess, gate, paper, readings, bench, report)
+COMMANDS = (scenarios, simulate, check, search, replay, assess, gate, paper, readings, bench, search_bench, report)
 
 __all__ = ["COMMANDS"]

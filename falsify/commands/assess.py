@@ -49,6 +49,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"    premises    {'inside' if a.premises.inside else 'outside'}: {a.premises.reason}")
         if a.horizon is not None:
             print(f"    horizon     {a.horizon.describe()}")
+        if a.readings is not None:
+            print(f"    readings    {a.readings['summary']}")
         if args.write:
             write_json_atomic(path, dataclasses.replace(cex, assessment=a.to_json()).to_json())
     return 1 if refutations else 0

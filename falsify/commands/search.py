@@ -68,7 +68,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_spec_argument(parser, "is searched for a violation: the optimizer engine minimises its robustness, and "
                               "a violation is a counterexample; without --properties only the requirements count")
     parser.add_argument("--shard-size", type=int, default=10, metavar="N",
-                        help="largest number of scenarios per shard (default: 10)")
+                        help="largest number of scenarios per shard (default: 10); an optimizer shard has at least "
+                             "40, so that the optimizer climbs past its first population")
     parser.add_argument("--steps", type=int, metavar="N", help="override every scenario's max_steps")
     parser.add_argument("--count-bounded", action="store_true",
                         help="count " + " and ".join(BOUNDED_PROPERTIES) + " violations of runs cut short by "

@@ -138,3 +138,51 @@ def test_goals_closer_than_two_d_m_plus_room_put_a_deadlock_outside_the_premises
     roomy = reference.scenario_from_json({**s.to_json(), "agents": [
         {"start": [0, 0, 0], "goal": [0, 0], "group": 0}, {"start": [0.3, 0, 0], "goal": [0, 0.3], "group": 0}]})
     assert theorem_premises(_cex(roomy, "goal-reaching")).inside
+
+
+def test_no_reading_concerns_the_nominal_controller():
+    from falsify.assessment import readings_check
+
+    assert readings_check(_cex(_two_agents_head_on(), "safety.agents")) is None
+
+
+def test_each_reading_set_runs_once_per_distinct_selection_and_names_where_the_property_holds(monkeypatch):
+    from falsify.assessment import readings as module
+    from falsify.evaluate import Evaluation
+
+    asked = []
+
+    def fake(scenario, spec, *, property_ids, steps, seed):
+        asked.append(dict(spec.readings))
+        violated = spec.readings.get("heading_scope") != "radius"  # only the radius reading keeps the property
+        return Evaluation(margins={"no-deadlock": -1.0 if violated else 0.5}, violated=("no-deadlock",) * violated,
+                          verdicts=(), steps=1, wall_time=0.0)
+
+    monkeypatch.setattr(module, "evaluate", fake)
+    cex = _cex(_two_agents_head_on(), "no-deadlock", kind="cbfqp")
+    sets = {**module.CHARITABLE_SETS, "default-again": ("default", {})}
+    check = module.readings_check(cex, sets)
+    assert len(asked) == 3  # default-again resolves to default's selection
+    assert [o.label for o in check.outcomes] == ["default", "literal", "heading-radius", "default-again"]
+    assert not check.robust and check.holding_under == ("heading-radius",)
+    assert asked[1]["neighbour_velocity"] == "previous" and asked[2]["heading_scope"] == "radius"
+    data = check.to_json()
+    assert data["robust"] is False and data["outcomes"][2]["margin"] == 0.5
+    assert qualifiers_of(Label.CONFIRMED, None, None, None, None, data) == (Qualifier.READING_DEPENDENT,)
+
+
+def test_each_outcome_is_the_run_under_its_own_selection():
+    from falsify.assessment import readings_check
+    from falsify.evaluate import evaluate
+    from reference.reading_apply import select
+
+    cex = _cex(_two_agents_head_on(), "no-deadlock", kind="cbfqp", steps=120)
+    check = readings_check(cex)
+    assert {o.label for o in check.outcomes} == {"default", "literal", "heading-radius"}
+    for outcome, (name, extra) in zip(check.outcomes, [("default", {}), ("literal", {}),
+                                                        ("default", {"heading_scope": "radius"})]):
+        assert outcome.readings == select(name, extra, "cbfqp")
+        run = evaluate(cex.scenario, ControllerSpec("cbfqp", readings=outcome.readings), property_ids=["no-deadlock"],
+                       steps=120)
+        assert outcome.violated == ("no-deadlock" in run.violated) and outcome.margin == run.margins["no-deadlock"]
+    assert check.robust == all(o.violated for o in check.outcomes)

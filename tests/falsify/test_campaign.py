@@ -60,6 +60,19 @@ def test_shard_plan_is_deterministic_and_covers_the_budget() -> None:
     assert _config(seed=8).shards() != a
 
 
+def test_optimizer_shards_hold_enough_scenarios_to_climb_whatever_the_shard_size() -> None:
+    from falsify.campaign_config import OPTIMIZER_MIN_SHARD
+
+    shards = _config(budget=4 * 100, shard_size=10).shards()  # 100 scenarios per cell
+    sizes = {(s.family, s.engine): [] for s in shards}
+    for shard in shards:
+        sizes[(shard.family, shard.engine)].append(shard.examples)
+    for (family, engine), cell in sizes.items():
+        expected = [10] * 10 if engine == "hypothesis" else [OPTIMIZER_MIN_SHARD] * 2 + [100 - 2 * OPTIMIZER_MIN_SHARD]
+        assert cell == expected, (family, engine)
+    assert _config(budget=4 * 100, shard_size=60).shards()[-1].examples == 40  # a larger shard size is kept
+
+
 def test_the_budget_is_dealt_round_robin_over_the_cells_families_first() -> None:
     config = _config(budget=6, shard_size=10)
     # 6 = 2 + 2 + 1 + 1 over (head-on, hyp), (facing, hyp), (head-on, opt), (facing, opt)
@@ -74,9 +87,10 @@ def test_the_budget_is_dealt_round_robin_over_the_cells_families_first() -> None
 
 
 def test_shards_of_all_cells_are_interleaved() -> None:
-    plan = _config(budget=16, shard_size=2).shards()  # 4 cells x 4 scenarios = 2 shards each
+    # 4 cells x 4 scenarios: 2 shards of each hypothesis cell, 1 of each optimizer cell (OPTIMIZER_MIN_SHARD)
+    plan = _config(budget=16, shard_size=2).shards()
     cells = [(s.family, s.engine) for s in plan]
-    assert len(set(cells[:4])) == 4 and cells[:4] == cells[4:]
+    assert len(set(cells[:4])) == 4 and cells[4:] == [c for c in cells[:4] if c[1] == "hypothesis"]
 
 
 def test_optimizer_targets_skip_bounded_properties_under_steps() -> None:

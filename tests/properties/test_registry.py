@@ -65,3 +65,19 @@ def test_every_property_returns_a_consistent_verdict_on_a_plain_trace():
 def test_register_property_refuses_duplicates():
     with pytest.raises(properties.PropertyError):
         properties.register_property(properties.get_property("safety.agents"))
+
+
+def test_a_temporary_registration_ends_with_its_block_even_on_an_error():
+    from properties.registry import FunctionProperty
+
+    extra = FunctionProperty("test.always-holds", "holds", "test", "1",
+                             lambda trace, options: properties.Verdict("test.always-holds", Status.HOLDS, 1.0, "ok"))
+    before = properties.property_ids()
+    with properties.temporarily_registered(extra) as ids:
+        assert ids == ("test.always-holds",) and properties.select("test") == ids
+    assert properties.property_ids() == before
+    with pytest.raises(RuntimeError), properties.temporarily_registered(extra):
+        raise RuntimeError("the block fails")
+    assert "test.always-holds" not in properties.property_ids()
+    with pytest.raises(properties.PropertyError):
+        properties.select("test")

@@ -87,20 +87,15 @@ def test_a_file_that_cannot_be_read(tmp_path) -> None:
     assert load_requirements(tmp_path / "r.stl") == (Requirement("gap", "always (dmin >= 0.2)"),)
 
 
-@pytest.fixture
-def registry(monkeypatch):
-    """The property registry, restored after the test."""
-    monkeypatch.setattr(properties.registry, "PROPERTIES", dict(properties.registry.PROPERTIES))
-    return properties.registry.PROPERTIES
-
-
-def test_registered_requirements_are_checked_by_id_like_the_built_in_properties(registry) -> None:
+def test_registered_requirements_are_checked_by_id_like_the_built_in_properties() -> None:
     req = Requirement("test-registered-gap", "always (dmin >= 0.45)")
-    before = len(registry)
-    assert register_requirements([req, req]) == ("stl.test-registered-gap",) * 2
-    assert len(registry) == before + 1  # the same requirement twice: one registration
-    safety, gap = properties.check_trace(_leaving(), ["safety.agents", "stl.test-registered-gap"])
-    assert gap.holds and gap.margin == pytest.approx(0.05, abs=1e-12)
-    assert safety.margin == pytest.approx(0.5 - 0.2, abs=1e-8)
-    with pytest.raises(RequirementError, match="another definition"):
-        register_requirements([Requirement("test-registered-gap", "always (dmin >= 0.3)")])
+    before = properties.property_ids()
+    with properties.temporarily_registered():
+        assert register_requirements([req, req]) == ("stl.test-registered-gap",) * 2
+        assert properties.property_ids() == (*before, "stl.test-registered-gap")  # twice the same: one registration
+        safety, gap = properties.check_trace(_leaving(), ["safety.agents", "stl.test-registered-gap"])
+        assert gap.holds and gap.margin == pytest.approx(0.05, abs=1e-12)
+        assert safety.margin == pytest.approx(0.5 - 0.2, abs=1e-8)
+        with pytest.raises(RequirementError, match="another definition"):
+            register_requirements([Requirement("test-registered-gap", "always (dmin >= 0.3)")])
+    assert properties.property_ids() == before
