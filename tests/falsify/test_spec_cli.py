@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+pytest.importorskip("rtamt", reason="STL requirements need rtamt (Python < 3.13)")
+
 FALSIFY = [sys.executable, "-m", "falsify"]
 # the team's mean speed never exceeds 0.05 m/s: any run that moves violates it
 SLOW = "slow := always (speed <= 0.05)\n"

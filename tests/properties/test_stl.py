@@ -7,6 +7,8 @@ import math
 import numpy as np
 import pytest
 
+pytest.importorskip("rtamt", reason="STL requirements need rtamt (Python < 3.13)")
+
 import properties
 from properties import Status
 from properties.signals import SignalError, is_signal_name, trace_signals
