@@ -306,7 +306,9 @@ def test_sigkill_mid_campaign_then_restart_gives_the_same_counterexamples(tmp_pa
     # every run before the switch is checkpointed, the two in flight are lost
     assert _checkpointed_runs(tmp_path / "killed") == kill_at
     # what a writer killed mid-write leaves behind, and a torn last line, must never be read
-    unfinished = min(i for i in range(8) if not (shards / f"{i:05d}.json").exists())
+    plan = CampaignConfig.from_json(json.loads((tmp_path / "whole" / "campaign.json").read_text())).shards()
+    assert len(plan) == 6  # 4 cells x 3 scenarios: the hypothesis cells in shards of 2 and 1, the optimizers' in one
+    unfinished = min(i for i in range(len(plan)) if not (shards / f"{i:05d}.json").exists())
     log = log_path(tmp_path / "killed", unfinished)
     if not log.exists():  # the kill came before its first run: a log holding its header only
         shard = json.loads((tmp_path / "whole" / "shards" / f"{unfinished:05d}.json").read_text())["shard"]
@@ -323,7 +325,7 @@ def test_sigkill_mid_campaign_then_restart_gives_the_same_counterexamples(tmp_pa
     assert not planted.exists() and not list(shards.glob("*.log.jsonl")) and not list(shards.glob(".*"))
     assert _cex_set(tmp_path / "killed") == _cex_set(tmp_path / "whole")
     summary = json.loads((tmp_path / "killed" / "summary.json").read_text())
-    assert summary["shards"] == {"total": 8, "done": 8}
+    assert summary["shards"] == {"total": len(plan), "done": len(plan)}
     assert _counts(summary) == _counts(json.loads((tmp_path / "whole" / "summary.json").read_text()))
 
 
