@@ -4,10 +4,10 @@ Each generated scenario is simulated and checked; ``hypothesis.target()``
 receives the negated search robustness of every property
 (``Verdict.robustness``, a distance or a speed that falls before the
 violation; hypothesis maximises targets), so generation climbs toward
-violations.  The budget counts simulations: a scenario hypothesis
-generates twice is answered by the evaluator's cache and costs nothing,
-and generation ends when ``max_examples`` distinct scenarios have been
-simulated (or, with ``stop_at``, at the first violation of that property).
+violations.  The budget counts simulations: hypothesis draws at most
+``max_examples`` examples, a scenario it draws twice is answered by the
+evaluator's cache and costs nothing, and generation also ends at the first
+violation of ``stop_at`` when it is given.
 
 The search runs in passes, so that its result depends on the seed and the
 evaluations only -- never on how fast the machine is (hypothesis ends its
@@ -43,9 +43,6 @@ from .result import Evaluator, Failure, RunPhase, SearchResult
 __all__ = ["PropertyViolation", "hypothesis_search", "MAX_SHRINK_RUNS"]
 
 _TARGET_CLIP = 1e6
-_EXAMPLES_PER_SIMULATION = 3
-"""Examples hypothesis may draw per simulation of the budget: repeated scenarios are free, and
-generation ends at the budget of distinct ones."""
 MAX_SHRINK_RUNS = 60
 """Calls of one shrink pass after its failure is found (per property and shard)."""
 
@@ -196,16 +193,16 @@ def hypothesis_search(
             raise _GenerationOver
 
     try:
-        note = _run_hypothesis(strategy, generate, max_examples=_EXAMPLES_PER_SIMULATION * max_examples,
-                               seed_value=seed_value, shrink=False)
+        # hypothesis sizes its examples by its progress through max_examples: a larger setting cut
+        # short would draw other (smaller) scenarios than a search of this budget
+        note = _run_hypothesis(strategy, generate, max_examples=max_examples, seed_value=seed_value, shrink=False)
     except _GenerationOver:
         note = ""
     failures = []
     for pid in (p for p in priority if p in smallest):
         shrunk = None
         if shrink:
-            shrunk = _shrink(strategy, evaluate, smallest[pid], priority,
-                             max_examples=_EXAMPLES_PER_SIMULATION * max_examples,
+            shrunk = _shrink(strategy, evaluate, smallest[pid], priority, max_examples=max_examples,
                              seed_value=seed_value, max_shrink_runs=max_shrink_runs)
         failures.append(shrunk or smallest[pid])
     return SearchResult(tuple(failures), note, len(seen), first[0] if first else None)
