@@ -34,7 +34,6 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-import reference
 from reference import Agent, Box, Circle, Params, Scenario
 
 from .controllers import ControllerSpec

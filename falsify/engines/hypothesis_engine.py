@@ -38,6 +38,7 @@ from typing import Callable, Sequence
 import reference
 
 from ..evaluate import Evaluation
+from ..seeded import without_local_constants
 from .result import Evaluator, Failure, RunPhase, SearchResult
 
 __all__ = ["PropertyViolation", "hypothesis_search", "MAX_SHRINK_RUNS"]
@@ -82,7 +83,8 @@ def _run_hypothesis(strategy, body: Callable[[reference.Scenario], None], *, max
         body(scenario)
 
     try:
-        probe()
+        with without_local_constants():
+            probe()
     except Unsatisfiable as exc:
         return f"unsatisfiable: {exc}"
     return ""
