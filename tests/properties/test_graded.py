@@ -115,3 +115,20 @@ def test_no_deadlock_robustness_is_continuous_at_the_threshold_and_negative_belo
     assert above.status is Status.HOLDS and below.status is Status.VIOLATED
     assert 0 <= above.robustness < 1e-11 and -1e-11 < below.robustness < 0
     assert check_no_deadlock(_team(np.zeros(60))).robustness == pytest.approx(-threshold)
+
+
+def test_proximity_robustness_is_decided_by_the_widest_group() -> None:
+    # group 0: a pair 1.0 m apart; group 1: a pair 1.4 m apart, 5 m away; nobody moves
+    scen = scenario([(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 5.0, 0.0), (1.4, 5.0, 0.0)], groups=[0, 0, 1, 1])
+    verdict = check_trace(trace(scen, np.zeros((3, 4, 2))), ids=["connectivity.proximity"])[0]
+    assert verdict.holds and verdict.robustness == pytest.approx(R_S - 1.4, abs=1e-12)
+
+
+def test_no_deadlock_robustness_is_its_worst_window() -> None:
+    # 10 periods at 0.3 m/s, 45 crawling, 5 at 0.3: every 50-period window peaks at 0.3, and the windows
+    # from period 5 on hold only 5 fast periods -- the worst, where the window from period 0 holds 10
+    threshold = Options().deadlock_speed
+    crawl = 0.01
+    verdict = check_no_deadlock(_team(np.r_[np.full(10, 0.3), np.full(45, crawl), np.full(5, 0.3)]))
+    worst_mean = (5 * 0.3 + 45 * crawl) / 50
+    assert verdict.holds and verdict.robustness == pytest.approx((0.3 - threshold) * worst_mean / 0.3)
