@@ -146,10 +146,11 @@ class Requirement:
         SignalError
             When the trace lacks a signal the formula reads.
         """
-        values = trace_signals(trace, self.signals)
+        signals = self.signals  # lexed once per check
+        values = trace_signals(trace, signals)
         t = np.asarray(trace.t, float)
         period = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
-        monitor = _monitor(self.formula, self.signals, period)
+        monitor = _monitor(self.formula, signals, period)
         data: dict[str, Any] = {"time": t.tolist()}
         data.update({name: v.tolist() for name, v in values.items()})
         with _quiet():

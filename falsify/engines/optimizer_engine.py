@@ -90,7 +90,7 @@ class _Search:
                  box: PerturbationBox) -> None:
         self.base, self.evaluate, self.target, self.watched = base, evaluate, target, list(watched)
         self.budget, self.half = budget, box.half_widths(base.n_agents)
-        self.dim = 3 * base.n_agents
+        self.dim = len(self.half)
         self.values: dict[str, float] = {}  # scenario key -> objective value: a revisited point costs nothing
         self.calls = 0
         self.first_violation: int | None = None
