@@ -1,12 +1,19 @@
-"""Naming the constraint rows in which two solutions of QP (3) differ (falsify.gate.qp_check)."""
+"""``differential.qp`` (falsify.gate.qp_check): naming the constraint rows in which two
+solutions of QP (3) differ, and the check of an implementation over single problems."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
+import pytest
 
 import reference
-from falsify.gate.qp_check import diagnose_rows, sample_problems
+from falsify.gate.checks import Finding
+from falsify.gate.qp_check import diagnose_rows, differential_qp, sample_problems
 from reference.qp.build import local_problems
+from reference.qp.certificate import DenseQP, dense_qp
+from reference.registry import _SOLVERS
 
 
 def _crowded_problem():
@@ -49,3 +56,147 @@ def test_sampling_is_seeded_and_keeps_the_pool_order():
     a, b = sample_problems(pool, 10, seed=3), sample_problems(pool, 10, seed=3)
     assert a == b and a == sorted(a) and len(set(a)) == 10
     assert sample_problems(pool[:5], 10, seed=3) == pool[:5]
+
+
+# -- the check over problems ------------------------------------------------------
+
+PLUGINS = "tests.falsify.qp_plugins"
+
+
+def _obstacle_problem():
+    """Agent 0 of two, 0.3 m left of a box: one obstacle row, one neighbour row."""
+    s = reference.scenario_from_json({
+        "schema": "scenario/1", "name": "box", "params": {},
+        "agents": [{"start": [3.0, 1.0, 0.0], "goal": [3.0, 3.0], "group": 0},
+                   {"start": [2.6, 1.0, 0.0], "goal": [2.6, 3.0], "group": 0}],
+        "obstacles": [{"kind": "box", "min": [3.3, 0.75], "max": [3.8, 1.25]}]})
+    return local_problems(s, s.starts, np.zeros((2, 2)), np.zeros((2, 2)), s.goals)[0]
+
+
+class _Collect:
+    def __init__(self) -> None:
+        self.said: list[str] = []
+        self.faults: list[Finding] = []
+
+    def say(self, text: str) -> None:
+        self.said.append(text)
+
+    @staticmethod
+    def fault_finding(fault, case: str) -> Finding:
+        return Finding("containment", fault.kind.value, case, fault.message)
+
+
+def _run(solver: str, problems, *, budget: int = 1, reference_solver: str = "daqp", collect: _Collect | None = None):
+    collect = collect or _Collect()
+    return differential_qp(solver, problems, budget=budget, seed=3, reference_solver=reference_solver, tolerance=1e-4,
+                           timeout=30.0, faults=collect.faults, fault_finding=collect.fault_finding, say=collect.say)
+
+
+def _tagged(problem, agent: int):
+    return dataclasses.replace(problem, agent=agent)
+
+
+def test_a_zero_budget_runs_nothing_and_says_so():
+    collect = _Collect()
+    result = _run("daqp", [_crowded_problem()], budget=0, collect=collect)
+    assert (result.name, result.cases, result.findings, result.note) == ("differential.qp", (), (), "not run: --budget 0")
+    assert collect.said == ["differential.qp"] and collect.faults == []
+
+
+def test_a_solver_that_cannot_be_built_is_a_contained_fault():
+    collect = _Collect()
+    result = _run(f"{PLUGINS}:missing_factory", [_crowded_problem()], collect=collect)
+    assert result.cases == () and result.findings == () and result.note == "the solver could not be started"
+    (fault,) = collect.faults
+    assert fault.case == "differential.qp" and fault.name == "raised" and "cannot be built" in fault.message
+
+
+def test_the_exact_solver_agrees_with_itself_on_every_case():
+    result = _run("daqp", [_crowded_problem(), _obstacle_problem()])
+    assert result.cases == tuple(f"qp/{k}" for k in range(1, 11)) + ("closed-loop/1", "closed-loop/2")
+    assert result.findings == ()
+    assert result.note.startswith("10 random problems and 2 closed-loop states; 0 disagreements")
+
+
+def test_disagreements_the_exact_arbiter_settles_are_counted_not_reported(monkeypatch):
+    """A reference solver 0.01 m/s slow on the problems tagged agent 7 only: the
+    implementation (exact) is right on both of them."""
+    class SlowOnSeven:
+        def __init__(self):
+            self.inner = reference.make_solver("daqp")
+
+        def solve(self, problem):
+            s = self.inner.solve(problem)
+            return dataclasses.replace(s, u=s.u - [0.01, 0.0]) if problem.agent == 7 else s
+
+    monkeypatch.setitem(_SOLVERS, "slow-on-seven", SlowOnSeven)
+    problems = [_tagged(_crowded_problem(), 7), _tagged(_obstacle_problem(), 7), _obstacle_problem()]
+    result = _run("daqp", problems, reference_solver="slow-on-seven")
+    assert result.findings == ()
+    assert "; 2 disagreements with the reference settled" in result.note
+
+
+def test_mirrored_barriers_are_reported_with_the_problem_and_the_rows_that_differ():
+    problem = _obstacle_problem()
+    result = _run("tests.falsify.gate_plugins:wrong_sign_solver", [problem])
+    closed = [f for f in result.findings if f.case == "closed-loop/1"]
+    assert len(closed) == 1 and closed[0].name == "u-mismatch" and closed[0].check == "differential.qp"
+    got = reference.make_solver("daqp").solve(problem)
+    assert closed[0].details["problem"] == problem.to_json()
+    rows = closed[0].details["rows"]
+    assert rows and all(r.split(" ")[0] in dense_qp(problem).labels for r in rows)
+    assert f"vs reference {got.u.tolist()}" in closed[0].message and "rows that differ: " in closed[0].message
+
+
+def test_at_most_ten_findings_are_kept_while_every_case_is_counted():
+    problems = [_crowded_problem()] * 14
+    result = _run(f"{PLUGINS}:always_infeasible", problems)
+    assert len(result.cases) == 24 and len(result.findings) == 10
+    assert all(f.name == "status-mismatch" and f.message == "status infeasible vs reference optimal"
+               for f in result.findings if f.case.startswith("closed-loop/"))
+
+
+def test_a_right_control_with_a_wrong_solution_fails_the_certificate():
+    result = _run(f"{PLUGINS}:bad_multiplier_variable", [_obstacle_problem()])
+    closed = [f for f in result.findings if f.case == "closed-loop/1"]
+    assert [(f.check, f.name) for f in closed] == [("differential.qp", "certificate")]
+    assert closed[0].message.startswith("solution fails the certificate check")
+
+
+def test_an_obstacle_row_is_named_with_its_obstacle():
+    problem = _obstacle_problem()
+    exact = reference.make_solver("daqp").solve(problem)
+    z = exact.z.copy()
+    z[problem.layout.block("alpha_obs_p").start] -= 1e3   # B > 0: row (3b) of obstacle slot 0 drops below its bound
+    assert diagnose_rows(problem, z, exact.z) == [f"3b[0] (obstacle {int(problem.obstacle_ids[0])})"]
+
+
+# -- the thresholds of diagnose_rows, on a two-row QP whose numbers are exact in binary --
+
+TOL = 2.0 ** -20   # row scales: tol (1 + |finite bound|): 2^-20 for the lower bound 0, 2^-19 for the upper bound 1
+
+
+@pytest.fixture
+def two_rows(monkeypatch):
+    """``lower <= z <= upper`` with row 0 ("3h") bounded below by 0 and row 1
+    ("3i") above by 1."""
+    qp = DenseQP(Q=np.eye(2), F=np.zeros(2), A=np.eye(2), lower=np.array([0.0, -np.inf]),
+                 upper=np.array([np.inf, 1.0]), labels=("3h", "3i"))
+    monkeypatch.setattr("reference.qp.certificate.dense_qp", lambda problem: qp)
+    return _crowded_problem()
+
+
+def test_a_row_within_a_thousand_scales_of_its_bound_is_active(two_rows):
+    exact = np.array([0.5, 0.0])
+    assert diagnose_rows(two_rows, np.array([1000 * TOL, 0.0]), exact, tol=TOL) == ["3h"]
+    assert diagnose_rows(two_rows, np.array([1000.5 * TOL, 0.0]), exact, tol=TOL) == []
+    assert diagnose_rows(two_rows, np.array([0.5, 1 - 2000 * TOL]), exact, tol=TOL) == ["3i"]
+    assert diagnose_rows(two_rows, np.array([0.5, 1 - 2001 * TOL]), exact, tol=TOL) == []
+
+
+def test_a_violation_is_measured_against_the_row_own_bound(two_rows):
+    """1.5 2^-20 above the upper bound 1 is within the row's scale 2^-19: not a
+    violation; both solutions hold the row active, so no row differs."""
+    assert diagnose_rows(two_rows, np.array([0.5, 1 + 1.5 * TOL]), np.array([0.5, 1.0]), tol=TOL) == []
+    assert diagnose_rows(two_rows, np.array([0.5, 1 + 2.5 * TOL]), np.array([0.5, 1.0]), tol=TOL) == ["3i"]
+    assert diagnose_rows(two_rows, np.array([-1.5 * TOL, 0.0]), np.array([0.5, 0.0]), tol=TOL) == ["3h"]

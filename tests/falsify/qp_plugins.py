@@ -1,0 +1,49 @@
+"""Local-QP plug-ins (``MODULE:FACTORY``) that fail the ``differential.qp``
+check in one named way each; run in the gate's child process."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+import reference
+from reference.qp import SolveStatus
+
+
+class _Exact:
+    def __init__(self) -> None:
+        self.inner = reference.make_solver("daqp")
+
+
+class _AlwaysInfeasible(_Exact):
+    """Reports every problem infeasible."""
+
+    def solve(self, problem):
+        s = self.inner.solve(problem)
+        return dataclasses.replace(s, status=SolveStatus.INFEASIBLE, u=np.zeros(2), z=None)
+
+
+class _BadMultiplierVariable(_Exact):
+    """DAQP's u, with the first obstacle-position alpha of z moved by 10: the
+    control is right, the solution it comes with is not optimal."""
+
+    def solve(self, problem):
+        s = self.inner.solve(problem)
+        if not s.status.ok or s.z is None or problem.layout.m == 0:
+            return s
+        z = np.array(s.z, copy=True)
+        z[problem.layout.block("alpha_obs_p").start] += 10.0
+        return dataclasses.replace(s, z=z)
+
+
+def always_infeasible():
+    return _AlwaysInfeasible()
+
+
+def bad_multiplier_variable():
+    return _BadMultiplierVariable()
+
+
+def missing_factory():
+    raise RuntimeError("this solver cannot be built")
