@@ -114,3 +114,46 @@ def test_observe_reads_each_aspect_off_a_trace():
     bare = reference.Trace(**{**trace.__dict__, "edges": None, "columns": {}})
     o = observe(bare, 1)
     assert o.edges is None and o.leaders is None and o.qp_goals is None
+
+
+def test_a_difference_reads_as_its_aspect_agent_and_both_values():
+    d = differences(decision(BASE, edges=[[1, 2]]), obs(BASE, edges=frozenset({(0, 2)})), PARAMS, 1e-3)[0]
+    assert d.describe() == "maintained_edges: candidate [[0, 2]] vs reference [[1, 2]]"
+    moved = np.array(BASE)
+    moved[1, 1] = -0.25
+    (c,) = differences(decision(BASE), obs(moved), PARAMS, 1e-3)
+    assert c.describe() == "controls: agent 1: candidate [0.2, -0.25] vs reference [0.2, -0.5]"
+    assert c.to_json() == {"aspect": "controls", "agent": 1, "candidate": [0.2, -0.25], "reference": [0.2, -0.5],
+                           "gap": 0.25, "items": 1}
+
+
+def test_the_position_tolerance_scales_with_the_largest_coordinate_of_each_goal():
+    """1e-7 (1 + max |coordinate|): a goal at x = 1000 m tolerates 1.001e-4 m --
+    not the 1e-7 m its y = 0 would give."""
+    far = np.array([[1000.0, 0.0], [3.0, 1.0], [-2.0, 4.0]])
+    off = far + [[0.0, 5e-5], [0.0, 0.0], [0.0, 0.0]]
+    assert differences(decision(BASE, goals=far), obs(BASE, goals=off), PARAMS, 1e-3) == []
+    assert differences(decision(BASE, qp_goals=far), obs(BASE, qp_goals=off), PARAMS, 1e-3) == []
+    beyond = far + [[0.0, 2e-4], [0.0, 0.0], [0.0, 0.0]]
+    (g,) = differences(decision(BASE, goals=far), obs(BASE, goals=beyond), PARAMS, 1e-3)
+    assert g.aspect is Aspect.GOALS and g.agent == 0 and g.gap == pytest.approx(2e-4)
+
+
+def test_a_qp_goal_difference_carries_both_goals_its_gap_and_count():
+    qp = GOALS.copy()
+    moved = qp + [[0.0, 0.0], [0.5, -0.5], [0.0, 0.25]]
+    (d,) = differences(decision(BASE, qp_goals=qp), obs(BASE, qp_goals=moved), PARAMS, 1e-3)
+    assert (d.agent, d.candidate, d.reference, d.gap, d.items) == (1, [3.5, 0.5], [3.0, 1.0], 0.5, 2)
+
+
+def test_qp_goals_with_any_missing_entry_are_not_compared():
+    s = reference.scenario_from_json({
+        "schema": "scenario/1", "name": "two", "params": {},
+        "agents": [{"start": [0, 0, 0], "goal": [1, 0], "group": 0},
+                   {"start": [0.3, 0, 0], "goal": [1, 1], "group": 0}], "obstacles": []})
+    trace = reference.simulate(s, reference.make_controller("hierarchical", s, solver="daqp"), steps=2)
+    x = np.array(trace.columns["temp_goal_x"], dtype=float, copy=True)
+    x[1, 0] = np.nan
+    partial = reference.Trace(**{**trace.__dict__, "columns": {**trace.columns, "temp_goal_x": x}})
+    assert observe(partial, 1).qp_goals is None
+    assert observe(partial, 0).qp_goals is not None
