@@ -117,17 +117,25 @@ def classify(cfg: Config, path: str, equivalents: dict[Signature, str], only: se
     done = swap_results(cfg)
     entries += [(s.key, done[s.key], s.signature()[1:]) for s in swaps_of(path) if s.key in done]
     row = Row(path)
+    # one listed signature can match several mutants (the same change on two equal lines): it is stale
+    # only when a test kills every one of them
+    killed_by_signature: dict[Signature, list[str]] = {}
+    alive_signatures: set[Signature] = set()
     for name, status, diff in entries:
         if only is not None and name not in only:
             continue
-        if diff and (dotted(path), *diff) in equivalents:
+        signature = (dotted(path), *diff) if diff else None
+        if signature in equivalents:
             if status == "killed":
-                row.stale_equivalents.append(name)
+                killed_by_signature.setdefault(signature, []).append(name)
             else:
+                alive_signatures.add(signature)
                 status = "equivalent"
         row.counts[status] = row.counts.get(status, 0) + 1
         if status in ("survived", "no tests") and diff:
             row.survivors.append((name, *diff))
+    row.stale_equivalents = [name for signature, names in killed_by_signature.items()
+                             if signature not in alive_signatures for name in names]
     return row
 
 

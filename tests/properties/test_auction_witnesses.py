@@ -147,28 +147,45 @@ def test_the_initial_graph_is_read_at_the_first_sample():
     assert v.status is Status.HOLDS and v.details["removals"] == 0
 
 
-def test_defects_of_several_auctions_in_one_step_are_all_counted():
-    """At step 2 group 0's removal is not its winner's, and then group 1's
-    auction (agents 4-7, a second square 5 m away, its graph K4 throughout)
-    announces a removal that did not happen: both are counted."""
+@pytest.mark.parametrize("winner, defect", [(0, "not an edge of the winner 0"), (None, "without a winner")])
+def test_defects_of_several_auctions_in_one_step_are_all_counted(winner, defect):
+    """At step 2 group 0's removal has no winner or another winner, and then
+    group 1's auction (agents 4-7, a second square 5 m away, its graph K4
+    throughout) announces a removal that did not happen: both are counted."""
     starts = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (5, 0, 0), (6, 0, 0), (6, 1, 0), (5, 1, 0)]
     s = scenario(starts, goals=[(9, y) for y in range(8)], groups=[0] * 4 + [1] * 4)
     second = {**_auction(2, 5, (5, 7), {"5": [4, 6, 7]}), "group": 1}
-    events = _edited(e2=lambda ev: ev.update(winner=0)) + [second]
+    events = _edited(e2=lambda ev: ev.update(winner=winner)) + [second]
     k4_of_group_1 = [(a + 4, b + 4) for a, b in K4]
     v = check_single_removal(trace(s, still(3, 8), edges=[e + k4_of_group_1 for e in GOOD_EDGES], events=events))
     assert v.count == 2 and v.witness.step == 2
-    assert v.message == ("step 2: auction of group 0 (event #2) removes (1, 3), not an edge of the winner 0"
-                         " (and 1 more)")
+    removal = "removes (1, 3), " if winner is not None else "removes (1, 3) "
+    assert v.message == f"step 2: auction of group 0 (event #2) {removal}{defect} (and 1 more)"
 
 
-def test_safe_sets_of_other_groups_agents_do_not_stop_the_check_of_the_event():
-    s = scenario([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (5, 5, 0)], goals=[(9, y) for y in range(5)],
+def test_an_edge_between_groups_that_disappears_is_charged_to_its_lower_end_group():
+    """edges.csv claims (3, 4) between agent 3 (group 0) and agent 4 (group 1) at
+    step 0, and drops it at step 1, where only group 1 holds an auction."""
+    s = scenario([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (-0.5, 1.5, 0)], goals=[(9, y) for y in range(5)],
                  groups=[0, 0, 0, 0, 1])
-    events = copy.deepcopy(GOOD_EVENTS)
-    events[0]["safe_sets"] = {"4": [], **S_K4, "3": [0]}
-    v = check_safe_sets(trace(s, still(3, 5), edges=GOOD_EDGES, events=events))
-    assert v.count == 2 and v.details["checked"] == 13
+    events = [{**_auction(1, None, None, {"4": []}), "group": 1}]
+    edges = [K4 + [(3, 4)], K4]
+    v = check_single_removal(trace(s, still(2, 5), edges=edges, events=events))
+    assert v.witness.note == "maintained edge (3, 4) disappears outside an auction (no auction of its group ran)"
+    assert v.witness.group == 0
+
+
+def test_a_safe_set_of_another_group_agent_does_not_end_the_check_of_the_event():
+    """Agent 0 (group 1) sits 5 m away from the square of agents 1-4 (group 0);
+    group 0's auction records a set for agent 0 and a wrong one for agent 4."""
+    s = scenario([(5, 5, 0), (0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)], goals=[(9, y) for y in range(5)],
+                 groups=[1, 0, 0, 0, 0])
+    ev = {**_auction(0, None, None, {"0": [], "1": [2, 3, 4], "2": [1, 3, 4], "3": [1, 2, 4], "4": [1]})}
+    square_1_to_4 = [(a + 1, b + 1) for a, b in K4]
+    v = check_safe_sets(trace(s, still(1, 5), edges=[square_1_to_4], events=[ev]))
+    assert v.count == 2 and v.details["checked"] == 5
+    assert v.witness.note == "auction of group 0 records a safe set for agent 0 of group 1"
+    assert v.details["sets_missing_safe_neighbours"] == 1
 
 
 def test_every_auction_after_the_last_graph_is_a_defect():
