@@ -13,7 +13,7 @@ import pytest
 
 import reference
 from falsify.conformance import Aspect, ConformanceOptions, ConformanceStatus, check_conformance
-from falsify.conformance.check import ConformanceReport, NearTieBranch, NonConformance
+from falsify.conformance.check import ConformanceReport, NearTieBranch, NonConformance, _hidden
 from falsify.conformance.observation import Difference
 from falsify.controllers import ControllerSpec
 from reference.decisions import DecisionKind, DecisionLog, DecisionRecord
@@ -210,3 +210,55 @@ def test_a_conforming_report_lists_the_first_five_steps_of_its_near_ties():
         "conforms", "ref", 50, report.describe())
     assert [b["step"] for b in data["taken"]] == [9, 3, 3, 14, 20, 31, 40]
     assert NearTieBranch.from_json(data["taken"][0]) == taken[0]
+
+
+def test_a_near_tie_branch_reads_as_its_decision_and_survives_json():
+    branch = NearTieBranch(4, DecisionRecord(DecisionKind.AUCTION_CHOICE, (1, 2), "argmax", 2, (0, 5), 1e-13, 1e-9, "1",
+                                             forced=True))
+    assert branch.describe() == "step 4: auction.choice[1,2].argmax took 2 instead of 0 (margin 1e-13 <= 1e-09)"
+    data = branch.to_json()
+    assert data["step"] == 4 and data["kind"] == "auction.choice"
+    assert NearTieBranch.from_json(json.loads(json.dumps(data))) == branch
+
+
+def test_a_non_conformance_json_has_every_field():
+    d = Difference(Aspect.CONTROLS, 1, [0.1, 0.0], [0.2, 0.0], 0.1)
+    tie = _record()
+    data = NonConformance(7, (d,), near_ties=(tie,), branches_tried=4, problem={"agent": 1}, following=(tie,)).to_json()
+    assert data == {"step": 7, "differences": [d.to_json()], "near_ties": [tie.to_json()], "branches_tried": 4,
+                    "following": [tie.to_json()], "problem": {"agent": 1}}
+
+
+def test_a_report_json_has_every_field_and_its_summary():
+    first = NonConformance(3, (Difference(Aspect.LEADERS, 2, 0, 1, 1.0),))
+    taken = (NearTieBranch(1, _record()),)
+    report = ConformanceReport(ConformanceStatus.NONCONFORMING, "ref", 4, first, taken, near_ties=6, settled=2,
+                               max_control_gap=1e-5, max_hypotheses=3, note="n")
+    data = report.to_json()
+    assert data == {"status": "nonconforming", "reference": "ref", "steps": 4, "first": first.to_json(),
+                    "taken": [taken[0].to_json()], "near_ties": 6, "settled": 2, "max_control_gap": 1e-5,
+                    "max_hypotheses": 3, "note": "n", "summary": report.describe()}
+    assert report.describe() == "does not conform to ref at step 3: leaders: agent 2: candidate 0 vs reference 1"
+    assert ConformanceReport(ConformanceStatus.CONFORMS, "ref", 4).to_json()["first"] is None
+
+
+def test_only_a_non_conforming_report_reads_as_a_non_conformance():
+    first = NonConformance(3, (Difference(Aspect.LEADERS, 2, 0, 1, 1.0),))
+    inconclusive = ConformanceReport(ConformanceStatus.INCONCLUSIVE, "ref", 4, first, note="out of branches")
+    assert inconclusive.describe() == "inconclusive against ref after 4 steps: out of branches"
+    conforms = ConformanceReport(ConformanceStatus.CONFORMS, "ref", 9, max_control_gap=0.0)
+    assert conforms.describe() == "conforms to ref at all 9 steps (largest control difference 0)"
+
+
+@pytest.mark.parametrize("edges, columns, hidden", [
+    (True, ("leader", "temp_goal_x"), False),
+    (False, ("leader", "temp_goal_x"), True),
+    (True, ("temp_goal_x",), True),
+    (True, ("leader",), True),
+])
+def test_a_trace_hides_the_discrete_state_when_it_lacks_edges_leaders_or_temporary_goals(row_trace, edges, columns,
+                                                                                         hidden):
+    recorded = tuple(np.zeros((0, 2), dtype=int) for _ in range(row_trace.n_steps))
+    trace = reference.Trace(**{**row_trace.__dict__, "edges": recorded if edges else None,
+                               "columns": {c: np.zeros((row_trace.n_steps + 1, 3)) for c in columns}})
+    assert _hidden(trace) is hidden
