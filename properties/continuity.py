@@ -82,7 +82,8 @@ def strict_complementarity(problem: Any, solution: Any, rows: Rows | None = None
     """Whether strict complementary slackness holds at ``solution``.
 
     Returns (verdict, weakly active rows): True when every active row
-    (slack <= ``active_tol (1 + |bound|)``) has a multiplier larger than
+    (slack <= ``active_tol (1 + |bound|)``; a row with both bounds infinite,
+    such as a heading row out of scope (A38), never is) has a multiplier larger than
     ``dual_tol (1 + ||y||)`` in magnitude; False with the indices of the
     active rows whose multiplier is (nearly) zero; None when the solver gave
     no z or duals or the rows are not available.
@@ -104,7 +105,7 @@ def strict_complementarity(problem: Any, solution: Any, rows: Rows | None = None
     with np.errstate(invalid="ignore"):
         slack = np.minimum(np.where(np.isfinite(lower), az - lower, np.inf), np.where(np.isfinite(upper), upper - az, np.inf))
         scale = 1.0 + np.minimum(np.where(np.isfinite(lower), np.abs(lower), np.inf), np.where(np.isfinite(upper), np.abs(upper), np.inf))
-    active = slack <= active_tol * scale
+    active = np.isfinite(slack) & (slack <= active_tol * scale)  # a row without a bound is never active
     weak = np.flatnonzero(active & (np.abs(y) <= dual_tol * (1.0 + float(np.abs(y).max(initial=0.0)))))
     return (len(weak) == 0), tuple(int(r) for r in weak)
 
