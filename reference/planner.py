@@ -629,11 +629,16 @@ class Planner:
         ``sight`` (line of sight, ``FollowPoint.SIGHT``) defaults to "every
         leader in sight"."""
         targets, leaders = self._targets(positions, terminal_goals, decisions or DecisionLog(), sight)
+        return self._goals_from(targets, positions, terminal_goals), leaders
+
+    def _goals_from(self, targets: dict[int, tuple[np.ndarray, bool]], positions: np.ndarray,
+                    terminal_goals: np.ndarray) -> np.ndarray:
+        """The QP goals of :meth:`_targets`' temporary targets: a follower's short of its target by the standoff."""
         p = np.asarray(positions, dtype=float)[:, :2]
         goals = np.array(terminal_goals, dtype=float, copy=True)
         for k, (target, follower) in targets.items():
             goals[k] = _stand_off(p[k], target, self.params.follow_standoff) if follower else target
-        return goals, leaders
+        return goals
 
     def _targets(self, positions: np.ndarray, terminal_goals: np.ndarray, log: DecisionLog,
                  sight: Sight | None) -> tuple[dict[int, tuple[np.ndarray, bool]], np.ndarray]:
@@ -743,9 +748,10 @@ class Planner:
                 events.append(a.event())
                 s = GroupState(g, GroupMode.LEADER_FOLLOWER, 0, 0, a)
             self.states[g] = s
-        qp_goals, leaders = self.goals_in_force(p, goals, log, sight)
+        # one evaluation of the targets per step: the sight tests it logs are the step's decisions
+        targets, leaders = self._targets(p, goals, log, sight)
+        qp_goals = self._goals_from(targets, p, goals)
         if prm.follow_point is FollowPoint.SIGHT:
-            targets, _ = self._targets(p, goals, log, sight)
             for g, s in self.states.items():
                 if s.mode is GroupMode.LEADER_FOLLOWER and s.assignment is not None:
                     seen = {k: (float(t[0]), float(t[1])) for k, (t, follower) in targets.items()

@@ -47,10 +47,11 @@ def segment_slack(obstacles: Sequence[Obstacle], origin: np.ndarray, points: np.
     origin = np.asarray(origin, dtype=float)[:2]
     samples = segment_samples(origin, points, safety_distance)
     slack = np.full(len(points), np.inf)
+    points_and_origin = np.vstack((samples.reshape(-1, 2), origin[None]))
     for obstacle in obstacles:
-        here = float(distances(obstacle, origin[None])[0])
-        d = distances(obstacle, samples.reshape(-1, 2)).reshape(samples.shape[:2])
-        slack = np.minimum(slack, d.min(axis=0) - min(safety_distance, here))
+        d = distances(obstacle, points_and_origin)
+        here = float(d[-1])
+        slack = np.minimum(slack, d[:-1].reshape(samples.shape[:2]).min(axis=0) - min(safety_distance, here))
     return slack
 
 
