@@ -16,7 +16,7 @@ from falsify.conformance import Aspect, ConformanceOptions, ConformanceStatus, c
 from falsify.conformance.check import ConformanceReport, NearTieBranch, NonConformance, _hidden
 from falsify.conformance.observation import Difference
 from falsify.controllers import ControllerSpec
-from reference.decisions import DecisionKind, DecisionLog, DecisionRecord
+from reference.decisions import DecisionKind, DecisionLog, DecisionRecord, TieTolerances
 from reference.registry import _SOLVERS
 
 from .branch_candidates import Contrarian, FlipAt
@@ -149,6 +149,8 @@ def test_a_branch_budget_too_small_for_the_near_ties_is_inconclusive_at_their_st
     assert report.note == "the branch budget (1 runs) ran out at step 0"
     assert (report.settled, report.max_control_gap, report.max_hypotheses) == (0, 0.0, 1)
     assert report.describe() == f"inconclusive against {EXACT.label} after 1 steps: {report.note}"
+    assert (report.reference, report.taken) == (EXACT.label, ())
+    assert report.near_ties == _own_near_ties(disc, EXACT, trace, 1)
 
 
 def test_a_recorded_graph_no_branch_produces_is_caught_without_a_qp(disc):
@@ -203,8 +205,9 @@ def test_a_conforming_report_lists_the_first_five_steps_of_its_near_ties():
     report = ConformanceReport(ConformanceStatus.CONFORMS, "ref", 50, taken=taken, max_control_gap=2.5e-4)
     assert report.describe() == ("conforms to ref at all 50 steps, through 7 near-tie(s) at step(s) 3, 9, 14, 20, 31, ..."
                                  " (largest control difference 0.00025)")
-    five = ConformanceReport(ConformanceStatus.CONFORMS, "ref", 50, taken=taken[:5])
-    assert "at step(s) 3, 9, 14, 20 (" in five.describe()
+    five = ConformanceReport(ConformanceStatus.CONFORMS, "ref", 50, taken=tuple(NearTieBranch(k, _record())
+                                                                                 for k in (3, 9, 14, 20, 31)))
+    assert "at step(s) 3, 9, 14, 20, 31 (" in five.describe()
     data = report.to_json()
     assert (data["status"], data["reference"], data["steps"], data["summary"]) == (
         "conforms", "ref", 50, report.describe())
@@ -262,3 +265,74 @@ def test_a_trace_hides_the_discrete_state_when_it_lacks_edges_leaders_or_tempora
     trace = reference.Trace(**{**row_trace.__dict__, "edges": recorded if edges else None,
                                "columns": {c: np.zeros((row_trace.n_steps + 1, 3)) for c in columns}})
     assert _hidden(trace) is hidden
+
+
+def _own_near_ties(scenario, spec, trace, steps, tolerances=TieTolerances()):
+    """Near-ties of the reference's own decision logs along its own trace, summed over the steps."""
+    controller, total = spec.build(scenario), 0
+    for k in range(steps):
+        log = DecisionLog(tolerances)
+        u_prev = trace.controls[k - 1] if k else np.zeros((scenario.n_agents, 2))
+        controller.step(reference.State(k, float(trace.t[k]), trace.poses[k], u_prev), log)
+        total += sum(1 for r in log.records if r.near_tie)
+    return total
+
+
+def test_near_ties_are_summed_over_the_steps_under_the_given_tolerances(row, row_trace):
+    """With a relative epsilon of 10 every neighbour test of the row is a near-tie, at every step."""
+    wide = TieTolerances(relative=10.0)
+    expected = _own_near_ties(row, CBF_EXACT, row_trace, 10, wide)
+    assert expected > _own_near_ties(row, CBF_EXACT, row_trace, 9, wide) > 0
+    assert check_conformance(row_trace, CBF_EXACT, ConformanceOptions(tolerances=wide)).near_ties == expected
+
+
+def test_the_neighbours_previous_controls_at_step_0_are_zero(row):
+    """Under A11's "previous" reading the neighbours' last controls enter the barriers: at step 0 they are 0,
+    not the trace's last controls."""
+    spec = ControllerSpec("cbfqp", "daqp", readings={"neighbour_velocity": "previous"})
+    trace = reference.simulate(row, spec.build(row), steps=6)
+    assert np.abs(trace.controls[-1]).max() > 0.01
+    report = check_conformance(trace, spec)
+    assert report.status is ConformanceStatus.CONFORMS and report.max_control_gap == 0.0
+
+
+def test_a_reference_without_a_qp_reports_no_problem(row_trace):
+    report = check_conformance(row_trace, ControllerSpec("nominal"))
+    assert report.status is ConformanceStatus.NONCONFORMING and report.first.step == 0
+    assert report.first.aspect == "controls" and report.first.problem is None
+
+
+def test_a_plug_in_is_no_reference(row_trace):
+    with pytest.raises(ValueError, match="conformance needs a built-in reference controller, got 'tests.falsify"):
+        check_conformance(row_trace, ControllerSpec("tests.falsify.gate_plugins:faithful"))
+
+
+def test_every_checked_step_reaches_on_step_with_the_reference_decision_including_the_failing_one(disc):
+    seen = []
+    trace = reference.simulate(disc, FlipAt(disc, step=4, agent=1), steps=8)
+    report = check_conformance(trace, EXACT, on_step=lambda k, d: seen.append((k, d)))
+    assert [k for k, _ in seen] == [0, 1, 2, 3, 4]
+    assert all(isinstance(d, reference.Decision) for _, d in seen)
+    assert seen[4][1].controls[1, 0] == pytest.approx(-trace.controls[4, 1, 0])
+    assert (report.reference, report.taken, report.first.branches_tried) == (EXACT.label, (), 1)
+    assert report.near_ties == _own_near_ties(disc, EXACT, trace, 5)
+
+
+class _ContrarianFlip(Contrarian):
+    """The other branch at every near-tie, and agent 0's speed negated at step 0."""
+
+    def step(self, state):
+        d = super().step(state)
+        if state.step:
+            return d
+        controls = np.array(d.controls, copy=True)
+        controls[0, 0] = -controls[0, 0] - 0.05
+        return reference.Decision(**{**d.__dict__, "controls": controls})
+
+
+def test_a_non_conformance_says_which_near_ties_the_reference_followed(disc):
+    trace = reference.simulate(disc, _ContrarianFlip(disc), steps=2)
+    report = check_conformance(trace, EXACT)
+    assert report.status is ConformanceStatus.NONCONFORMING and report.first.step == 0
+    assert report.first.following and all(r.forced for r in report.first.following)
+    assert " even with the reference following " in report.first.describe()
