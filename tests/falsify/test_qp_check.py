@@ -4,13 +4,14 @@ solutions of QP (3) differ, and the check of an implementation over single probl
 from __future__ import annotations
 
 import dataclasses
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 import reference
 from falsify.gate.checks import Finding
-from falsify.gate.qp_check import diagnose_rows, differential_qp, sample_problems
+from falsify.gate.qp_check import _row_name, diagnose_rows, differential_qp, sample_problems
 from reference.qp.build import local_problems
 from reference.qp.certificate import DenseQP, dense_qp
 from reference.registry import _SOLVERS
@@ -200,3 +201,66 @@ def test_a_violation_is_measured_against_the_row_own_bound(two_rows):
     assert diagnose_rows(two_rows, np.array([0.5, 1 + 1.5 * TOL]), np.array([0.5, 1.0]), tol=TOL) == []
     assert diagnose_rows(two_rows, np.array([0.5, 1 + 2.5 * TOL]), np.array([0.5, 1.0]), tol=TOL) == ["3i"]
     assert diagnose_rows(two_rows, np.array([-1.5 * TOL, 0.0]), np.array([0.5, 0.0]), tol=TOL) == ["3h"]
+
+
+@pytest.fixture
+def five_rows(monkeypatch):
+    """Rows "3h" 0 <= z0, "3i" z1 <= 1, "3j[v]" 3 <= z2, "3j[omega]" z3 <= 0 and "3d[0]" z4 >= 0 (neighbour slot 0
+    is agent 7). Scales tol (1 + |finite bound|): TOL, 2 TOL, 4 TOL, TOL, TOL."""
+    inf = np.inf
+    qp = DenseQP(Q=np.eye(5), F=np.zeros(5), A=np.eye(5), lower=np.array([0.0, -inf, 3.0, -inf, 0.0]),
+                 upper=np.array([inf, 1.0, inf, 0.0, inf]), labels=("3h", "3i", "3j[v]", "3j[omega]", "3d[0]"))
+    monkeypatch.setattr("reference.qp.certificate.dense_qp", lambda problem: qp)
+    return SimpleNamespace(obstacle_ids=np.array([]), neighbour_ids=np.array([7]))
+
+
+INSIDE = np.array([0.5, 0.5, 3.5, -0.5, 0.5])   # every row inactive
+
+
+def _at(**rows):
+    z = INSIDE.copy()
+    for k, v in rows.items():
+        z[int(k[1:])] = v
+    return z
+
+
+def test_a_violation_exactly_at_the_scale_is_none(five_rows):
+    """z0 = -TOL is TOL below its bound 0: at the scale, not beyond it; both solutions hold the row active."""
+    assert diagnose_rows(five_rows, _at(r0=-TOL), _at(r0=0.0), tol=TOL) == []
+    assert diagnose_rows(five_rows, _at(r0=-2 * TOL), _at(r0=0.0), tol=TOL) == ["3h"]
+
+
+def test_each_row_scale_comes_from_its_own_finite_bound(five_rows):
+    """3 - 3 TOL is within row 2's scale 4 TOL; 1.5 TOL above row 3's bound 0 exceeds its scale TOL."""
+    assert diagnose_rows(five_rows, _at(r2=3 - 3 * TOL), _at(r2=3.0), tol=TOL) == []
+    assert diagnose_rows(five_rows, _at(r3=1.5 * TOL), _at(r3=0.0), tol=TOL) == ["3j[omega]"]
+
+
+def test_activity_is_measured_from_the_bound_itself(five_rows):
+    """z2 = 3 + 500 (4 TOL): within a thousand scales of its lower bound 3, so active; the exact z2 = 3.5 is not."""
+    assert diagnose_rows(five_rows, _at(r2=3 + 2000 * TOL), INSIDE, tol=TOL) == ["3j[v]"]
+
+
+def test_a_row_that_differs_is_named_with_its_agent(five_rows):
+    assert diagnose_rows(five_rows, _at(r4=0.0), INSIDE, tol=TOL) == ["3d[0] (agent 7)"]
+
+
+def test_the_default_tolerance_is_one_micro_unit(five_rows):
+    """1e-5 below the bound 0 of row 0 is a violation at the default tol 1e-6 (scale 1e-6)."""
+    assert diagnose_rows(five_rows, _at(r0=-1e-5), _at(r0=0.0)) == ["3h"]
+
+
+def test_solutions_of_the_wrong_length_give_no_rows(five_rows):
+    short = INSIDE[:-1]
+    assert diagnose_rows(five_rows, short, short) == []
+    assert diagnose_rows(five_rows, INSIDE, short) == []
+
+
+@pytest.mark.parametrize("label, name", [
+    ("3b[1]", "3b[1] (obstacle 9)"), ("3c[0]", "3c[0] (obstacle 4)"), ("3d[1]", "3d[1] (agent 2)"),
+    ("3e[0]", "3e[0] (agent 7)"), ("3f[1]", "3f[1] (agent 2)"), ("3g[0]", "3g[0] (agent 7)"),
+    ("3b[2]", "3b[2]"), ("3h", "3h"), ("A7[alpha_conn_p][1]", "A7[alpha_conn_p][1]"),
+])
+def test_a_row_label_names_the_obstacle_or_neighbour_of_its_slot(label, name):
+    problem = SimpleNamespace(obstacle_ids=np.array([4, 9]), neighbour_ids=np.array([7, 2]))
+    assert _row_name(problem, label) == name
