@@ -362,7 +362,10 @@ def check_edge_range(trace, options: Options | None = None) -> Verdict:
     Verdict
         Margin (m) = R_s minus the longest maintained edge over continuous
         time (certified maximum along the held-input arcs).  NOT_APPLICABLE
-        without ``edges.csv`` or when it holds no edge.
+        without ``edges.csv`` or when it holds no edge.  ``details``:
+        ``certified_margin``, R_s minus the certified upper bound on the
+        longest edge (the margin to within ``distance_tolerance``, or less
+        when ``search_exhausted``: ``max_depth`` stopped the search first).
     """
     opts = Options.from_mapping(options)
     pid = "connectivity.edge-range"
@@ -380,6 +383,7 @@ def check_edge_range(trace, options: Options | None = None) -> Verdict:
     f0 = np.linalg.norm(start, axis=1)
     f1 = np.linalg.norm(pos[ck + 1, ci] - pos[ck + 1, cj], axis=1)
     values, s_at, evaluations = np.maximum(f0, f1), np.where(f0 >= f1, 0.0, 1.0), 0
+    certified, exhausted = float(values.max()), False  # the certified longest edge, and whether max_depth cut it short
     w = periods(trace)
     if opts.between_samples:
         ends = arc_ends(trace)
@@ -394,7 +398,8 @@ def check_edge_range(trace, options: Options | None = None) -> Verdict:
         cutoff = min(radius, float(values.max()))
         res = certified_maximum(w[ck], v[ck, ci] + v[ck, cj], acc[ck, ci] + acc[ck, cj], position, start, end,
                                 cutoff=cutoff, tol=opts.distance_tolerance, max_depth=opts.max_depth)
-        evaluations = res.evaluations
+        evaluations, exhausted = res.evaluations, res.exhausted
+        certified = max(certified, float(res.bound.max()))
         inner = res.value > values
         values = np.where(inner, res.value, values)
         s_at = np.where(inner, res.s / w[ck], s_at)
@@ -414,6 +419,7 @@ def check_edge_range(trace, options: Options | None = None) -> Verdict:
     sample_over = (f0 > radius) | (f1 > radius)
     details = {"edges_checked": int(len(ck)), "over_at_samples": int((over & sample_over).sum()),
                "over_between_samples_only": int((over & ~sample_over).sum()), "evaluations": int(evaluations),
+               "search_exhausted": exhausted, "certified_margin": radius - certified,
                "semantics": "continuous time (held-input arcs)" if opts.between_samples else "samples only"}
     worst_w = witness(worst, f"longest maintained edge {values[worst]:.6g} m (R_s = {radius:g} m)")
     if over.any():

@@ -259,8 +259,9 @@ def test_edge_range_reports_the_first_and_the_longest_edge_with_every_field():
     assert "longest maintained edge 1.375 m" in worst.note
     d = dict(r.details)
     assert d.pop("evaluations") > 0
+    assert d.pop("certified_margin") == pytest.approx(r.margin, abs=1e-6)  # the longest edge, certified to 1e-6 m
     assert d == {"edges_checked": 6, "over_at_samples": 1, "over_between_samples_only": 1,
-                 "semantics": "continuous time (held-input arcs)"}
+                 "search_exhausted": False, "semantics": "continuous time (held-input arcs)"}
     assert f"(1, 2) reaches {longest:.6g} m > R_s = 1.25 m at step 1" in r.message
     assert "2 edge-periods too long (1 only between samples)" in r.message
     s = check_edge_range(chain(), SAMPLES_ONLY)
@@ -422,3 +423,19 @@ def test_an_edge_that_bulges_out_during_a_long_period_is_broken_there():
         v = check(tr)
         assert v.status is Status.VIOLATED and v.witness.semantics is Semantics.BETWEEN_SAMPLES
         assert v.witness.t == pytest.approx(4.0, abs=1e-6)
+
+
+def test_an_edge_range_search_cut_short_by_max_depth_says_so_with_its_certified_margin():
+    """Agent 1 drives a full circle of radius 0.25 m around (7, 3) in 2 s while agent 0 rests at (6, 3): the
+    edge reaches 1.25 m > R_s = 1.2 m at t = 1 s.  One halving cannot find that maximum; the verdict must say
+    its search was cut short, and the certified margin (from the upper bound) stays below the true -0.05 m."""
+    s = scenario([(6.0, 3.0, 0.0), (7.0, 2.75, 0.0)], goals=[(9, 0), (9, 1)], sensing_radius=1.2, dt=2.0)
+    controls = np.array([[[0.0, 0.0], [0.25 * np.pi, np.pi]]])
+    tr = trace(s, controls, edges=[[(0, 1)]])
+    full = check_edge_range(tr)
+    assert full.status is Status.VIOLATED and full.margin == pytest.approx(-0.05, abs=1e-6)
+    assert full.details["search_exhausted"] is False
+    assert full.details["certified_margin"] == pytest.approx(-0.05, abs=1e-6)
+    short = check_edge_range(tr, Options(max_depth=1))
+    assert short.details["search_exhausted"] is True
+    assert short.details["certified_margin"] <= -0.05 + 1e-9 < short.margin
