@@ -16,6 +16,8 @@ import pytest
 from properties.extrema import certified_maximum, certified_minimum, within_intervals
 from properties.geometry import segment_origin_distances
 
+from .test_extrema import _arc
+
 
 def _norm(i, p):
     return np.linalg.norm(p, axis=1)
@@ -48,18 +50,6 @@ def _maximum(curve, **kw):
     kw.setdefault("cutoff", -np.inf)
     kw.setdefault("tol", 1e-9)
     return certified_maximum(w, lip, acc, position, start, end, **kw)
-
-
-def _arc(center, r, phi0, omega, width):
-    """p(s) = center + r (cos, sin)(phi0 + omega s): |p'| = r |omega|, |p''| = r omega^2."""
-    c = np.asarray(center, float)
-
-    def position(idx, s):
-        phi = phi0 + omega * np.asarray(s, float)
-        return c + r * np.column_stack((np.cos(phi), np.sin(phi)))
-
-    w = np.array([float(width)])
-    return position, np.array([abs(r * omega)]), np.array([r * omega**2]), w, position(None, [0.0]), position(None, w)
 
 
 def test_a_minimum_within_tol_of_its_chord_bound_is_pruned_at_once():
