@@ -47,3 +47,26 @@ def bad_multiplier_variable():
 
 def missing_factory():
     raise RuntimeError("this solver cannot be built")
+
+
+class _TurnRateOff(_Exact):
+    """DAQP's answer with the turn rate 0.01 rad/s higher: the speed is right, the control is not."""
+
+    def solve(self, problem):
+        s = self.inner.solve(problem)
+        return dataclasses.replace(s, u=s.u + np.array([0.0, 0.01])) if s.status.ok else s
+
+
+class _Hangs:
+    def solve(self, problem):
+        import time
+
+        time.sleep(3600)
+
+
+def turn_rate_off():
+    return _TurnRateOff()
+
+
+def hangs():
+    return _Hangs()

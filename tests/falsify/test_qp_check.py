@@ -264,3 +264,24 @@ def test_solutions_of_the_wrong_length_give_no_rows(five_rows):
 def test_a_row_label_names_the_obstacle_or_neighbour_of_its_slot(label, name):
     problem = SimpleNamespace(obstacle_ids=np.array([4, 9]), neighbour_ids=np.array([7, 2]))
     assert _row_name(problem, label) == name
+
+
+def test_a_control_wrong_in_one_component_is_not_settled_by_the_other():
+    """The turn rate 0.01 rad/s off and the speed exact: the exact arbiter disagrees on u, so it is a finding."""
+    result = _run(f"{PLUGINS}:turn_rate_off", [_crowded_problem()])
+    assert result.findings and all(f.name == "u-mismatch" and "(|du| 0.01)" in f.message for f in result.findings)
+
+
+def test_a_solver_that_hangs_is_stopped_at_the_timeout_and_recorded_per_case():
+    collect = _Collect()
+    result = differential_qp(f"{PLUGINS}:hangs", [_crowded_problem()], budget=1, seed=3, reference_solver="daqp",
+                             tolerance=1e-4, timeout=0.5, faults=collect.faults, fault_finding=collect.fault_finding,
+                             say=collect.say)
+    assert collect.faults and collect.faults[0].name == "timeout" and collect.faults[0].case == "qp/1"
+    assert result.findings == () and result.known == ()
+
+
+def test_checks_that_did_not_run_name_themselves_and_know_nothing():
+    zero = _run("daqp", [_crowded_problem()], budget=0)
+    broken = _run(f"{PLUGINS}:missing_factory", [_crowded_problem()])
+    assert [(r.name, r.known) for r in (zero, broken)] == [("differential.qp", ()), ("differential.qp", ())]
