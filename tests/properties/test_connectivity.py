@@ -439,3 +439,18 @@ def test_an_edge_range_search_cut_short_by_max_depth_says_so_with_its_certified_
     short = check_edge_range(tr, Options(max_depth=1))
     assert short.details["search_exhausted"] is True
     assert short.details["certified_margin"] <= -0.05 + 1e-9 < short.margin
+    samples = check_edge_range(tr, SAMPLES_ONLY)
+    assert samples.details["search_exhausted"] is False
+    assert samples.details["certified_margin"] == samples.margin == pytest.approx(1.2 - math.hypot(1.0, 0.25))
+
+
+def test_the_certified_margin_is_that_of_the_longest_edge_among_several():
+    """Beside the circling pair (longest 1.25 m between samples), agent 2 rests 1 m above agent 0: the certified
+    margin is the circling edge's, not the resting one's."""
+    s = scenario([(6.0, 3.0, 0.0), (7.0, 2.75, 0.0), (6.0, 4.0, 0.0)], goals=[(9, 0), (9, 1), (9, 2)],
+                 sensing_radius=1.2, dt=2.0)
+    controls = np.array([[[0.0, 0.0], [0.25 * np.pi, np.pi], [0.0, 0.0]]])
+    tr = trace(s, controls, edges=[[(0, 1), (0, 2)]])
+    assert check_edge_range(tr).details["certified_margin"] == pytest.approx(-0.05, abs=1e-6)
+    samples = check_edge_range(tr, SAMPLES_ONLY)
+    assert samples.details["certified_margin"] == pytest.approx(1.2 - math.hypot(1.0, 0.25))
