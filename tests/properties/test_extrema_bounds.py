@@ -14,17 +14,8 @@ import numpy as np
 import pytest
 
 from properties.extrema import certified_maximum, certified_minimum, within_intervals
-from properties.geometry import segment_origin_distances
 
-from .test_extrema import _arc
-
-
-def _norm(i, p):
-    return np.linalg.norm(p, axis=1)
-
-
-def _origin_segment(i, a, b):
-    return segment_origin_distances(a, b)
+from .test_extrema import _arc, _maximum, _minimum
 
 
 def _line(x0, y0, vx, width, curvature=0.0):
@@ -36,20 +27,6 @@ def _line(x0, y0, vx, width, curvature=0.0):
 
     w = np.array([float(width)])
     return position, np.array([abs(vx)]), np.array([curvature]), w, position(None, [0.0]), position(None, w)
-
-
-def _minimum(curve, **kw):
-    position, lip, acc, w, start, end = curve
-    kw.setdefault("cutoff", np.inf)
-    kw.setdefault("tol", 1e-9)
-    return certified_minimum(w, lip, acc, position, _norm, _origin_segment, start, end, **kw)
-
-
-def _maximum(curve, **kw):
-    position, lip, acc, w, start, end = curve
-    kw.setdefault("cutoff", -np.inf)
-    kw.setdefault("tol", 1e-9)
-    return certified_maximum(w, lip, acc, position, start, end, **kw)
 
 
 def test_a_minimum_within_tol_of_its_chord_bound_is_pruned_at_once():
