@@ -123,7 +123,7 @@ def test_branches_with_the_same_discrete_state_are_one_hypothesis_and_later_ones
     s = script(lambda k, h: matching(trace, k, "a", "a", "b") if k == 0 else matching(trace, k, h))
     report = check_conformance(trace, CBF)
     assert report.status is ConformanceStatus.CONFORMS and report.steps == STEPS
-    assert report.max_hypotheses == 2
+    assert report.max_hypotheses == 2 and report.reference == CBF.label
     assert sorted(h for k, h, _ in s.calls if k == 1) == ["a", "b"]
 
 

@@ -278,6 +278,7 @@ def test_a_solver_that_hangs_is_stopped_at_the_timeout_and_recorded_per_case():
                              tolerance=1e-4, timeout=0.5, faults=collect.faults, fault_finding=collect.fault_finding,
                              say=collect.say)
     assert collect.faults and collect.faults[0].name == "timeout" and collect.faults[0].case == "qp/1"
+    assert "no answer within 0.5 s" in collect.faults[0].message       # the timeout given, not a default
     assert result.findings == () and result.known == ()
 
 
