@@ -56,6 +56,8 @@ def main(argv: list[str]) -> int:
         print(__doc__.strip())
         return 2
     ensure_environment()
+    # the OSQP build's compiled kernel, into numba's on-disk cache: once here, not in every worker
+    subprocess.run([str(PYTHON), "-m", "reference.qp.compiled"], cwd=ROOT, check=True)
     task, extra = argv[0], argv[1:]
     env = dict(os.environ)
     if task == "test":

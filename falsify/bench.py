@@ -27,11 +27,13 @@ import numpy as np
 
 import reference
 
+from .throughput import CAMPAIGN, Throughput, run_throughput
+
 if TYPE_CHECKING:  # the QP stack is imported where it runs, not by `falsify bench --help`
     from reference.qp.problem import LocalProblem, LocalSolution
 
 __all__ = [
-    "BENCH_SOLVERS", "PAPER_TABLE_I", "TimingSolver", "NaiveOSQPSolver", "QPTiming", "LoopResult",
+    "BENCH_SOLVERS", "KERNEL_SOLVERS", "THROUGHPUT_SOLVERS", "PAPER_TABLE_I", "TimingSolver", "NaiveOSQPSolver", "QPTiming", "LoopResult",
     "ScalingResult", "BenchResult", "machine", "grid_scenario", "run_loop", "run_scaling", "run_bench", "render",
 ]
 
@@ -76,12 +78,21 @@ BENCH_SOLVERS: dict[str, Callable[[], Any]] = {
     "cvxpy": lambda: reference.make_solver("cvxpy"),
     "osqp-naive": NaiveOSQPSolver,
     "osqp": lambda: reference.make_solver("osqp"),
+    "osqp-numpy": lambda: reference.make_solver("osqp-numpy"),
     "osqp-block": lambda: _build(mode="block"),
     "daqp": lambda: reference.make_solver("daqp"),
+    "exact": lambda: reference.make_solver("exact"),
 }
 """The solvers ``falsify bench`` compares: the cvxpy reference, naive OSQP,
-the OSQP build (per-agent workspaces, the default, and block-diagonal), and
-the exact arbiter."""
+the OSQP build (per-agent workspaces with the compiled kernel, the default;
+the same with the NumPy hot start; block-diagonal), the exact DAQP arbiter,
+and the exact path on the compiled kernel."""
+
+KERNEL_SOLVERS = frozenset({"osqp", "exact"})
+"""Bench solvers that run the compiled kernel (compiled, or loaded from the cache, before the loops)."""
+
+THROUGHPUT_SOLVERS = ("osqp", "osqp-numpy")
+"""The campaign throughput compares the OSQP build with and without its compiled kernel."""
 
 
 def _build(**settings: Any) -> Any:
@@ -193,15 +204,27 @@ class ScalingResult:
 
 @dataclass(frozen=True)
 class BenchResult:
+    """Everything one ``falsify bench`` run measured.
+
+    ``compile_seconds`` is the time the compiled kernel took to be ready
+    before the loops (a compile, or a load from numba's on-disk cache;
+    None when no timed solver uses it); ``throughput`` the campaign runs of
+    :mod:`falsify.throughput`.
+    """
+
     machine: dict[str, Any]
     loops: tuple[LoopResult, ...]
     scaling: tuple[ScalingResult, ...]
     readings: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    compile_seconds: float | None = None
+    throughput: tuple[Throughput, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
         return {"schema": "bench/1", "machine": self.machine, "loops": [asdict(r) for r in self.loops],
                 "scaling": [asdict(r) for r in self.scaling], "paper_table_i": PAPER_TABLE_I,
-                "readings": {k: dict(v) for k, v in self.readings.items()}}
+                "readings": {k: dict(v) for k, v in self.readings.items()}, "compile_seconds": self.compile_seconds,
+                "throughput": [{**asdict(t), "per_minute": t.per_minute} for t in self.throughput],
+                "throughput_campaign": asdict(CAMPAIGN)}
 
 
 def machine() -> dict[str, Any]:
@@ -299,8 +322,9 @@ def run_scaling(n_agents: int, steps: int) -> ScalingResult:
 def run_bench(*, scenarios: Sequence[str], controllers: Sequence[str], solvers: Sequence[str],
               steps: int, cvxpy_steps: int, scaling: Sequence[int], scaling_steps: Sequence[int],
               progress: Callable[[int, int, str], None] | None = None,
-              readings: Mapping[str, Mapping[str, Any]] | None = None) -> BenchResult:
-    """Every (scenario, controller, solver) loop, then the scaling runs.
+              readings: Mapping[str, Mapping[str, Any]] | None = None, throughput: int = 0) -> BenchResult:
+    """The compiled kernel made ready, every (scenario, controller, solver) loop, the scaling runs,
+    then the campaign throughput (``throughput`` scenarios per solver of :data:`THROUGHPUT_SOLVERS`).
 
     ``readings`` maps a controller to the readings its loops run under.
 
@@ -308,8 +332,13 @@ def run_bench(*, scenarios: Sequence[str], controllers: Sequence[str], solvers: 
     two orders of magnitude slower; medians need far fewer samples than
     the loop has QPs.
     """
+    compile_seconds = None
+    if KERNEL_SOLVERS & set(solvers) or scaling or throughput:      # the scaling runs use the OSQP build
+        from reference.qp.compiled import warm
+
+        compile_seconds = warm()
     jobs = [(s, c, v) for s in scenarios for c in controllers for v in solvers]
-    total = len(jobs) + len(scaling)
+    total = len(jobs) + len(scaling) + (len(THROUGHPUT_SOLVERS) if throughput else 0)
     loops = []
     for k, (s, c, v) in enumerate(jobs):
         if progress:
@@ -321,9 +350,14 @@ def run_bench(*, scenarios: Sequence[str], controllers: Sequence[str], solvers: 
         if progress:
             progress(len(jobs) + k, total, f"scaling N={n}")
         runs.append(run_scaling(n, st))
+    rates = []
+    for k, solver in enumerate(THROUGHPUT_SOLVERS if throughput else ()):
+        if progress:
+            progress(len(jobs) + len(scaling) + k, total, f"campaign throughput {solver}")
+        rates.append(run_throughput(solver, throughput))
     if progress:
         progress(total, total, "done")
-    return BenchResult(machine(), tuple(loops), tuple(runs), dict(readings or {}))
+    return BenchResult(machine(), tuple(loops), tuple(runs), dict(readings or {}), compile_seconds, tuple(rates))
 
 
 def _us(x: float) -> str:
@@ -339,6 +373,9 @@ def render(result: BenchResult) -> str:
            + ", ".join(f"{k} {v}" for k, v in m["versions"].items() if v)]
     out.append("times in microseconds, median (p90 in the JSON); wall = perf_counter, cpu = this thread's CPU time "
                "(robust to other load on the machine); ratio = cvxpy median / this median, same run")
+    if result.compile_seconds is not None:
+        out.append(f"compiled kernel ready in {result.compile_seconds:.1f} s before the loops (a first compile on "
+                   "this machine, or a load from numba's on-disk cache)")
     by = {(r.scenario, r.controller, r.solver): r for r in result.loops}
     order = list(PAPER_TABLE_I)
     combos = sorted({(r.scenario, r.controller) for r in result.loops},
@@ -376,4 +413,13 @@ def render(result: BenchResult) -> str:
             out.append(f"  {r.agents:>5} {r.obstacles:>9} {r.steps:>5} {r.mean_neighbours:5.1f} {_us(r.per_qp.median)} "
                        f"{_us(r.per_agent_step.median)} {_us(r.per_agent_step.p90)} {_us(r.per_agent_step_cpu.median)} "
                        f"{r.per_agent_step_cpu.median / base:6.2f}")
+    if result.throughput:
+        out.append("")
+        c = CAMPAIGN
+        out.append(f"campaign throughput: {c.controller}, {c.agents}-agent grids, {c.steps} steps, default properties, "
+                   "no shrinking; scenarios per CPU minute")
+        base = result.throughput[-1].per_minute
+        for t in result.throughput:
+            out.append(f"  {t.solver:<11} {t.scenarios:>3} scenarios {t.steps:>6} steps {t.cpu_seconds:8.1f} s cpu "
+                       f"{t.per_minute:8.1f} per minute  x{t.per_minute / base:.2f}")
     return "\n".join(out)

@@ -92,8 +92,24 @@ def _daqp_arbiter_solver():
     return DAQPArbiter()
 
 
+def _osqp_numpy_solver():
+    """The OSQP build without its compiled kernel (the NumPy hot start; ``reference.qp.osqp_build``)."""
+    from .qp.osqp_build import OSQPBuildSolver
+
+    return OSQPBuildSolver(kernel="numpy")
+
+
+def _exact_kernel_solver():
+    """QP (3) exactly on the compiled kernel, DAQP as the last resort (``reference.qp.exact``)."""
+    from .qp.exact import ExactKernelSolver
+
+    return ExactKernelSolver()
+
+
 register_solver("osqp", _osqp_build_solver)
+register_solver("osqp-numpy", _osqp_numpy_solver)
 register_solver("daqp", _daqp_arbiter_solver)
+register_solver("exact", _exact_kernel_solver)
 
 __version__ = "0.1.0"
 

@@ -14,12 +14,14 @@ from ..reading_args import add_reading_arguments, reading_choice
 
 NAME = "bench"
 HELP = ("time the local QP (3) solvers in closed loop -- the cvxpy reference, naive OSQP, the OSQP build "
-        "(per-agent and block-diagonal) and the exact DAQP arbiter -- on the built-in scenarios, beside the "
-        "paper's Table I, with ratios to the cvxpy reference measured in the same run, and a scaling run on "
-        "generated scenarios (time per agent-step at N agents)")
+        "(per-agent with its compiled kernel or with the NumPy hot start, and block-diagonal), the exact DAQP "
+        "arbiter and the exact path on the compiled kernel -- on the built-in scenarios, beside the paper's "
+        "Table I, with ratios to the cvxpy reference measured in the same run, a scaling run on generated "
+        "scenarios (time per agent-step at N agents), and the throughput of a small campaign with and without "
+        "the compiled kernel")
 
-QUICK = {"steps": 15, "cvxpy_steps": 3, "scaling": (24, 100, 1000), "scaling_steps": (15, 8, 4)}
-FULL = {"steps": 150, "cvxpy_steps": 15, "scaling": (24, 100, 1000), "scaling_steps": (100, 40, 15)}
+QUICK = {"steps": 15, "cvxpy_steps": 3, "scaling": (24, 100, 1000), "scaling_steps": (15, 8, 4), "throughput": 2}
+FULL = {"steps": 150, "cvxpy_steps": 15, "scaling": (24, 100, 1000), "scaling_steps": (100, 40, 15), "throughput": 6}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -41,6 +43,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"steps of the cvxpy loops (default {FULL['cvxpy_steps']}, --quick {QUICK['cvxpy_steps']})")
     parser.add_argument("--scaling", type=int, action="append", metavar="N",
                         help="agents of a scaling run (repeatable; default 24, 100, 1000; 0 skips the scaling run)")
+    parser.add_argument("--throughput", type=int, metavar="N",
+                        help=f"scenarios of the campaign throughput run per solver (default {FULL['throughput']}, "
+                             f"--quick {QUICK['throughput']}; 0 skips it): hierarchical, 10-agent grids, 300 steps, "
+                             "with the compiled kernel and with the NumPy path")
     parser.add_argument("--json", type=Path, metavar="FILE", help="also write every figure to FILE (bench/1 JSON)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     add_reading_arguments(parser, subject="the timed controllers (each takes the readings that concern it)")
@@ -71,6 +77,9 @@ def run(args: argparse.Namespace) -> int:
                               for n in scaling)
     else:
         scaling, scaling_steps = preset["scaling"], preset["scaling_steps"]
+    throughput = preset["throughput"] if args.throughput is None else args.throughput
+    if throughput < 0:
+        raise UsageError(f"--throughput: expected a scenario count >= 0, got {throughput}")
     bar = Progress(1, "bench", enabled=None if not args.quiet else False, unit="runs")
 
     def progress(done: int, total: int, what: str) -> None:
@@ -80,7 +89,8 @@ def run(args: argparse.Namespace) -> int:
     try:
         result = bench.run_bench(scenarios=args.scenario or reference.PAPER_SCENARIOS, controllers=controllers,
                                  solvers=args.solver or list(bench.BENCH_SOLVERS), steps=steps, cvxpy_steps=cvxpy_steps,
-                                 scaling=scaling, scaling_steps=scaling_steps, progress=progress, readings=readings)
+                                 scaling=scaling, scaling_steps=scaling_steps, progress=progress, readings=readings,
+                                 throughput=throughput)
     finally:
         bar.close()
     print(bench.render(result))

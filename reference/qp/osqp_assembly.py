@@ -333,13 +333,19 @@ class QPBatch:
         the alpha bounds (A7) are finite -- one row per alpha; OSQP sign
         convention.  Shape (n_rows + 2 [+ n_alpha],).
         """
-        pat = self.pattern
-        y_pad = np.asarray(y_pad, float)
-        R = pat.n_rows
-        parts = [y_pad[:R][self.row_mask[k, :R]], y_pad[R:R + 2]]
-        if self.alpha_rows(k):
-            parts.append(y_pad[R + 2:][self.row_mask[k, R + 2:]])
-        return np.concatenate(parts)
+        return np.asarray(y_pad, float)[self.dual_mask[k]]
+
+    @cached_property
+    def dual_mask(self) -> np.ndarray:
+        """The padded rows of every block's spec dual vector (:meth:`spec_duals`), shape (K, n_con)."""
+        mask = self.row_mask.copy()
+        mask[~self._alpha_row_blocks, self.pattern.n_rows + 2:] = False
+        return mask
+
+    def spec_all(self, z_pad: np.ndarray, y_pad: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """:meth:`spec_z` and :meth:`spec_duals` of every block at once: two lists of K arrays."""
+        z_pad, y_pad = np.asarray(z_pad, float), np.asarray(y_pad, float)
+        return ([z[m] for z, m in zip(z_pad, self.var_mask)], [y[m] for y, m in zip(y_pad, self.dual_mask)])
 
     def padded_duals(self, k: int, duals: np.ndarray) -> np.ndarray:
         """Inverse of :meth:`spec_duals`: the padded OSQP multipliers, shape (n_con,)."""

@@ -16,13 +16,16 @@ sparsity pattern.  Two ways of handing them to OSQP are implemented
     and warm-started the same way; blocks that fail the KKT check are solved
     again one by one.
 
-In per-agent mode each step starts with an *active-set hot start*
-(:mod:`reference.qp.hot_start`, ``hot_start=True``): every agent's QP is
-solved exactly, in one batched linear solve, on the active set of its
-previous solution, and that answer is taken when it passes the KKT check
-below; OSQP runs only for the agents whose active set changed (in the
-built-in scenarios, 6-24 % of the agent-QPs; ``stats["hot_starts"]``
-counts the others).
+In per-agent mode each step starts with exact solves that need no OSQP
+(``hot_start=True``).  With the compiled kernel (``kernel="compiled"``,
+:mod:`reference.qp.compiled`, the default) every agent's QP is re-solved on
+the active set of its previous solution and, where that fails, solved by a
+dual active-set method, all agents in one compiled loop; with
+``kernel="numpy"`` only the re-solve on the previous active set is tried,
+batched in NumPy (:mod:`reference.qp.hot_start`).  An answer is taken when
+it passes the KKT check below; OSQP runs only for the agents neither
+settles (``stats["hot_starts"]`` and ``stats["active_set"]`` count the
+others; ``info["settled_by"]`` names the method).
 
 Whatever OSQP's status says, a solution is OPTIMAL only if the KKT check of
 :mod:`reference.qp.kkt` on the build's own matrices passes
@@ -61,9 +64,10 @@ from .kkt import KKTTolerances, farkas_certificate_ok, kkt_residuals
 from .osqp_assembly import BlockPattern, Padding, QPBatch, assemble, pattern_for
 from .problem import LocalProblem, LocalSolution, SolveStatus
 
-__all__ = ["OSQPBuildSettings", "OSQPBuildSolver", "KKT_CHECK", "MODES"]
+__all__ = ["OSQPBuildSettings", "OSQPBuildSolver", "KKT_CHECK", "MODES", "KERNELS"]
 
 MODES = ("per-agent", "block")
+KERNELS = ("compiled", "numpy")
 
 KKT_CHECK = KKTTolerances(primal=1e-8, dual=1e-7, complementarity=1e-9)
 """Residual tolerances a solution must meet to be OPTIMAL (see module docstring)."""
@@ -104,10 +108,14 @@ class OSQPBuildSettings:
     recover_eps : float
     recover_max_iter : int
     hot_start : bool
-        Per-agent mode: first re-solve each agent's QP exactly on its
-        previous active set (:mod:`reference.qp.hot_start`, batched over the
-        step) and accept that answer when it passes the KKT check; ADMM
-        runs only for the others.
+        Per-agent mode: first solve each agent's QP exactly without OSQP
+        (``kernel``) and accept that answer when it passes the KKT check;
+        ADMM runs only for the others.  False: ADMM (and the recovery) alone.
+    kernel : {"compiled", "numpy"}
+        The exact solves of ``hot_start``: the compiled kernel (the previous
+        active set, then a dual active-set method; :mod:`reference.qp.compiled`)
+        or the re-solve on the previous active set alone, batched in NumPy
+        (:mod:`reference.qp.hot_start`).
     osqp : mapping
         Further OSQP settings passed through unchanged.
     """
@@ -127,6 +135,7 @@ class OSQPBuildSettings:
     recover_eps: float = 1e-9
     recover_max_iter: int = 20000
     hot_start: bool = True
+    kernel: str = "compiled"
     osqp: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
@@ -134,6 +143,8 @@ class OSQPBuildSettings:
             raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
         if self.recover_with not in ("daqp", "osqp"):
             raise ValueError(f"recover_with must be 'daqp' or 'osqp', got {self.recover_with!r}")
+        if self.kernel not in KERNELS:
+            raise ValueError(f"kernel must be one of {KERNELS}, got {self.kernel!r}")
 
     def osqp_settings(self) -> dict[str, Any]:
         """Keyword settings for ``osqp.OSQP.setup``."""
@@ -211,13 +222,15 @@ _DUAL_INF, _DUAL_INF_INACC, _MAX_ITER, _TIME_LIMIT = 5, 6, 7, 8
 
 @dataclass(frozen=True, eq=False)
 class _HotStart:
-    """The hot start of one step: which blocks it solved, its (z, y), the rows it held and the KKT residuals."""
+    """The exact solves of one step: which blocks they settled and how, their (z, y), the rows they held and
+    the KKT residuals."""
 
     accepted: np.ndarray
     z: np.ndarray
     y: np.ndarray
     held: np.ndarray
     residuals: Any
+    settled_by: tuple[str | None, ...]
 
 
 @dataclass
@@ -285,7 +298,7 @@ class OSQPBuildSolver:
         self._assembly = Padding(0, 0, 0, False)
         self._maps: dict[tuple[Padding, Padding], _SubMap] = {}
         self._block: dict[str, Any] | None = None
-        self.stats = {"setups": 0, "updates": 0, "recoveries": 0, "hot_starts": 0}
+        self.stats = {"setups": 0, "updates": 0, "recoveries": 0, "hot_starts": 0, "active_set": 0}
 
     # -- public -----------------------------------------------------------------------------
 
@@ -367,19 +380,20 @@ class OSQPBuildSolver:
             for k in np.flatnonzero(finite & np.isfinite(y).all(axis=1)):
                 self._last[problems[k].agent] = (z[k], y[k])
         shared = (assembled - began + time.perf_counter() - checked) / len(problems)
-        objective = batch.objective(z)
+        objective = batch.objective(z).tolist()
+        zs, duals = batch.spec_all(z, y)
+        solve_times = (times + shared).tolist()
+        residuals = zip(res.primal.tolist(), res.dual.tolist(), res.complementarity.tolist())
         solutions = []
-        for k, problem in enumerate(problems):
-            status = self._status(batch, k, bool(passed[k]), infos[k], certs[k])
-            info = {**infos[k], "prim_res": float(res.primal[k]), "dual_res": float(res.dual[k]),
-                    "comp_res": float(res.complementarity[k]), "kkt_passed": bool(passed[k]), "mode": self.settings.mode}
-            if status in (SolveStatus.OPTIMAL, SolveStatus.INACCURATE, SolveStatus.MAX_ITER) and finite[k]:
-                zk = batch.spec_z(k, z[k])
-                solutions.append(LocalSolution(
-                    u=zk[:2].copy(), status=status, objective=float(objective[k]), z=zk,
-                    duals=batch.spec_duals(k, y[k]), solve_time=times[k] + shared, info=info))
+        for k, (ok, usable, (r_p, r_d, r_c)) in enumerate(zip(passed.tolist(), finite.tolist(), residuals)):
+            status = self._status(batch, k, ok, infos[k], certs[k])
+            info = {**infos[k], "prim_res": r_p, "dual_res": r_d, "comp_res": r_c, "kkt_passed": ok,
+                    "mode": self.settings.mode}
+            if usable and status in (SolveStatus.OPTIMAL, SolveStatus.INACCURATE, SolveStatus.MAX_ITER):
+                solutions.append(LocalSolution(u=zs[k][:2].copy(), status=status, objective=objective[k], z=zs[k],
+                                               duals=duals[k], solve_time=solve_times[k], info=info))
             else:
-                solutions.append(LocalSolution(u=np.full(2, np.nan), status=status, solve_time=times[k] + shared,
+                solutions.append(LocalSolution(u=np.full(2, np.nan), status=status, solve_time=solve_times[k],
                                                info=info))
         return solutions
 
@@ -416,19 +430,31 @@ class OSQPBuildSolver:
     # -- per-agent mode ---------------------------------------------------------------------
 
     def _hot_start(self, problems: Sequence[LocalProblem], batch: QPBatch) -> "_HotStart | None":
-        """The blocks solved exactly on their agent's previous active set (None: no agent has one)."""
+        """The blocks solved exactly without OSQP (``kernel``; None: none was tried)."""
         last = [self._last.get(problem.agent) for problem in problems]
         known = np.array([entry is not None for entry in last])
-        if not known.any():
+        if not known.any() and self.settings.kernel == "numpy":
             return None
         y_last = np.zeros((batch.size, batch.pattern.n_con))
-        y_last[known] = [entry[1] for entry in last if entry is not None]
-        z, y, held = solve_on_active_set(batch, active_signs(y_last))
-        residuals = kkt_residuals(batch, z, y, held=held)
-        accepted = known & residuals.passed(self.settings.kkt)
-        self.stats["hot_starts"] += int(accepted.sum())
+        if known.any():
+            y_last[known] = [entry[1] for entry in last if entry is not None]
+        signs = active_signs(y_last)
+        if self.settings.kernel == "compiled":
+            from .compiled.step import Settled, solve_step
+
+            step = solve_step(batch, signs, known, self.settings.kkt)
+            z, y, held, residuals, accepted = step.z, step.y, step.held, step.residuals, step.accepted
+            names = {Settled.HOT_START: "hot-start", Settled.ACTIVE_SET: "active-set"}
+            settled_by = tuple(names.get(int(s)) for s in step.settled)
+            self.stats["active_set"] += int((step.settled == Settled.ACTIVE_SET).sum())
+        else:
+            z, y, held = solve_on_active_set(batch, signs)
+            residuals = kkt_residuals(batch, z, y, held=held)
+            accepted = known & residuals.passed(self.settings.kkt)
+            settled_by = tuple("hot-start" if a else None for a in accepted)
+        self.stats["hot_starts"] += sum(1 for s in settled_by if s == "hot-start")
         held = np.where(accepted[:, None], held, 0).astype(np.int8)
-        return _HotStart(accepted=accepted, z=z, y=y, held=held, residuals=residuals)
+        return _HotStart(accepted=accepted, z=z, y=y, held=held, residuals=residuals, settled_by=settled_by)
 
     def _solve_agents(self, problems: Sequence[LocalProblem], batch: QPBatch, hot: "_HotStart | None"):
         K = batch.size
@@ -441,7 +467,7 @@ class OSQPBuildSolver:
         else:
             z, y = hot.z.copy(), hot.y.copy()
             todo = np.flatnonzero(~hot.accepted)
-        infos: list[dict[str, Any]] = [_HOT_INFO] * K
+        infos: list[dict[str, Any]] = [_EXACT_INFO[how] for how in hot.settled_by] if hot is not None else [{}] * K
         for k in todo:
             problem = problems[k]
             t0 = time.perf_counter()
@@ -629,8 +655,14 @@ def _cap(p: Padding, big: Padding) -> Padding:
                    min(p.connected, big.connected), big.alpha_bounds)
 
 
-_HOT_INFO = MappingProxyType({"osqp_status": "not called (hot start)", "osqp_status_val": 0, "iterations": 0, "polished": False,
-             "osqp_run_time": 0.0, "setup": False, "hot_start": True})
+def _exact_info(how: str) -> MappingProxyType:
+    return MappingProxyType({"osqp_status": f"not called ({how})", "osqp_status_val": 0, "iterations": 0,
+                             "polished": False, "osqp_run_time": 0.0, "setup": False,
+                             "hot_start": how == "hot-start", "settled_by": how})
+
+
+# the info of a block settled without OSQP, by the method that settled it (None: OSQP's info replaces it)
+_EXACT_INFO = {"hot-start": _exact_info("hot-start"), "active-set": _exact_info("active-set"), None: {}}
 
 
 def _info(info: Any, fresh: bool) -> dict[str, Any]:

@@ -8,7 +8,7 @@ import json
 import pytest
 
 import reference
-from falsify import bench
+from falsify import bench, throughput
 from falsify.cli import main
 
 
@@ -17,15 +17,16 @@ def test_help_lists_every_option(capsys):
         main(["bench", "--help"])
     assert exc.value.code == 0
     out = capsys.readouterr().out
-    for option in ("--quick", "--scenario", "--solver", "--controller", "--steps", "--cvxpy-steps", "--scaling", "--json"):
+    for option in ("--quick", "--scenario", "--solver", "--controller", "--steps", "--cvxpy-steps", "--scaling",
+                   "--throughput", "--json"):
         assert option in out
 
 
 def test_tiny_run_prints_the_tables_and_writes_json(tmp_path, capsys):
     path = tmp_path / "bench.json"
     code = main(["bench", "--scenario", "apartment", "--controller", "cbfqp", "--solver", "cvxpy", "--solver", "osqp",
-                 "--solver", "osqp-naive", "--steps", "3", "--cvxpy-steps", "1", "--scaling", "24", "--json", str(path),
-                 "--quiet"])
+                 "--solver", "osqp-naive", "--steps", "3", "--cvxpy-steps", "1", "--scaling", "24", "--throughput", "0",
+                 "--json", str(path), "--quiet"])
     assert code == 0
     out = capsys.readouterr().out
     assert "machine:" in out and "cores" in out
@@ -39,11 +40,35 @@ def test_tiny_run_prints_the_tables_and_writes_json(tmp_path, capsys):
     assert loops["osqp"]["hot_started"] > 0 and loops["osqp-naive"]["hot_started"] == 0
     assert "hot-started" in out
     assert data["machine"]["nproc"] >= 1
+    # the OSQP build's kernel was made ready before the loops, and said so on its own line
+    assert data["compile_seconds"] > 0 and data["throughput"] == []
+    assert f"compiled kernel ready in {data['compile_seconds']:.1f} s before the loops" in out
+    assert "campaign throughput" not in out
 
 
 def test_bad_usage_exits_2(capsys):
     assert main(["bench", "--controller", "nominal", "--quiet"]) == 2
     assert main(["bench", "--steps", "0", "--quiet"]) == 2
+    assert main(["bench", "--throughput", "-1", "--quiet"]) == 2
+
+
+def test_the_campaign_throughput_counts_scenarios_per_cpu_minute():
+    short = throughput.Campaign(steps=4)
+    run = throughput.run_throughput("osqp", 2, campaign=short)
+    assert (run.solver, run.scenarios, run.steps) == ("osqp", 2, 8)
+    assert 0 < run.cpu_seconds and run.per_minute == pytest.approx(120.0 / run.cpu_seconds)
+
+
+def test_the_throughput_lines_compare_each_path_with_the_numpy_one():
+    rates = (throughput.Throughput("osqp", 6, 30.0, 31.0, 1800), throughput.Throughput("osqp-numpy", 6, 60.0, 61.0, 1800))
+    text = bench.render(bench.BenchResult(bench.machine(), (), (), throughput=rates, compile_seconds=2.25))
+    assert "compiled kernel ready in 2.2 s before the loops" in text
+    lines = text.splitlines()
+    at = next(k for k, line in enumerate(lines) if line.startswith("campaign throughput: hierarchical, 10-agent grids, "
+                                                                       "300 steps"))
+    assert lines[at + 1].split() == ["osqp", "6", "scenarios", "1800", "steps", "30.0", "s", "cpu", "12.0", "per",
+                                     "minute", "x2.00"]
+    assert lines[at + 2].split()[-4:] == ["6.0", "per", "minute", "x1.00"]
 
 
 @pytest.mark.parametrize("n", [24, 100, 1000])

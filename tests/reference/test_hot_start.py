@@ -92,7 +92,7 @@ def test_the_exact_active_set_gives_the_exact_solution(problems):
 
 
 def test_the_build_hot_starts_a_repeated_problem_and_not_a_changed_one():
-    solver = OSQPBuildSolver()
+    solver = OSQPBuildSolver(kernel="numpy")
     first = solver.solve(head_on())
     assert first.info["hot_start"] is False and solver.stats["hot_starts"] == 0
     again = solver.solve(head_on())
@@ -105,23 +105,29 @@ def test_the_build_hot_starts_a_repeated_problem_and_not_a_changed_one():
     assert changed.status is SolveStatus.OPTIMAL and np.abs(changed.u - exact.u).max() <= 1e-7
 
 
-# Measured on the authors' geometry: the hot start is the common path there too, but
-# the loop amplifies the solvers' 1e-10 differences (x2.3 per step on the open
-# crossing from step 20), so the 40-step controls part by more than 1e-6.
+# Measured on the authors' geometry: the exact solves are the common path there too, but
+# the loop amplifies the solvers' rounding-level differences (x2.2-2.3 per step on the
+# open crossing), so the 40-step controls part by more than 1e-6.
 HOT_START_PARTS = {
-    "crossing": "measured: gap 1.2e-9 at step 20, growing x2.3 per step to 4.8e-3 by step 40",
-    "narrow": "measured: gap 1.2e-9 at step 18, growing x1.6 per step to 1.6e-5 by step 40",
+    ("numpy", "crossing"): "measured: gap 1.2e-9 at step 20, growing x2.3 per step to 4.8e-3 by step 40",
+    ("numpy", "narrow"): "measured: gap 1.2e-9 at step 18, growing x1.6 per step to 1.6e-5 by step 40",
+    ("compiled", "crossing"): "measured: gap 2.8e-15 at step 0, growing x2.2 per step to 0.13 by step 40",
 }
 
 
-@pytest.mark.parametrize("name", ["crossing-discs", "narrow-wide", *(
-    pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=r)) for n, r in HOT_START_PARTS.items())])
-def test_closed_loop_controls_with_and_without_hot_start(name):
+@pytest.mark.parametrize("kernel, name", [
+    pytest.param(kernel, name, marks=[pytest.mark.xfail(strict=True, reason=HOT_START_PARTS[kernel, name])]
+                 if (kernel, name) in HOT_START_PARTS else [])
+    for kernel in ("numpy", "compiled") for name in ("crossing-discs", "narrow-wide", "crossing", "narrow")])
+def test_closed_loop_controls_with_and_without_hot_start(kernel, name):
     scenario = reference.builtin_scenario(name)
-    hot, cold = OSQPBuildSolver(), OSQPBuildSolver(hot_start=False)
+    hot, cold = OSQPBuildSolver(kernel=kernel), OSQPBuildSolver(hot_start=False)
     traces = [reference.simulate(scenario, reference.make_controller("cbfqp", scenario, solver=s), steps=40)
               for s in (hot, cold)]
     assert hot.stats["hot_starts"] > 0.5 * 40 * len(scenario.agents)     # it is the common path ...
-    assert cold.stats["hot_starts"] == 0
+    assert cold.stats["hot_starts"] == cold.stats["active_set"] == 0
+    if kernel == "compiled":                                                # ... and settles every other QP
+        assert hot.stats["setups"] == 0 and hot.stats["hot_starts"] + hot.stats["active_set"] == 40 * len(
+            scenario.agents)
     gap = np.abs(traces[0].controls - traces[1].controls).max()
     assert gap <= 1e-6                                                      # ... and changes nothing

@@ -102,12 +102,16 @@ def test_touching_agents_are_solved_exactly():
     # exact re-solve on the candidate's active set passes it
     p = LocalProblem.from_json(json.loads((DATA / "osqp_touching_agents.json").read_text()))
     exact = DAQPArbiter().solve(p)
-    sol = OSQPBuildSolver().solve(p)
+    sol = OSQPBuildSolver(hot_start=False).solve(p)
     ref = CvxpyReferenceSolver().solve(p)
     assert exact.status is SolveStatus.OPTIMAL and sol.status is SolveStatus.OPTIMAL
     assert np.abs(sol.u - exact.u).max() <= 1e-9
     assert sol.info["recovered_by"].endswith("active-set")
     assert ref.status is SolveStatus.OPTIMAL and np.abs(sol.u - ref.u).max() <= 1e-3
+    # the compiled kernel's dual active-set method settles it before OSQP is called
+    kernel = OSQPBuildSolver().solve(p)
+    assert kernel.status is SolveStatus.OPTIMAL and kernel.info["settled_by"] == "active-set"
+    assert np.abs(kernel.u - exact.u).max() <= 1e-9
 
 
 def test_the_campaign_divergence_run_has_every_solve_certified():

@@ -8,3 +8,33 @@ kept in numba's on-disk cache, so only the first run on a machine compiles
 (``docs/architecture.md``).  The cvxpy reference and the certificate check
 never use this package.
 """
+
+from __future__ import annotations
+
+import time
+
+__all__ = ["warm"]
+
+
+def warm() -> float:
+    """Compile (or load from the cache) every kernel the OSQP build uses; the seconds it took.
+
+    One solve of a small step through the OSQP build: a process that calls
+    this first (``python -m reference.qp.compiled``, the README's set-up
+    commands) spares the processes it starts the compilation.
+    """
+    import numpy as np
+
+    from ..osqp_build import OSQPBuildSolver
+    from ..problem import LocalProblem, QPParams
+
+    began = time.perf_counter()
+    problem = LocalProblem(
+        agent=0, pose=np.array([0.0, 0.0, 0.0]), goal=np.array([3.0, 0.0]), u_prev=np.array([0.3, 0.0]),
+        neighbour_ids=np.array([1]), neighbour_poses=np.array([[0.3, 0.0, np.pi]]),
+        neighbour_controls=np.array([[0.3, 0.0]]), n_connected=1, obstacle_ids=np.array([0]),
+        obstacle_points=np.array([[0.0, 0.5]]), obstacle_curvature=np.array([0.2]), params=QPParams())
+    solver = OSQPBuildSolver()
+    solver.solve_many([problem, problem])       # the dual active-set method
+    solver.solve_many([problem, problem])       # the hot start
+    return time.perf_counter() - began

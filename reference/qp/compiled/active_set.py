@@ -1,0 +1,290 @@
+"""Exact solves of one padded block of QP (3) by active sets, compiled.
+
+The block is ``min 1/2 z^T P z + q^T z  s.t.  l <= A z <= u`` with P
+diagonal and positive (A9).  Two methods:
+
+- :func:`solve_on_working_set`: the KKT point with a given set of rows held
+  at a bound (+1 upper, -1 lower),
+
+      (A_S P^-1 A_S^T) y_S = A_S z_f - b_S,    z = z_f - P^-1 A_S^T y_S,
+
+  ``z_f = -P^-1 q`` (the closed form of :mod:`reference.qp.hot_start`),
+  solved by a Cholesky factorization of the Schur complement;
+- :func:`dual_active_set`: the dual method of Goldfarb and Idnani ("A
+  numerically stable dual method for solving strictly convex quadratic
+  programs", Math. Prog. 27, 1983, Sec. 3).  It starts at the unconstrained
+  minimizer ``z_f``, which is dual feasible, adds the most violated
+  constraint, and drops active ones whose multiplier would turn negative,
+  so that every iterate is the optimum of the QP on its working set; it ends
+  at the optimum or proves that the block has no feasible point.  Each
+  two-sided row is two constraints, ``A_r z >= l_r`` and ``-A_r z >= -u_r``.
+  The working set it ends on is then re-solved by
+  :func:`solve_on_working_set`, so that the answer is the exact KKT point of
+  that set up to rounding, as DAQP's is.
+
+Neither method decides acceptance: the caller applies the KKT check
+(:mod:`reference.qp.compiled.kkt`) to what they return.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+
+import numpy as np
+
+from ._jit import jit
+from .rows import row_dense, row_dot, row_norm
+
+__all__ = ["ActiveSetStatus", "MIN_RELATIVE_PIVOT", "solve_on_working_set", "dual_active_set"]
+
+
+class ActiveSetStatus(enum.IntEnum):
+    """Outcomes of :func:`dual_active_set`."""
+
+    OPTIMAL = 0
+    INFEASIBLE = 1      # a violated constraint no step can satisfy (Goldfarb-Idnani step 2(c)(i))
+    MAX_ITER = 2
+    SINGULAR = 3        # a working set whose Schur complement is not positive definite
+
+
+MIN_RELATIVE_PIVOT = 1e-8
+"""A working set is refused as near-dependent when a Cholesky pivot of its Schur
+complement keeps less than this share of its diagonal entry (``d_j^2 / G_jj``):
+the part of row j independent of the rows before it.  On such a set the
+multipliers lose ~eps / pivot of their accuracy, and the answer can pass the
+KKT check (a backward-error test) while its u is far from the optimum (two
+active rows nearly parallel, multipliers ~1e6: the held rows' rounding-level
+violations times those multipliers are the objective's error)."""
+
+
+@jit
+def _cholesky(G: np.ndarray, m: int) -> bool:
+    """In place: the lower Cholesky factor of ``G[:m, :m]``; False if it is not
+    positive definite or nearly singular (:data:`MIN_RELATIVE_PIVOT`)."""
+    for j in range(m):
+        d = G[j, j]
+        for k in range(j):
+            d -= G[j, k] * G[j, k]
+        if not d > MIN_RELATIVE_PIVOT * G[j, j]:
+            return False
+        d = math.sqrt(d)
+        G[j, j] = d
+        for i in range(j + 1, m):
+            s = G[i, j]
+            for k in range(j):
+                s -= G[i, k] * G[j, k]
+            G[i, j] = s / d
+    return True
+
+
+@jit
+def _cholesky_solve(L: np.ndarray, m: int, b: np.ndarray) -> None:
+    """In place: ``b[:m] = (L L^T)^-1 b[:m]``."""
+    for i in range(m):
+        s = b[i]
+        for k in range(i):
+            s -= L[i, k] * b[k]
+        b[i] = s / L[i, i]
+    for i in range(m - 1, -1, -1):
+        s = b[i]
+        for k in range(i + 1, m):
+            s -= L[k, i] * b[k]
+        b[i] = s / L[i, i]
+
+
+@jit
+def _schur(normals: np.ndarray, m: int, p_inv: np.ndarray, G: np.ndarray) -> None:
+    """``G[:m, :m] = N P^-1 N^T`` for the first m rows N of ``normals``."""
+    nz = p_inv.shape[0]
+    for i in range(m):
+        for j in range(i + 1):
+            s = 0.0
+            for c in range(nz):
+                s += normals[i, c] * p_inv[c] * normals[j, c]
+            G[i, j] = s
+            G[j, i] = s
+
+
+@jit
+def solve_on_working_set(P: np.ndarray, q: np.ndarray, data: np.ndarray, l: np.ndarray, u: np.ndarray,
+                         row_mask: np.ndarray, row_pos: np.ndarray, row_col: np.ndarray, signs: np.ndarray,
+                         z: np.ndarray, y: np.ndarray, held: np.ndarray) -> bool:
+    """The KKT point of one block with the rows of ``signs`` held at a bound.
+
+    Rows whose chosen bound is infinite, and inactive rows, are dropped.
+    Writes ``z`` (nz,), ``y`` (n_con,; OSQP's sign convention, 0 off the set)
+    and ``held`` (n_con,; the rows held).  Returns False, with z and y NaN,
+    when the held rows are linearly dependent (the Schur complement is not
+    positive definite).
+    """
+    nz, n_con = P.shape[0], l.shape[0]
+    p_inv = 1.0 / P
+    rows = np.empty(n_con, np.int64)
+    m = 0
+    for r in range(n_con):
+        held[r] = 0
+        y[r] = 0.0
+        if signs[r] == 0 or not row_mask[r]:
+            continue
+        bound = u[r] if signs[r] > 0 else l[r]
+        if math.isfinite(bound):
+            rows[m] = r
+            held[r] = signs[r]
+            m += 1
+    for c in range(nz):
+        z[c] = -p_inv[c] * q[c]
+    if m == 0:
+        return True
+    normals = np.empty((m, nz))
+    rhs = np.empty(m)
+    for i in range(m):
+        r = rows[i]
+        row_dense(data, row_pos, row_col, r, 1.0, normals[i])
+        rhs[i] = row_dot(data, row_pos, row_col, r, z) - (u[r] if held[r] > 0 else l[r])
+    G = np.empty((m, m))
+    _schur(normals, m, p_inv, G)
+    if not _cholesky(G, m):
+        z[:] = math.nan
+        y[:] = math.nan
+        return False
+    _cholesky_solve(G, m, rhs)
+    for i in range(m):
+        y[rows[i]] = rhs[i]
+        for c in range(nz):
+            z[c] -= p_inv[c] * normals[i, c] * rhs[i]
+    return True
+
+
+@jit
+def _most_violated(data: np.ndarray, l: np.ndarray, u: np.ndarray, row_mask: np.ndarray, row_pos: np.ndarray,
+                   row_col: np.ndarray, z: np.ndarray, side: np.ndarray, tol: float) -> tuple[int, int]:
+    """(row, side) of the constraint with the largest scaled violation above ``tol``; (-1, 0) if none.
+
+    ``side[r]`` is the bound row r holds in the working set (0: none); a
+    held row is not a candidate.  side -1: ``A_r z >= l_r``; +1: ``A_r z <= u_r``.
+    """
+    worst, row, which = 0.0, -1, 0
+    for r in range(l.shape[0]):
+        if not row_mask[r] or side[r] != 0:
+            continue
+        norm = row_norm(data, row_pos, r)
+        if norm == 0.0:
+            continue
+        az = row_dot(data, row_pos, row_col, r, z)
+        if math.isfinite(l[r]):
+            v = (l[r] - az) / norm
+            if v > tol * max(1.0, abs(l[r]) / norm) and v > worst:
+                worst, row, which = v, r, -1
+        if math.isfinite(u[r]):
+            v = (az - u[r]) / norm
+            if v > tol * max(1.0, abs(u[r]) / norm) and v > worst:
+                worst, row, which = v, r, 1
+    return row, which
+
+
+@jit
+def dual_active_set(P: np.ndarray, q: np.ndarray, data: np.ndarray, l: np.ndarray, u: np.ndarray,
+                    row_mask: np.ndarray, row_pos: np.ndarray, row_col: np.ndarray, z: np.ndarray,
+                    y: np.ndarray, held: np.ndarray, tol: float, max_iter: int) -> int:
+    """One block solved by the Goldfarb-Idnani dual method (module docstring).
+
+    Writes ``z``, ``y``, ``held`` as :func:`solve_on_working_set` does, for
+    the working set the method ends on, and returns an
+    :class:`ActiveSetStatus` code.  ``tol``: a constraint counts as violated
+    above ``tol`` (scaled by its row's largest coefficient, and relatively
+    to its bound when that is larger than 1).
+    """
+    nz, n_con = P.shape[0], l.shape[0]
+    p_inv = 1.0 / P
+    side = np.zeros(n_con, np.int8)        # the working set: which bound each row holds
+    rows = np.empty(nz + 1, np.int64)      # working rows in order (at most nz independent ones)
+    mult = np.zeros(nz + 1)                # their multipliers (>= 0, Goldfarb-Idnani's u)
+    normals = np.zeros((nz + 1, nz))       # their normals n = -side * A_r (constraint n.z >= b)
+    G = np.empty((nz + 1, nz + 1))
+    r_vec = np.empty(nz + 1)
+    n_p = np.empty(nz)
+    step = np.empty(nz)
+    for c in range(nz):
+        z[c] = -p_inv[c] * q[c]
+    m = 0
+    status = ActiveSetStatus.MAX_ITER
+    iterations = 0
+    while iterations < max_iter:
+        p, s_p = _most_violated(data, l, u, row_mask, row_pos, row_col, z, side, tol)
+        if p < 0:
+            status = ActiveSetStatus.OPTIMAL
+            break
+        row_dense(data, row_pos, row_col, p, -float(s_p), n_p)
+        b_p = -u[p] if s_p > 0 else l[p]
+        mult_p = 0.0
+        added = False
+        while not added and iterations < max_iter:
+            iterations += 1
+            # r = (N P^-1 N^T)^-1 N P^-1 n_p and the primal direction P^-1 (n_p - N^T r)
+            for c in range(nz):
+                step[c] = p_inv[c] * n_p[c]
+            if m:
+                _schur(normals, m, p_inv, G)
+                if not _cholesky(G, m):
+                    status = ActiveSetStatus.SINGULAR
+                    iterations = max_iter
+                    break
+                for i in range(m):
+                    s = 0.0
+                    for c in range(nz):
+                        s += normals[i, c] * p_inv[c] * n_p[c]
+                    r_vec[i] = s
+                _cholesky_solve(G, m, r_vec)
+                for i in range(m):
+                    for c in range(nz):
+                        step[c] -= p_inv[c] * normals[i, c] * r_vec[i]
+            # the dual step length: the first working multiplier to reach 0
+            t_dual, drop = math.inf, -1
+            for i in range(m):
+                if r_vec[i] > 0.0 and mult[i] / r_vec[i] < t_dual:
+                    t_dual, drop = mult[i] / r_vec[i], i
+            # the primal step length: the step that satisfies constraint p
+            curvature = 0.0
+            scale = 0.0
+            slack = -b_p
+            for c in range(nz):
+                curvature += n_p[c] * step[c]
+                scale += n_p[c] * p_inv[c] * n_p[c]
+                slack += n_p[c] * z[c]
+            # a constraint (nearly) dependent on the working set takes no primal step (Goldfarb-Idnani's
+            # z = 0 case), by the same share of independence as the working-set factorization
+            t_primal = -slack / curvature if curvature > MIN_RELATIVE_PIVOT * scale else math.inf
+            t = min(t_dual, t_primal)
+            if t == math.inf:
+                status = ActiveSetStatus.INFEASIBLE
+                iterations = max_iter
+                break
+            if t_primal < math.inf:
+                for c in range(nz):
+                    z[c] += t * step[c]
+            for i in range(m):
+                mult[i] -= t * r_vec[i]
+            mult_p += t
+            if t_primal <= t_dual:
+                rows[m] = p
+                side[p] = s_p
+                mult[m] = mult_p
+                normals[m, :] = n_p
+                m += 1
+                added = True
+            else:                             # drop the blocking constraint, keep p's multiplier
+                side[rows[drop]] = 0
+                for i in range(drop, m - 1):
+                    rows[i] = rows[i + 1]
+                    mult[i] = mult[i + 1]
+                    normals[i, :] = normals[i + 1, :]
+                m -= 1
+        if status != ActiveSetStatus.MAX_ITER:
+            break
+    signs = np.zeros(n_con, np.int8)
+    for i in range(m):
+        signs[rows[i]] = side[rows[i]]
+    if not solve_on_working_set(P, q, data, l, u, row_mask, row_pos, row_col, signs, z, y, held):
+        return ActiveSetStatus.SINGULAR
+    return status

@@ -1,0 +1,83 @@
+"""The exact path on the compiled kernel: QP (3) solved to the arbiter's tolerances (solver ``"exact"``).
+
+Every problem of a step is assembled by the OSQP build's assembly and solved
+by the compiled dual active-set method (:mod:`reference.qp.compiled`), in
+one compiled loop; an answer is OPTIMAL only when it passes the KKT check
+at the arbiter's tolerances (:data:`reference.qp.arbiter.ARBITER_TOLERANCES`),
+so it is as exact as the arbiter's.  A problem the kernel does not settle
+(an empty feasible set, a near-degenerate working set) goes to the DAQP
+arbiter, which stays the arbiter of last resort; the answer's
+``info["method"]`` says which.
+
+The solver is stateless (no hot start from earlier answers), so that its
+answer to a problem does not depend on what it solved before.  It is a fast
+exact solver for campaigns and benchmarks; conformance and the
+differential tests keep the DAQP arbiter (``"daqp"``), whose methods share
+nothing with the kernel.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Sequence
+
+import numpy as np
+
+from .arbiter import ARBITER_TOLERANCES, DAQPArbiter
+from .osqp_assembly import assemble, padding_for
+from .problem import LocalProblem, LocalSolution, SolveStatus
+
+__all__ = ["ExactKernelSolver"]
+
+
+class ExactKernelSolver:
+    """QP (3) by the compiled dual active-set method, DAQP as the last resort (solver name ``"exact"``)."""
+
+    name = "exact"
+
+    def __init__(self) -> None:
+        self.fallback = DAQPArbiter()
+        self.stats = {"kernel": 0, "fallback": 0}
+
+    def solve(self, problem: LocalProblem) -> LocalSolution:
+        return self.solve_many([problem])[0]
+
+    def solve_many(self, problems: Sequence[LocalProblem]) -> list[LocalSolution]:
+        """Solve the local QPs of one step (see the module docstring).
+
+        Returns
+        -------
+        list of LocalSolution
+            As the arbiter's: ``z`` in ``VariableLayout`` order, ``duals`` in
+            the spec's row order (OSQP sign convention), ``info`` with the
+            ``method`` (``"kernel"`` or the arbiter's) and the KKT residuals.
+        """
+        if not problems:
+            return []
+        from .compiled.step import solve_step
+
+        began = time.perf_counter()
+        bounded = any(math.isfinite(p.params.alpha_min) or math.isfinite(p.params.alpha_max) for p in problems)
+        batch = assemble(problems, padding_for(max(p.n_obstacles for p in problems),
+                                               max(p.n_neighbours for p in problems),
+                                               max(p.n_connected for p in problems), bounded))
+        K = batch.size
+        step = solve_step(batch, np.zeros((K, batch.pattern.n_con), np.int8), np.zeros(K, bool), ARBITER_TOLERANCES)
+        accepted = step.accepted
+        objective = batch.objective(step.z).tolist()
+        zs, duals = batch.spec_all(step.z, step.y)
+        res = step.residuals
+        shared = (time.perf_counter() - began) / K
+        out: list[LocalSolution] = []
+        for k, problem in enumerate(problems):
+            if not accepted[k]:
+                out.append(self.fallback.solve(problem))
+                self.stats["fallback"] += 1
+                continue
+            self.stats["kernel"] += 1
+            out.append(LocalSolution(
+                u=zs[k][:2].copy(), status=SolveStatus.OPTIMAL, objective=objective[k], z=zs[k], duals=duals[k],
+                solve_time=shared, info={"method": "kernel", "prim_res": float(res.primal[k]),
+                                         "dual_res": float(res.dual[k]), "comp_res": float(res.complementarity[k])}))
+        return out
