@@ -1,0 +1,480 @@
+"""The OSQP build's assembly of QP (3), compiled: one call fills a whole batch.
+
+The same padded blocks as :func:`reference.qp.osqp_assembly.assemble` (the
+same :class:`~reference.qp.osqp_assembly.BlockPattern`, the same
+:class:`~reference.qp.osqp_assembly.QPBatch`), written from the row table of
+that function's docstring (``docs/formalization.md`` §QP (3)) as loops over
+blocks, slots and rows instead of (K, S) array expressions.  Python only
+gathers the problems' arrays into a few flat arrays; :func:`_assemble_blocks`
+does the rest in one compiled call.
+
+The arrays are bit for bit those of the NumPy assembly (signed zeros
+included): every entry is computed with the same IEEE operations in the
+same order, without fused multiply-adds, and ``sqrt`` (correctly rounded),
+``atan2``, ``cos``, ``sin`` are the C library's in the kernel and -- on
+most builds -- in NumPy.  Where NumPy dispatches float64 ``arctan2``,
+``cos``, ``sin`` to its AVX-512 SVML kernels (Intel CPUs with AVX-512; up to
+4 ulp from the C library) these entries can differ: the v coefficients of
+(3b)-(3i) (they use e_i = (cos theta_i, sin theta_i)); the omega
+coefficients, the alpha coefficients of (3c), (3e), (3g) and the bound of
+(3i) (they use eps, through atan2); the lower bounds of (3c)-(3g) (they use
+pdot_j = v_j (cos theta_j, sin theta_j) and eps; (3c) only in the sign of
+a zero).  A few ulp in atan2 is an absolute error of about 1e-15 rad in eps,
+so an entry that multiplies eps by g (up to 1 / ||q||^2) is not within a few
+of its own ulp.  P, q, the masks, counts, the box and alpha bound rows, the
+alpha coefficients of (3b), (3d), (3f) and the bound of (3h) never differ.
+
+One detail is reproduced on purpose: the NumPy assembly squares the
+parameters d_m, 2 d_m, theta_threshold, R_c, theta_connect_threshold and
+theta_goal_threshold with Python's ``**`` (C ``pow``) when all problems share
+one QPParams and with ``x * x`` (NumPy's ``**`` on arrays) when they differ,
+and the two round differently for about one value in a thousand;
+:func:`_param_constants` does the same.
+"""
+
+from __future__ import annotations
+
+import math
+from operator import attrgetter
+from typing import Sequence
+
+import numpy as np
+
+from ..osqp_assembly import Padding, QPBatch, pattern_for
+from ..problem import LocalProblem
+from ._jit import jit
+
+__all__ = ["assemble_compiled", "PARAM_COLUMNS"]
+
+_TWO_PI = 2.0 * math.pi
+_GOAL_RESOLUTION = 1e-8  # m: closer than this the goal has no bearing (A8), as in osqp_assembly
+
+#: The QPParams fields in the order of the columns of the kernel's parameter array.
+PARAM_COLUMNS = (
+    "safety_distance", "connect_radius", "v_max", "omega_max", "v_min", "lambda_p", "lambda_theta",
+    "theta_threshold", "theta_goal_threshold", "theta_connect_threshold",
+    "weight_v", "weight_omega", "weight_alpha", "weight_delta", "alpha_min", "alpha_max",
+)
+(_D_M, _R_C, _V_MAX, _OMEGA_MAX, _V_MIN, _LAMBDA_P, _LAMBDA_THETA, _THR, _THR_GOAL, _THR_CONNECT,
+ _W_V, _W_OMEGA, _W_ALPHA, _W_DELTA, _ALPHA_MIN, _ALPHA_MAX) = range(len(PARAM_COLUMNS))
+_param_row = attrgetter(*PARAM_COLUMNS)
+
+# Status codes of the kernel.
+_OK, _DOES_NOT_FIT, _RAGGED, _NO_SLOT = 0, 1, 2, 3
+
+# Columns of the per-slot terms: v coefficient, omega coefficient, alpha
+# coefficient (before the constant of the row kind) and lower bound of a row.
+_AV, _AW, _BB, _LO = 0, 1, 2, 3
+
+
+# -- compiled helpers -------------------------------------------------------------------------
+
+@jit
+def _wrap(a):
+    """Angle ``a`` (rad) wrapped to [-pi, pi) (A15), as ``(a + pi) mod 2 pi - pi``."""
+    return (a + math.pi) % _TWO_PI - math.pi
+
+
+@jit
+def _square(x, by_pow, two):
+    """``x ** 2``: C ``pow(x, two)`` when ``by_pow``, else ``x * x``.
+
+    ``two`` is 2.0 passed in at run time, so that the compiler cannot turn
+    the ``pow`` into ``x * x`` (the two round differently now and then).
+    """
+    return math.pow(x, two) if by_pow else x * x
+
+
+@jit
+def _param_constants(params, two):
+    """The constants of the alpha coefficients of (3b)-(3g) and 1/2 thr_g^2, per parameter row.
+
+    Parameters
+    ----------
+    params : ndarray, shape (1, 16) or (K, 16)
+        QPParams (``PARAM_COLUMNS`` order), shared or one row per problem.
+        A shared row is squared by ``pow`` (as Python's ``**`` on floats),
+        per-problem rows by ``x * x`` (as NumPy's ``**`` on arrays); see
+        :func:`_square`.
+    two : float
+        2.0.
+
+    Returns
+    -------
+    ndarray, shape (len(params), 7)
+        Columns 0..5 are added to the alpha coefficient of a row of kind
+        0..5 = (3b)..(3g): -1/2 d_m^2, -1/2 thr^2, -1/2 (2 d_m)^2 (agents
+        keep 2 d_m, A3), -1/2 thr^2, 1/2 R_c^2, 1/2 thr_c^2 (A4-A6); column 6
+        is 1/2 theta_{g,thresh}^2 of V_theta (A8).
+    """
+    by_pow = params.shape[0] == 1
+    out = np.empty((params.shape[0], 7))
+    for i in range(params.shape[0]):
+        d_m, thr = params[i, _D_M], params[i, _THR]
+        out[i, 0] = -0.5 * _square(d_m, by_pow, two)
+        out[i, 1] = -0.5 * _square(thr, by_pow, two)
+        out[i, 2] = -0.5 * _square(2.0 * d_m, by_pow, two)
+        out[i, 3] = -0.5 * _square(thr, by_pow, two)
+        out[i, 4] = 0.5 * _square(params[i, _R_C], by_pow, two)
+        out[i, 5] = 0.5 * _square(params[i, _THR_CONNECT], by_pow, two)
+        out[i, 6] = 0.5 * _square(params[i, _THR_GOAL], by_pow, two)
+    return out
+
+
+@jit
+def _slot_terms(out, s, S, qx, qy, scale, is_point, is_goal, theta, cos_t, sin_t, pdx, pdy):
+    """Fill the position part ``out[s]`` and heading part ``out[S + s]`` of one slot.
+
+    The slot's target is at ``q = target - p_i`` (m) from the agent (so
+    ``d = -q``); with ``eps = wrap(theta_i - atan2(q))`` (rad) and
+    ``g = perp(q) / (||q|| r)`` (1/m), ``r = rho`` for an obstacle (A4) and
+    ``||q||`` for a point, the rows of the slot take (``assemble``'s table)
+
+    ============ ============ ============== ============== ===============
+    part         v coeff.     omega coeff.   alpha coeff.   lower bound
+    ============ ============ ============== ============== ===============
+    position     d.e          0              1/2 |d|^2      d.pdot_j
+    heading      -eps g.e     eps            1/2 eps^2      -eps g.pdot_j
+    ============ ============ ============== ============== ===============
+
+    ``eps := 0`` and ``g := 0`` where q = 0 (for the goal slot: ||q|| <=
+    1e-8, A8); ``g := 0`` also where ``||q|| r`` is 0, not finite, or so
+    small (subnormal) that its inverse overflows; rho may be 0 or inf (the
+    agent on a flat face: ``0 * inf`` is NaN).
+
+    Parameters
+    ----------
+    out : ndarray, shape (2 S, 4)
+        Columns ``_AV, _AW, _BB, _LO``.
+    s, S : int
+        Slot index and number of slots.
+    qx, qy : float
+        q (m).
+    scale : float
+        rho (m) of an obstacle slot; ignored for a point.
+    is_point, is_goal : bool
+    theta, cos_t, sin_t : float
+        theta_i (rad) and its cosine and sine (e_i).
+    pdx, pdy : float
+        pdot_j (m/s) of a neighbour slot, else 0 (A11).
+
+    Returns
+    -------
+    qq, eps : float
+        ||q||^2 (m^2) and eps (rad).
+    """
+    qq = qx * qx + qy * qy
+    norm = math.sqrt(qq)
+    zero = norm <= _GOAL_RESOLUTION if is_goal else norm == 0.0
+    eps = 0.0 if zero else _wrap(theta - math.atan2(qy, qx))
+    den = norm * (norm if is_point else scale)
+    inv = 1.0 / den
+    if zero or not (den > 0.0 and math.isfinite(inv)):
+        inv = 0.0
+    gx, gy = qy * inv, -qx * inv                 # g = perp(q) / (||q|| s)
+    ge = gx * cos_t + gy * sin_t                 # g . e_i
+    out[s, _AV] = -(qx * cos_t + qy * sin_t)     # d . e_i
+    out[s, _AW] = 0.0
+    out[s, _BB] = 0.5 * qq
+    out[s, _LO] = -(qx * pdx + qy * pdy)         # d . pdot_j
+    out[S + s, _AV] = -eps * ge
+    out[S + s, _AW] = eps
+    out[S + s, _BB] = 0.5 * eps * eps
+    out[S + s, _LO] = -eps * (gx * pdx + gy * pdy)
+    return qq, eps
+
+
+@jit
+def _block_slots(out, x, y, theta, goal_x, goal_y, points, curvature, o0, m, nb_poses, nb_controls, n0, n,
+                 c, Mp, Np):
+    """The terms of every slot of one block: obstacles, neighbours, goal.
+
+    Slots ``0..Mp`` hold the obstacles' closest points p_o (A2, A4),
+    ``Mp..Mp+Np`` the neighbours p_j with pdot_j = v_j (cos theta_j,
+    sin theta_j) (A11), slot ``S - 1`` the goal p_g (A8).  Unused slots
+    feed only inactive rows and are zero -- except when c > n, where
+    connectivity rows read unused slots: then every slot is computed as the
+    NumPy assembly does, with the target at the origin.
+
+    Parameters
+    ----------
+    out : ndarray, shape (2 S, 4)
+        See :func:`_slot_terms`.
+    x, y, theta : float
+        Pose of the agent (m, m, rad).
+    goal_x, goal_y : float
+        p_g (m).
+    points, curvature : ndarray, shape (M, 2), (M,)
+        Closest points (m) and curvature scales rho (m) of all problems; this
+        block's are rows ``o0 .. o0 + m``.
+    nb_poses, nb_controls : ndarray, shape (N, 3), (N, 2)
+        Neighbour poses and controls of all problems; this block's are rows
+        ``n0 .. n0 + n``.
+    c : int
+        Connected neighbours of the block.
+    Mp, Np : int
+        Obstacle and neighbour slots of the padding.
+
+    Returns
+    -------
+    qq_goal, eps_goal : float
+        ||p_i - p_g||^2 (m^2) and eps_g (rad) of the goal slot.
+    """
+    S = Mp + Np + 1
+    qq_goal = eps_goal = 0.0
+    cos_t, sin_t = math.cos(theta), math.sin(theta)
+    every = c > n
+    for s in range(S):
+        tx = ty = scale = pdx = pdy = 0.0
+        if s < Mp:
+            if s < m:
+                tx, ty, scale = points[o0 + s, 0], points[o0 + s, 1], curvature[o0 + s]
+            elif not every:
+                out[s, :] = 0.0
+                out[S + s, :] = 0.0
+                continue
+        elif s < S - 1:
+            j = s - Mp
+            if j < n:
+                tx, ty = nb_poses[n0 + j, 0], nb_poses[n0 + j, 1]
+                speed, heading = nb_controls[n0 + j, 0], nb_poses[n0 + j, 2]
+                pdx, pdy = speed * math.cos(heading), speed * math.sin(heading)
+            elif not every:
+                out[s, :] = 0.0
+                out[S + s, :] = 0.0
+                continue
+        else:
+            tx, ty = goal_x, goal_y
+        qq, eps = _slot_terms(out, s, S, tx - x, ty - y, scale, s >= Mp, s == S - 1, theta, cos_t, sin_t, pdx, pdy)
+        if s == S - 1:
+            qq_goal, eps_goal = qq, eps
+    return qq_goal, eps_goal
+
+
+@jit
+def _check(counts, Mp, Np, Cp, n_points, n_curvature, n_poses, n_controls, n_obstacle_masks, n_agent_masks,
+           row_slot):
+    """Whether the kernel can fill the blocks (it reads only what this admits).
+
+    Returns ``_DOES_NOT_FIT`` if a problem has more than (Mp, Np, Cp)
+    obstacles, neighbours, connected; ``_RAGGED`` if the gathered arrays do
+    not have one row per obstacle and per neighbour; ``_NO_SLOT`` if a row of
+    the pattern takes its terms from a slot that does not exist (a padding
+    with more than Np + 1 connected slots); else ``_OK`` (the order in which
+    ``assemble`` fails).
+    """
+    total_m = total_n = 0
+    for k in range(counts.shape[0]):
+        if counts[k, 0] > Mp or counts[k, 1] > Np or counts[k, 2] > Cp:
+            return _DOES_NOT_FIT
+        total_m += counts[k, 0]
+        total_n += counts[k, 1]
+    if (n_points != total_m or n_curvature != total_m or n_obstacle_masks != total_m
+            or n_poses != total_n or n_controls != total_n or n_agent_masks != total_n):
+        return _RAGGED
+    for r in range(row_slot.size):
+        if not 0 <= row_slot[r] < 2 * (Mp + Np + 1):
+            return _NO_SLOT
+    return _OK
+
+
+@jit
+def _assemble_blocks(head, params, two, counts, points, curvature, nb_poses, nb_controls,
+                     obstacle_active, agent_active, Mp, Np, Cp, alpha_bounds,
+                     template, pos_v, pos_w, pos_alpha, theta_rows, row_slot, row_sign, row_kind, row_local,
+                     row_count):
+    """Fill the padded QP (3) of every block (the kernel of :func:`assemble_compiled`).
+
+    Parameters
+    ----------
+    head : ndarray, shape (K, 7)
+        Pose x_i (m, m, rad), goal p_g (m) and u_prev (m/s, rad/s) per problem.
+    params : ndarray, shape (1, 16) or (K, 16)
+        QPParams (``PARAM_COLUMNS``): one row shared by all problems, or one
+        per problem.
+    two : float
+        2.0 (see :func:`_square`; shared parameters are squared by ``pow``).
+    counts : ndarray of int, shape (K, 3)
+        (m, n, c) per problem.
+    points, curvature : ndarray, shape (M, 2), (M,)
+        Obstacle closest points p_o (m) and curvature scales rho (m, may be
+        0 or inf) of all problems in problem order, M = sum of m.
+    nb_poses, nb_controls : ndarray, shape (N, 3), (N, 2)
+        Neighbour poses x_j and controls (v_j, omega_j), N = sum of n.
+    obstacle_active, agent_active : ndarray of bool, shape (M,), (N,)
+        Heading-barrier scope of the rows (3c), (3e) (A38).
+    Mp, Np, Cp : int
+        Slots of the padding.
+    alpha_bounds : bool
+        Whether the pattern has the alpha bound rows (A7).
+    template, pos_v, pos_w, pos_alpha, theta_rows, row_slot, row_sign, row_kind, row_local, row_count : ndarray
+        The arrays of the block's :class:`BlockPattern`.
+
+    Returns
+    -------
+    status : int
+        ``_OK``, else the code of :func:`_check` (then the arrays are empty).
+    P, q : ndarray, shape (K, nz)
+        Diagonal of Q and F of the objective (3a) (A9).
+    A : ndarray, shape (K, nnz)
+        CSC data of the rows (3b)-(3j) and the alpha bounds (A7).
+    l, u : ndarray, shape (K, n_con)
+    var_mask, row_mask : ndarray of bool, shape (K, nz), (K, n_con)
+    """
+    K = head.shape[0]
+    S = Mp + Np + 1
+    R = 2 * (Mp + Np + Cp) + 2          # rows (3b)-(3i)
+    nc = R - 2                          # CBF rows (3b)-(3g), one alpha each
+    nz = R + 2
+    n_con = R + 2 + (nc if alpha_bounds else 0)
+    nnz = template.size
+    status = _check(counts, Mp, Np, Cp, points.shape[0], curvature.shape[0], nb_poses.shape[0],
+                    nb_controls.shape[0], obstacle_active.shape[0], agent_active.shape[0], row_slot)
+    if status != _OK:
+        K = 0
+    P = np.empty((K, nz))
+    q = np.empty((K, nz))
+    A = np.empty((K, nnz))
+    lo = np.empty((K, n_con))
+    hi = np.empty((K, n_con))
+    var_mask = np.ones((K, nz), dtype=np.bool_)
+    row_mask = np.ones((K, n_con), dtype=np.bool_)
+    terms = np.empty((2 * S, 4))
+    omega_pos = np.full(R, -1)           # CSC position of the omega entry of each row, -1: none
+    for j in range(theta_rows.size):
+        omega_pos[theta_rows[j]] = pos_w[j]
+    constants = _param_constants(params, two)
+    o0 = n0 = 0                          # first obstacle and neighbour of block k
+    for k in range(K):
+        row = k if params.shape[0] > 1 else 0
+        prm, consts = params[row], constants[row]
+        m, n = counts[k, 0], counts[k, 1]
+        qq_goal, eps_goal = _block_slots(terms, head[k, 0], head[k, 1], head[k, 2], head[k, 3], head[k, 4],
+                                         points, curvature, o0, m, nb_poses, nb_controls, n0, n,
+                                         counts[k, 2], Mp, Np)
+        A[k, :] = template               # box (3j), alpha bound and delta entries
+
+        # CBF rows (3b)-(3g): a signed gather of slot terms.  Inactive rows and
+        # heading rows out of scope (A38) have zero coefficients and no bounds.
+        for r in range(nc):
+            t, sign, kind = row_slot[r], row_sign[r], row_kind[r]
+            act = row_local[r] < counts[k, row_count[r]]
+            bounded = act
+            if kind == 1:                # (3c)
+                bounded = act and obstacle_active[o0 + row_local[r]]
+            elif kind == 3:              # (3e)
+                bounded = act and agent_active[n0 + row_local[r]]
+            if bounded:
+                A[k, pos_v[r]] = terms[t, _AV] * sign
+                A[k, pos_alpha[r]] = terms[t, _BB] * sign + consts[kind]
+                lo[k, r] = terms[t, _LO] * sign
+            else:
+                A[k, pos_v[r]] = 0.0
+                A[k, pos_alpha[r]] = 0.0
+                lo[k, r] = -np.inf
+            if omega_pos[r] >= 0:
+                A[k, omega_pos[r]] = terms[t, _AW] * sign if bounded else 0.0
+            hi[k, r] = np.inf
+            var_mask[k, 2 + r] = act
+            row_mask[k, r] = act
+            if alpha_bounds:             # (A7)
+                lo[k, R + 2 + r] = prm[_ALPHA_MIN] if act else -np.inf
+                hi[k, R + 2 + r] = prm[_ALPHA_MAX] if act else np.inf
+                row_mask[k, R + 2 + r] = act
+
+        # CLF rows (3h), (3i) (A8): V_p = 1/2 ||p - p_g||^2, V_theta = 1/2 eps_g^2 - 1/2 thr_g^2.
+        for r in range(nc, R):
+            t, sign = row_slot[r], row_sign[r]
+            A[k, pos_v[r]] = terms[t, _AV] * sign
+            if omega_pos[r] >= 0:
+                A[k, omega_pos[r]] = terms[t, _AW] * sign
+            lo[k, r] = -np.inf
+        hi[k, nc] = -prm[_LAMBDA_P] * 0.5 * qq_goal
+        hi[k, nc + 1] = -prm[_LAMBDA_THETA] * (0.5 * (eps_goal * eps_goal) - consts[6])
+
+        # input box (3j) (A10)
+        lo[k, R], hi[k, R] = prm[_V_MIN], prm[_V_MAX]
+        lo[k, R + 1], hi[k, R + 1] = -prm[_OMEGA_MAX], prm[_OMEGA_MAX]
+
+        # objective (3a) (A9): Q = diag(w_v, w_omega, w_alpha.., w_delta, w_delta),
+        # F = (-w_v v_prev, -w_omega omega_prev, -1 per active alpha (0 at the others), +1, +1)
+        P[k, 0], P[k, 1] = prm[_W_V], prm[_W_OMEGA]
+        q[k, 0], q[k, 1] = -P[k, 0] * head[k, 5], -P[k, 1] * head[k, 6]
+        for i in range(2, R):
+            P[k, i] = prm[_W_ALPHA]
+            q[k, i] = -1.0 if var_mask[k, i] else 0.0
+        for i in range(R, nz):
+            P[k, i] = prm[_W_DELTA]
+            q[k, i] = 1.0
+        o0 += m
+        n0 += n
+    return status, P, q, A, lo, hi, var_mask, row_mask
+
+
+# -- Python side: gather, one call ------------------------------------------------------------
+
+def assemble_compiled(problems: Sequence[LocalProblem], padding: Padding) -> QPBatch:
+    """QP (3) of every problem on one padded pattern, in one compiled call.
+
+    The same batch as :func:`reference.qp.osqp_assembly.assemble` (see its
+    docstring for the slot formulation and the row table (3b)-(3i)),
+    bit for bit (module docstring).  The objective (3a) has Q and F of A9; the
+    CBF rows (3b)-(3g) use the barriers of A4-A6 with the neighbour term
+    dB/dx_j x_j' (A11); the CLF rows (3h), (3i) are those of A8 (the goal has
+    no bearing within 1e-8 m); (3j) is the input box (A10); the alpha bound
+    rows (A7) are present when ``padding.alpha_bounds``; a heading row (3c),
+    (3e) out of the heading-barrier scope (A38) keeps its place and its
+    alpha but has zero coefficients and infinite bounds.
+
+    Parameters
+    ----------
+    problems : sequence of LocalProblem, length K >= 1
+        Each must fit ``padding`` (:meth:`Padding.fits`).  Their QPParams may
+        be one shared instance or differ between problems.
+    padding : Padding
+
+    Returns
+    -------
+    QPBatch
+        P, q of shape (K, nz), A of shape (K, nnz), l, u, row_mask of shape
+        (K, n_con), var_mask of shape (K, nz), counts (m, n, c) of shape (K, 3).
+
+    Raises
+    ------
+    ValueError
+        If a problem has more obstacles, neighbours or connected neighbours
+        than ``padding`` holds (as ``assemble``), or its obstacle and
+        neighbour arrays do not have one row per id.
+    IndexError
+        If ``padding.connected > padding.neighbours + 1`` (as ``assemble``:
+        its connectivity rows would read slots that do not exist; paddings
+        from :func:`padding_for` and :meth:`Padding.grown` never are).
+    """
+    K = len(problems)
+    pat = pattern_for(padding)
+    first = problems[0].params
+    shared = all(p.params is first for p in problems) or all(p.params == first for p in problems)
+    rows = [_param_row(first)] if shared else [_param_row(p.params) for p in problems]
+    params = np.array(rows, dtype=np.float64)
+    counts = np.array([(len(p.obstacle_ids), len(p.neighbour_ids), p.n_connected) for p in problems],
+                      dtype=int).reshape(K, 3)
+    head = np.concatenate([a for p in problems for a in (p.pose, p.goal, p.u_prev)],
+                          dtype=np.float64).reshape(K, 7)
+    points = np.concatenate([p.obstacle_points for p in problems], dtype=np.float64).reshape(-1, 2)
+    curvature = np.concatenate([p.obstacle_curvature for p in problems], dtype=np.float64).reshape(-1)
+    nb_poses = np.concatenate([p.neighbour_poses for p in problems], dtype=np.float64).reshape(-1, 3)
+    nb_controls = np.concatenate([p.neighbour_controls for p in problems], dtype=np.float64).reshape(-1, 2)
+    obstacle_active = np.concatenate([p.obstacle_heading_active for p in problems], dtype=np.bool_)
+    agent_active = np.concatenate([p.agent_heading_active for p in problems], dtype=np.bool_)
+    status, P, q, A, lo, hi, var_mask, row_mask = _assemble_blocks(
+        head, params, 2.0, counts, points, curvature, nb_poses, nb_controls, obstacle_active, agent_active,
+        padding.obstacles, padding.neighbours, padding.connected, padding.alpha_bounds,
+        pat.template, pat.pos_v, pat.pos_w, pat.pos_alpha, pat.theta_rows, pat.row_slot, pat.row_sign,
+        pat.row_kind, pat.row_local, pat.row_count)
+    if status == _NO_SLOT:   # osqp_assembly.assemble fails on such a padding with an IndexError too
+        raise IndexError(f"{padding} has more connected slots than neighbour slots + 1")
+    if status == _DOES_NOT_FIT:
+        raise ValueError(f"a problem does not fit {padding}")
+    if status == _RAGGED:
+        raise ValueError("obstacle and neighbour arrays must have one row per obstacle and per neighbour id")
+    return QPBatch(pattern=pat, P=P, q=q, A=A, l=lo, u=hi, var_mask=var_mask, row_mask=row_mask, counts=counts)
