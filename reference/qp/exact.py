@@ -1,6 +1,6 @@
 """The exact path on the compiled kernel: QP (3) solved to the arbiter's tolerances (solver ``"exact"``).
 
-Every problem of a step is assembled by the OSQP build's assembly and solved
+Every problem of a step is assembled by the OSQP build's compiled assembly and solved
 by the compiled dual active-set method (:mod:`reference.qp.compiled`), in
 one compiled loop; an answer is OPTIMAL only when it passes the KKT check
 at the arbiter's tolerances (:data:`reference.qp.arbiter.ARBITER_TOLERANCES`),
@@ -25,7 +25,7 @@ from typing import Sequence
 import numpy as np
 
 from .arbiter import ARBITER_TOLERANCES, DAQPArbiter
-from .osqp_assembly import assemble, padding_for
+from .osqp_assembly import padding_for
 from .problem import LocalProblem, LocalSolution, SolveStatus
 
 __all__ = ["ExactKernelSolver"]
@@ -55,11 +55,12 @@ class ExactKernelSolver:
         """
         if not problems:
             return []
+        from .compiled.assembly import assemble_compiled
         from .compiled.step import solve_step
 
         began = time.perf_counter()
         bounded = any(math.isfinite(p.params.alpha_min) or math.isfinite(p.params.alpha_max) for p in problems)
-        batch = assemble(problems, padding_for(max(p.n_obstacles for p in problems),
+        batch = assemble_compiled(problems, padding_for(max(p.n_obstacles for p in problems),
                                                max(p.n_neighbours for p in problems),
                                                max(p.n_connected for p in problems), bounded))
         K = batch.size

@@ -30,11 +30,30 @@ import numpy as np
 
 from .osqp_assembly import QPBatch
 
-__all__ = ["ACTIVE_MULTIPLIER", "active_signs", "solve_on_active_set"]
+__all__ = ["ACTIVE_MULTIPLIER", "REFINEMENT_STEPS", "REFINEMENT_TOLERANCE", "active_signs", "solve_on_active_set"]
 
 ACTIVE_MULTIPLIER = 1e-9
 """A row counts as active in the guess when its multiplier exceeds this in
 magnitude (ADMM leaves ~1e-10 on inactive rows; polishing leaves zeros)."""
+
+REFINEMENT_STEPS = 8
+"""Most steps of iterative refinement of the working-set solve, ``G dy = A_S z - b_S``
+with ``G = A_S P^-1 A_S^T``.  Near barrier boundaries active rows are often
+nearly dependent (agents pressed together at 2 d_m: relative Cholesky pivots
+of G of 1e-14 to 1e-12); with two rows nearly parallel and multipliers ~1e6
+the plain solve leaves the held rows violated at rounding level, those
+violations times the multipliers are the objective's error, and the answer
+passes the KKT check with its held rows exempt (a backward-error test)
+while its u is off by up to 4e-4 (found by the differential tests; in a
+closed loop of agents pressed together, first solves off by up to 3e-3).
+Each step shrinks the error by about ``eps / pivot``; refinement stops when
+a step moves z by at most :data:`REFINEMENT_TOLERANCE`."""
+
+REFINEMENT_TOLERANCE = 1e-10
+"""The working-set solve is refused (NaN) unless the last refinement step
+moved z by at most this, relative to ``1 + max |z|``: where refinement does
+not converge (a set too nearly dependent) the KKT point of the set is not
+known to rounding accuracy."""
 
 
 def active_signs(y: np.ndarray, threshold: float = ACTIVE_MULTIPLIER) -> np.ndarray:
@@ -60,8 +79,9 @@ def solve_on_active_set(batch: QPBatch, signs: np.ndarray) -> tuple[np.ndarray, 
     z : ndarray, shape (K, nz)
     y : ndarray, shape (K, n_con)
         OSQP's sign convention, zero off the active set.  Blocks whose
-        reduced system is singular (linearly dependent active rows) get NaN,
-        which fails the KKT check.
+        reduced system is singular (linearly dependent active rows), or so
+        nearly that refinement does not converge (:data:`REFINEMENT_TOLERANCE`),
+        get NaN, which fails the KKT check.
     held : ndarray of int8, shape (K, n_con)
         The rows held at a bound (``signs`` where a row was held, else 0):
         pass it to the KKT check (``kkt_residuals(..., held=held)``).
@@ -96,6 +116,18 @@ def solve_on_active_set(batch: QPBatch, signs: np.ndarray) -> tuple[np.ndarray, 
     rhs = (A_s @ z_free[:, :, None])[:, :, 0] - b_s
     y_s = _solve_batched(schur, rhs) * in_use
     z = z_free - p_inv * (y_s[:, None, :] @ A_s)[:, 0, :]
+    for _ in range(REFINEMENT_STEPS):
+        residual = np.where(in_use, (A_s @ z[:, :, None])[:, :, 0] - b_s, 0.0)
+        dy = _solve_batched(schur, residual) * in_use
+        dz = p_inv * (dy[:, None, :] @ A_s)[:, 0, :]
+        y_s = y_s + dy
+        z = z - dz
+        with np.errstate(invalid="ignore"):
+            refused = ~(np.abs(dz).max(axis=1) <= REFINEMENT_TOLERANCE * (1.0 + np.abs(z).max(axis=1)))
+        if not (refused & np.isfinite(z).all(axis=1)).any():
+            break
+    y_s[refused] = np.nan
+    z[refused] = np.nan
     y[blocks, rows] = y_s
     return z, y, held
 

@@ -37,11 +37,12 @@ import scipy.sparse as sp
 
 from .problem import LocalProblem, QPParams
 
-__all__ = ["Padding", "BlockPattern", "QPBatch", "pattern_for", "assemble", "padding_for", "INF"]
+__all__ = ["Padding", "BlockPattern", "QPBatch", "pattern_for", "assemble", "padding_for", "INF", "GOAL_RESOLUTION"]
 
 INF = math.inf
 _TWO_PI = 2.0 * math.pi
-_GOAL_RESOLUTION = 1e-8  # m: closer than this the goal has no bearing (docs/formalization.md, A8)
+GOAL_RESOLUTION = 1e-8
+"""m: closer than this to its goal an agent has no bearing to it (docs/formalization.md, A8)."""
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -508,7 +509,7 @@ def assemble(problems: Sequence[LocalProblem], padding: Padding) -> QPBatch:
     qq = qx * qx + qy * qy
     norm = np.sqrt(qq)
     zero = norm == 0.0
-    zero[:, S - 1] = norm[:, S - 1] <= _GOAL_RESOLUTION  # at the goal (A8)
+    zero[:, S - 1] = norm[:, S - 1] <= GOAL_RESOLUTION  # at the goal (A8)
     cos_t, sin_t = np.cos(theta), np.sin(theta)          # (K, 1)
     eps = np.where(zero, 0.0, _wrap(theta - np.arctan2(qy, qx)))
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):

@@ -358,7 +358,7 @@ class OSQPBuildSolver:
         if self.settings.recover:
             for k in np.flatnonzero(~passed):
                 t0 = time.perf_counter()
-                found = self._recover(batch, k, z[k], y[k], certs[k])
+                found = self._recover(batch, k, z[k], y[k], problems[k])
                 times[k] += time.perf_counter() - t0
                 self.stats["recoveries"] += 1
                 if isinstance(found, str):
@@ -407,6 +407,10 @@ class OSQPBuildSolver:
         if not self._assembly.fits(m, n, c, bounded):
             old, self._assembly = self._assembly, self._assembly.grown(m, n, c, bounded)
             self._repad_last(old)
+        if self.settings.kernel == "compiled":
+            from .compiled.assembly import assemble_compiled
+
+            return assemble_compiled(problems, self._assembly)
         return assemble(problems, self._assembly)
 
     def _repad_last(self, old: Padding) -> None:
@@ -568,18 +572,21 @@ class OSQPBuildSolver:
         x, yy, info, cert = ws.solve()
         return x, yy, _info(info, True), cert
 
-    def _recover(self, batch: QPBatch, k: int, z0: np.ndarray, y0: np.ndarray, cert: np.ndarray | None):
-        """An answer for block ``k`` that passes the KKT check, or None.
+    def _recover(self, batch: QPBatch, k: int, z0: np.ndarray, y0: np.ndarray, problem: LocalProblem):
+        """An answer for block ``k`` (``problem``) that passes the KKT check, or None.
 
         First the exact re-solve on the active set of ADMM's answer
         (:mod:`reference.qp.hot_start`; ``"active-set"``); then
         ``recover_with="daqp"`` (default): the exact active-set method of the
         arbiter on the same padded block, at DAQP's default and at a tiny
-        ``zero_tol`` (see :mod:`reference.qp.arbiter`), then the exact
-        emptiness test (returns ``"infeasible"``); ``"osqp"``: OSQP again,
-        warm-started, at ``recover_eps``.  A candidate that misses the check
-        by rounding (multipliers ~1/B near a barrier boundary) is re-solved
-        once on its own active set.
+        ``zero_tol`` (see :mod:`reference.qp.arbiter`), the exact emptiness
+        test (returns ``"infeasible"``), and last the arbiter itself on the
+        unpadded problem (``"arbiter"``: where several hard rows (B = 0) meet
+        at a vertex, the multipliers are not unique and the padded block's
+        can grow to ~1e30, failing the check on rounding); ``"osqp"``: OSQP
+        again, warm-started, at ``recover_eps``.  A candidate that misses the
+        check by rounding (multipliers ~1/B near a barrier boundary) is
+        re-solved once on its own active set.
         """
         one = batch.take(slice(k, k + 1))
 
@@ -611,6 +618,11 @@ class OSQPBuildSolver:
                     continue
                 if red is not None and (answer := accept(red[0], red[1], "reduced")) is not None:
                     return answer
+            from .arbiter import DAQPArbiter
+
+            exact = DAQPArbiter().solve(problem)      # accepted by its own, stricter, check
+            if exact.status is SolveStatus.OPTIMAL:
+                return batch.padded_z(k, exact.z), batch.padded_duals(k, exact.duals), "arbiter", None
             return None
         pat = batch.pattern
         ws = _Workspace(pat.P_matrix(batch.P[k]), batch.q[k], pat.A_matrix(batch.A[k]), batch.l[k], batch.u[k],

@@ -118,22 +118,26 @@ def _nearly_parallel_rows():
         obstacle_heading_active=np.zeros(0, bool), agent_heading_active=np.array([True]))
 
 
-def test_a_nearly_dependent_working_set_is_refused():
-    """On that working set the multipliers are off by ~1e3 and omega by 4e-4,
-    yet the answer passes the KKT check with the held rows exempt: the
-    factorization refuses the set (MIN_RELATIVE_PIVOT)."""
+def test_a_nearly_dependent_working_set_is_solved_to_rounding_by_refinement():
+    """On that working set the plain solve's multipliers are off by ~1e3 and
+    omega by 4e-4, yet that answer passes the KKT check with the held rows
+    exempt; iterative refinement (hot_start.REFINEMENT_STEPS) brings omega to
+    the optimum."""
     batch = _batch([_nearly_parallel_rows()])
     pat = batch.pattern
     heading_row = pat.padding.neighbours                                   # (3e) of the neighbour
     alpha_bound = pat.n_rows + 2 + heading_row                              # its alpha's bound row (A7)
-    signs = np.zeros(pat.n_con, np.int8)
-    signs[[heading_row, alpha_bound]] = -1
+    signs = active_signs(batch.padded_duals(0, DAQPArbiter().solve(_nearly_parallel_rows()).duals)[None])[0]
+    assert signs[heading_row] == signs[alpha_bound] == -1
     z, y, held = np.empty(pat.nz), np.empty(pat.n_con), np.zeros(pat.n_con, np.int8)
-    assert not solve_on_working_set(batch.P[0], batch.q[0], batch.A[0], batch.l[0], batch.u[0], batch.row_mask[0],
-                                    pat.row_pos, pat.row_col, signs, z, y, held)
+    assert solve_on_working_set(batch.P[0], batch.q[0], batch.A[0], batch.l[0], batch.u[0], batch.row_mask[0],
+                                pat.row_pos, pat.row_col, signs, z, y, held)
+    assert abs(z[1]) <= 1e-12
+    z_np, _, _ = solve_on_active_set(batch, signs[None])
+    assert abs(z_np[0, 1]) <= 1e-12
 
 
-def test_a_block_the_kernel_refuses_is_solved_exactly_by_the_build():
+def test_the_nearly_dependent_block_is_solved_exactly_by_the_build():
     problem = _nearly_parallel_rows()
     step = _cold(_batch([problem]))
     exact = DAQPArbiter().solve(problem)

@@ -105,20 +105,8 @@ def test_the_build_hot_starts_a_repeated_problem_and_not_a_changed_one():
     assert changed.status is SolveStatus.OPTIMAL and np.abs(changed.u - exact.u).max() <= 1e-7
 
 
-# Measured on the authors' geometry: the exact solves are the common path there too, but
-# the loop amplifies the solvers' rounding-level differences (x2.2-2.3 per step on the
-# open crossing), so the 40-step controls part by more than 1e-6.
-HOT_START_PARTS = {
-    ("numpy", "crossing"): "measured: gap 1.2e-9 at step 20, growing x2.3 per step to 4.8e-3 by step 40",
-    ("numpy", "narrow"): "measured: gap 1.2e-9 at step 18, growing x1.6 per step to 1.6e-5 by step 40",
-    ("compiled", "crossing"): "measured: gap 2.8e-15 at step 0, growing x2.2 per step to 0.13 by step 40",
-}
-
-
-@pytest.mark.parametrize("kernel, name", [
-    pytest.param(kernel, name, marks=[pytest.mark.xfail(strict=True, reason=HOT_START_PARTS[kernel, name])]
-                 if (kernel, name) in HOT_START_PARTS else [])
-    for kernel in ("numpy", "compiled") for name in ("crossing-discs", "narrow-wide", "crossing", "narrow")])
+@pytest.mark.parametrize("kernel", ["numpy", "compiled"])
+@pytest.mark.parametrize("name", ["crossing-discs", "narrow-wide", "crossing", "narrow"])
 def test_closed_loop_controls_with_and_without_hot_start(kernel, name):
     scenario = reference.builtin_scenario(name)
     hot, cold = OSQPBuildSolver(kernel=kernel), OSQPBuildSolver(hot_start=False)

@@ -201,3 +201,19 @@ def test_padding_grown_for_connected_neighbours_never_exceeds_the_neighbour_slot
     for data in sequence:
         solution = solver.solve(LocalProblem.from_json(data))
         assert solution.status.ok or solution.status.value in ("infeasible", "inaccurate", "max_iter")
+
+
+def test_hard_rows_meeting_at_a_vertex_are_recovered_by_the_arbiter():
+    """Found by a long differential run: neighbours exactly at 2 d_m (B = 0 on
+    their (3d) rows) meet at v = 0; the padded block's multipliers are not
+    unique and grow to ~1e30, so ADMM, DAQP and the reduced method on that
+    block all miss the KKT check.  The arbiter on the unpadded problem passes
+    its own check, and the build takes its answer."""
+    p = LocalProblem.from_json(json.loads((DATA / "osqp_hard_rows_at_a_vertex.json").read_text()))
+    exact = DAQPArbiter().solve(p)
+    assert exact.status is SolveStatus.OPTIMAL
+    for solver in (OSQPBuildSolver(), OSQPBuildSolver(kernel="numpy"), OSQPBuildSolver(hot_start=False)):
+        sol = solver.solve(p)
+        assert sol.status is SolveStatus.OPTIMAL and np.abs(sol.u - exact.u).max() <= 1e-9
+        assert sol.info["recovered_by"] == "arbiter"
+        assert certify(p, sol).ok

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import shutil
 from pathlib import Path
 from typing import Callable, TypeVar
 
@@ -36,11 +37,19 @@ def _cache_dir() -> str:
     try:
         beside.mkdir(exist_ok=True)
         if os.access(beside, os.W_OK):
-            return str(beside / name)
+            return _fresh(beside, name)
     except OSError:
         pass
-    user = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    return str(user / "cbf-deadlock-falsify" / name)
+    user = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "cbf-deadlock-falsify"
+    return _fresh(user, name)
+
+
+def _fresh(parent: Path, name: str) -> str:
+    """``parent / name``; the caches of earlier sources beside it are removed (best effort)."""
+    if not (parent / name).exists() and parent.is_dir():
+        for stale in parent.glob("numba-*"):
+            shutil.rmtree(stale, ignore_errors=True)
+    return str(parent / name)
 
 
 CACHE_DIR = _cache_dir()

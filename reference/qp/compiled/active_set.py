@@ -22,6 +22,10 @@ diagonal and positive (A9).  Two methods:
   :func:`solve_on_working_set`, so that the answer is the exact KKT point of
   that set up to rounding, as DAQP's is.
 
+Both refine the working-set solve and refuse a set on which refinement does
+not converge (``hot_start.REFINEMENT_STEPS``, ``REFINEMENT_TOLERANCE``), as
+the NumPy hot start does.
+
 Neither method decides acceptance: the caller applies the KKT check
 (:mod:`reference.qp.compiled.kkt`) to what they return.
 """
@@ -33,10 +37,16 @@ import math
 
 import numpy as np
 
+from ..hot_start import REFINEMENT_STEPS, REFINEMENT_TOLERANCE
 from ._jit import jit
 from .rows import row_dense, row_dot, row_norm
 
-__all__ = ["ActiveSetStatus", "MIN_RELATIVE_PIVOT", "solve_on_working_set", "dual_active_set"]
+__all__ = ["ActiveSetStatus", "DEPENDENT", "solve_on_working_set", "dual_active_set"]
+
+DEPENDENT = 1e-14
+"""The dual method takes a violated constraint as dependent on the working set
+(no primal step) when less than this share of it, in the metric of P^-1, is
+independent of the working set's rows."""
 
 
 class ActiveSetStatus(enum.IntEnum):
@@ -48,25 +58,14 @@ class ActiveSetStatus(enum.IntEnum):
     SINGULAR = 3        # a working set whose Schur complement is not positive definite
 
 
-MIN_RELATIVE_PIVOT = 1e-8
-"""A working set is refused as near-dependent when a Cholesky pivot of its Schur
-complement keeps less than this share of its diagonal entry (``d_j^2 / G_jj``):
-the part of row j independent of the rows before it.  On such a set the
-multipliers lose ~eps / pivot of their accuracy, and the answer can pass the
-KKT check (a backward-error test) while its u is far from the optimum (two
-active rows nearly parallel, multipliers ~1e6: the held rows' rounding-level
-violations times those multipliers are the objective's error)."""
-
-
 @jit
 def _cholesky(G: np.ndarray, m: int) -> bool:
-    """In place: the lower Cholesky factor of ``G[:m, :m]``; False if it is not
-    positive definite or nearly singular (:data:`MIN_RELATIVE_PIVOT`)."""
+    """In place: the lower Cholesky factor of ``G[:m, :m]``; False if it is not positive definite."""
     for j in range(m):
         d = G[j, j]
         for k in range(j):
             d -= G[j, k] * G[j, k]
-        if not d > MIN_RELATIVE_PIVOT * G[j, j]:
+        if not d > 0.0:
             return False
         d = math.sqrt(d)
         G[j, j] = d
@@ -149,11 +148,43 @@ def solve_on_working_set(P: np.ndarray, q: np.ndarray, data: np.ndarray, l: np.n
         y[:] = math.nan
         return False
     _cholesky_solve(G, m, rhs)
+    _step_along(normals, m, p_inv, rhs, z)
+    converged = False
+    correction = np.empty(m)
+    for _ in range(REFINEMENT_STEPS):            # G dy = A_S z - b_S (hot_start.REFINEMENT_STEPS)
+        for i in range(m):
+            r = rows[i]
+            correction[i] = row_dot(data, row_pos, row_col, r, z) - (u[r] if held[r] > 0 else l[r])
+        _cholesky_solve(G, m, correction)
+        moved = _step_along(normals, m, p_inv, correction, z)
+        for i in range(m):
+            rhs[i] += correction[i]
+        size = 0.0
+        for c in range(nz):
+            size = max(size, abs(z[c]))
+        if moved <= REFINEMENT_TOLERANCE * (1.0 + size):
+            converged = True
+            break
+    if not converged:                            # the set's KKT point is not known to rounding accuracy
+        z[:] = math.nan
+        y[:] = math.nan
+        return False
     for i in range(m):
         y[rows[i]] = rhs[i]
-        for c in range(nz):
-            z[c] -= p_inv[c] * normals[i, c] * rhs[i]
     return True
+
+
+@jit
+def _step_along(normals: np.ndarray, m: int, p_inv: np.ndarray, dy: np.ndarray, z: np.ndarray) -> float:
+    """In place: ``z -= P^-1 N^T dy`` for the first m rows N of ``normals``; the largest change of an entry."""
+    moved = 0.0
+    for c in range(z.shape[0]):
+        change = 0.0
+        for i in range(m):
+            change += p_inv[c] * normals[i, c] * dy[i]
+        z[c] -= change
+        moved = max(moved, abs(change))
+    return moved
 
 
 @jit
@@ -254,7 +285,7 @@ def dual_active_set(P: np.ndarray, q: np.ndarray, data: np.ndarray, l: np.ndarra
                 slack += n_p[c] * z[c]
             # a constraint (nearly) dependent on the working set takes no primal step (Goldfarb-Idnani's
             # z = 0 case), by the same share of independence as the working-set factorization
-            t_primal = -slack / curvature if curvature > MIN_RELATIVE_PIVOT * scale else math.inf
+            t_primal = -slack / curvature if curvature > DEPENDENT * scale else math.inf
             t = min(t_dual, t_primal)
             if t == math.inf:
                 status = ActiveSetStatus.INFEASIBLE

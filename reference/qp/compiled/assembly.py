@@ -40,14 +40,13 @@ from typing import Sequence
 
 import numpy as np
 
-from ..osqp_assembly import Padding, QPBatch, pattern_for
+from ..osqp_assembly import GOAL_RESOLUTION, Padding, QPBatch, pattern_for
 from ..problem import LocalProblem
 from ._jit import jit
 
 __all__ = ["assemble_compiled", "PARAM_COLUMNS"]
 
 _TWO_PI = 2.0 * math.pi
-_GOAL_RESOLUTION = 1e-8  # m: closer than this the goal has no bearing (A8), as in osqp_assembly
 
 #: The QPParams fields in the order of the columns of the kernel's parameter array.
 PARAM_COLUMNS = (
@@ -165,7 +164,7 @@ def _slot_terms(out, s, S, qx, qy, scale, is_point, is_goal, theta, cos_t, sin_t
     """
     qq = qx * qx + qy * qy
     norm = math.sqrt(qq)
-    zero = norm <= _GOAL_RESOLUTION if is_goal else norm == 0.0
+    zero = norm <= GOAL_RESOLUTION if is_goal else norm == 0.0
     eps = 0.0 if zero else _wrap(theta - math.atan2(qy, qx))
     den = norm * (norm if is_point else scale)
     inv = 1.0 / den
