@@ -47,13 +47,17 @@ passes the KKT check with its held rows exempt (a backward-error test)
 while its u is off by up to 4e-4 (found by the differential tests; in a
 closed loop of agents pressed together, first solves off by up to 3e-3).
 Each step shrinks the error by about ``eps / pivot``; refinement stops when
-a step moves z by at most :data:`REFINEMENT_TOLERANCE`."""
+it has converged (:data:`REFINEMENT_TOLERANCE`)."""
 
-REFINEMENT_TOLERANCE = 1e-10
-"""The working-set solve is refused (NaN) unless the last refinement step
-moved z by at most this, relative to ``1 + max |z|``: where refinement does
-not converge (a set too nearly dependent) the KKT point of the set is not
-known to rounding accuracy."""
+REFINEMENT_TOLERANCE = (1e-12, 1e-10)
+"""When refinement has converged: every held row holds its bound to the first,
+relative to the row's scale, ``|A_r z - b_r| <= tol (1 + |b_r| + sum_j
+|A_rj z_j|)`` (rounding leaves ~1e-16), and the last step moved z by at most
+the second, relative to ``1 + max |z|`` (a small residual alone does not
+make z accurate on a nearly dependent set).  A set that has not converged
+after :data:`REFINEMENT_STEPS` steps (dependent rows with inconsistent
+bounds, or too nearly dependent for refinement to converge) is refused
+(NaN): its KKT point is not known to rounding accuracy."""
 
 
 def active_signs(y: np.ndarray, threshold: float = ACTIVE_MULTIPLIER) -> np.ndarray:
@@ -116,16 +120,20 @@ def solve_on_active_set(batch: QPBatch, signs: np.ndarray) -> tuple[np.ndarray, 
     rhs = (A_s @ z_free[:, :, None])[:, :, 0] - b_s
     y_s = _solve_batched(schur, rhs) * in_use
     z = z_free - p_inv * (y_s[:, None, :] @ A_s)[:, 0, :]
-    for _ in range(REFINEMENT_STEPS):
+    met, still = REFINEMENT_TOLERANCE
+    with np.errstate(invalid="ignore", over="ignore"):   # a singular block's NaN stays NaN
+        scale = 1.0 + np.abs(b_s) + (np.abs(A_s) @ np.abs(z)[:, :, None])[:, :, 0]
         residual = np.where(in_use, (A_s @ z[:, :, None])[:, :, 0] - b_s, 0.0)
-        dy = _solve_batched(schur, residual) * in_use
-        dz = p_inv * (dy[:, None, :] @ A_s)[:, 0, :]
-        y_s = y_s + dy
-        z = z - dz
-        with np.errstate(invalid="ignore"):
-            refused = ~(np.abs(dz).max(axis=1) <= REFINEMENT_TOLERANCE * (1.0 + np.abs(z).max(axis=1)))
-        if not (refused & np.isfinite(z).all(axis=1)).any():
-            break
+        for _ in range(REFINEMENT_STEPS):
+            dy = _solve_batched(schur, residual) * in_use
+            dz = p_inv * (dy[:, None, :] @ A_s)[:, 0, :]
+            y_s = y_s + dy
+            z = z - dz
+            residual = np.where(in_use, (A_s @ z[:, :, None])[:, :, 0] - b_s, 0.0)
+            refused = ~((np.abs(residual) <= met * scale).all(axis=1)
+                        & (np.abs(dz).max(axis=1) <= still * (1.0 + np.abs(z).max(axis=1))))
+            if not (refused & np.isfinite(z).all(axis=1)).any():
+                break
     y_s[refused] = np.nan
     z[refused] = np.nan
     y[blocks, rows] = y_s

@@ -342,6 +342,8 @@ class OSQPBuildSolver:
         else:
             hot = self._hot_start(problems, batch) if self.settings.hot_start else None
             assembled = time.perf_counter()
+            if hot is not None and hot.accepted.all():     # the common case: nothing left for OSQP
+                return self._settled(problems, batch, hot, (assembled - began) / len(problems))
             out = self._solve_agents(problems, batch, hot)
         z, y, infos, times, certs = out
         checked = time.perf_counter()
@@ -396,6 +398,22 @@ class OSQPBuildSolver:
                 solutions.append(LocalSolution(u=np.full(2, np.nan), status=status, solve_time=solve_times[k],
                                                info=info))
         return solutions
+
+    def _settled(self, problems: Sequence[LocalProblem], batch: QPBatch, hot: "_HotStart",
+                 shared: float) -> list[LocalSolution]:
+        """The solutions of a step whose every block the exact solves settled (``solve_many``'s result)."""
+        if self.settings.mode == "per-agent":
+            for k, problem in enumerate(problems):
+                self._last[problem.agent] = (hot.z[k], hot.y[k])
+        objective = batch.objective(hot.z).tolist()
+        zs, duals = batch.spec_all(hot.z, hot.y)
+        res = hot.residuals
+        residuals = zip(res.primal.tolist(), res.dual.tolist(), res.complementarity.tolist())
+        return [LocalSolution(u=z[:2].copy(), status=SolveStatus.OPTIMAL, objective=f, z=z, duals=d,
+                              solve_time=shared, info={**_EXACT_INFO[how], "prim_res": r_p, "dual_res": r_d,
+                                                       "comp_res": r_c, "kkt_passed": True,
+                                                       "mode": self.settings.mode})
+                for z, d, f, how, (r_p, r_d, r_c) in zip(zs, duals, objective, hot.settled_by, residuals)]
 
     # -- assembly ---------------------------------------------------------------------------
 

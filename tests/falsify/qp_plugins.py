@@ -70,3 +70,24 @@ def turn_rate_off():
 
 def hangs():
     return _Hangs()
+
+
+def exact():
+    """The exact arbiter itself: right on every problem."""
+    return reference.make_solver("daqp")
+
+
+class _TurnRateOffInZ(_Exact):
+    """DAQP's answer with the turn rate 0.01 rad/s higher in u and in z alike: not the optimum."""
+
+    def solve(self, problem):
+        s = self.inner.solve(problem)
+        if not s.status.ok or s.z is None:
+            return s
+        z = np.array(s.z, copy=True)
+        z[1] += 0.01
+        return dataclasses.replace(s, u=z[:2].copy(), z=z)
+
+
+def turn_rate_off_in_z():
+    return _TurnRateOffInZ()

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import given, note, strategies as st
@@ -10,12 +13,12 @@ import reference
 from falsify.qp_strategies import local_qp_problems
 from reference.qp.arbiter import DAQPArbiter
 from reference.qp.hot_start import active_signs, solve_on_active_set
-from reference.qp.kkt import kkt_residuals
+from reference.qp.kkt import KKTTolerances, kkt_residuals
 from reference.qp.osqp_assembly import assemble, padding_for
 from reference.qp.osqp_build import KKT_CHECK, OSQPBuildSolver
 from reference.qp.problem import SolveStatus
 
-from .qp_cases import HEAD_ON_V, free_path, head_on
+from .qp_cases import HEAD_ON_V, free_path, head_on, make_problem
 
 ARBITER = DAQPArbiter()
 
@@ -119,3 +122,28 @@ def test_closed_loop_controls_with_and_without_hot_start(kernel, name):
             scenario.agents)
     gap = np.abs(traces[0].controls - traces[1].controls).max()
     assert gap <= 1e-6                                                      # ... and changes nothing
+
+
+def test_a_singular_guess_among_regular_ones_is_refused_without_a_warning():
+    """An obstacle at exactly d_m makes (3b) a row on v alone (B = 0); held
+    with the box's v >= v_min the two rows are dependent: that block gets NaN
+    (and fails the KKT check), the head-on block beside it is solved, and the
+    NaN raises no floating-point warning (warnings are errors in reference.*)."""
+    wall = make_problem([0.0, 0.0, 0.0], [3.0, 0.0], obstacle_points=[[0.1, 0.0]], curvature=[math.inf])
+    batch = assemble([wall, head_on()], padding_for(1, 1, 0))
+    pat = batch.pattern
+    assert batch.A[0, pat.pos_alpha[0]] == 0.0
+    signs = np.zeros((2, pat.n_con), np.int8)
+    signs[0, [0, pat.n_rows]] = -1
+    signs[1] = active_signs(_exact_multipliers(batch, head_on(), 1))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        z, y, held = solve_on_active_set(batch, signs)
+    assert np.isnan(z[0]).all() and np.isnan(y[0, signs[0] != 0]).all()
+    assert z[1, 0] == pytest.approx(HEAD_ON_V, abs=1e-13)
+    assert not kkt_residuals(batch, z, y, held=held).passed(KKTTolerances())[0]
+
+
+def _exact_multipliers(batch, problem, k):
+    """The exact multipliers of ``problem`` in block k's padded layout."""
+    return batch.padded_duals(k, DAQPArbiter().solve(problem).duals)

@@ -39,7 +39,7 @@ import numpy as np
 
 from ..hot_start import REFINEMENT_STEPS, REFINEMENT_TOLERANCE
 from ._jit import jit
-from .rows import row_dense, row_dot, row_norm
+from .rows import row_abs_dot, row_dense, row_dot, row_norm
 
 __all__ = ["ActiveSetStatus", "DEPENDENT", "solve_on_working_set", "dual_active_set"]
 
@@ -149,12 +149,16 @@ def solve_on_working_set(P: np.ndarray, q: np.ndarray, data: np.ndarray, l: np.n
         return False
     _cholesky_solve(G, m, rhs)
     _step_along(normals, m, p_inv, rhs, z)
-    converged = False
+    # refinement, G dy = A_S z - b_S, until the held rows are met (hot_start.REFINEMENT_TOLERANCE)
+    scale = np.empty(m)
+    for i in range(m):
+        r = rows[i]
+        scale[i] = 1.0 + abs(u[r] if held[r] > 0 else l[r]) + row_abs_dot(data, row_pos, row_col, r, z)
+    met, still = REFINEMENT_TOLERANCE
     correction = np.empty(m)
-    for _ in range(REFINEMENT_STEPS):            # G dy = A_S z - b_S (hot_start.REFINEMENT_STEPS)
-        for i in range(m):
-            r = rows[i]
-            correction[i] = row_dot(data, row_pos, row_col, r, z) - (u[r] if held[r] > 0 else l[r])
+    _held_residual(data, l, u, row_pos, row_col, rows, m, held, z, scale, correction, met)
+    converged = False
+    for _ in range(REFINEMENT_STEPS):
         _cholesky_solve(G, m, correction)
         moved = _step_along(normals, m, p_inv, correction, z)
         for i in range(m):
@@ -162,7 +166,8 @@ def solve_on_working_set(P: np.ndarray, q: np.ndarray, data: np.ndarray, l: np.n
         size = 0.0
         for c in range(nz):
             size = max(size, abs(z[c]))
-        if moved <= REFINEMENT_TOLERANCE * (1.0 + size):
+        rows_met = _held_residual(data, l, u, row_pos, row_col, rows, m, held, z, scale, correction, met)
+        if rows_met and moved <= still * (1.0 + size):
             converged = True
             break
     if not converged:                            # the set's KKT point is not known to rounding accuracy
@@ -185,6 +190,20 @@ def _step_along(normals: np.ndarray, m: int, p_inv: np.ndarray, dy: np.ndarray, 
         z[c] -= change
         moved = max(moved, abs(change))
     return moved
+
+
+@jit
+def _held_residual(data: np.ndarray, l: np.ndarray, u: np.ndarray, row_pos: np.ndarray, row_col: np.ndarray,
+                   rows: np.ndarray, m: int, held: np.ndarray, z: np.ndarray, scale: np.ndarray,
+                   residual: np.ndarray, tol: float) -> bool:
+    """``residual[:m] = A_S z - b_S``; whether every held row is met to ``tol * scale``."""
+    met = True
+    for i in range(m):
+        r = rows[i]
+        residual[i] = row_dot(data, row_pos, row_col, r, z) - (u[r] if held[r] > 0 else l[r])
+        if not abs(residual[i]) <= tol * scale[i]:
+            met = False
+    return met
 
 
 @jit

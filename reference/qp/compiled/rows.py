@@ -14,7 +14,7 @@ import numpy as np
 
 from ._jit import jit
 
-__all__ = ["row_dot", "row_norm", "row_dense"]
+__all__ = ["row_dot", "row_abs_dot", "row_norm", "row_dense"]
 
 
 @jit
@@ -26,6 +26,18 @@ def row_dot(data: np.ndarray, row_pos: np.ndarray, row_col: np.ndarray, r: int, 
         p, c = row_pos[r, j], row_col[r, j]
         if p < nnz and c < nz:
             total += data[p] * x[c]
+    return total
+
+
+@jit
+def row_abs_dot(data: np.ndarray, row_pos: np.ndarray, row_col: np.ndarray, r: int, x: np.ndarray) -> float:
+    """``|A[r]| . |x|``: the scale of the rounding of ``A[r] . x``."""
+    nnz, nz = data.shape[0], x.shape[0]
+    total = 0.0
+    for j in range(row_pos.shape[1]):
+        p, c = row_pos[r, j], row_col[r, j]
+        if p < nnz and c < nz:
+            total += abs(data[p] * x[c])
     return total
 
 
