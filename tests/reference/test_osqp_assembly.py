@@ -99,7 +99,7 @@ def test_both_assemblies_read_the_goal_bearing_to_the_same_resolution():
     from reference import barriers
     from reference.qp import osqp_assembly
 
-    assert osqp_assembly._GOAL_RESOLUTION == barriers.GOAL_RESOLUTION == 1e-8
+    assert osqp_assembly.GOAL_RESOLUTION == barriers.GOAL_RESOLUTION == 1e-8
     pose = np.array([0.0, 0.0, 1.0])
     for distance, at_goal in ((0.9e-8, True), (1.1e-8, False)):
         value = barriers.goal_heading_lyapunov(pose, np.array([distance, 0.0]), 0.05)
