@@ -22,7 +22,7 @@ from reference.qp import SolveStatus
 from reference.qp.arbiter import DAQPArbiter
 from reference.registry import _SOLVERS
 
-from .test_qp_check import PLUGINS, _Collect, _crowded_problem, differential_qp
+from .test_qp_check import PLUGINS, _Collect, _crowded_problem, _obstacle_problem, differential_qp
 
 OMEGA_UP = np.array([0.0, 0.01])          # the plug-in turn_rate_off's error
 
@@ -128,3 +128,30 @@ def test_a_status_mismatch_records_the_check_case_statuses_and_problem(one_probl
                                                                          "qp/1", None)
     assert finding.message == "status infeasible vs reference optimal"
     assert finding.details == {"problem": one_problem.to_json()}
+
+
+def test_a_control_mismatch_without_differing_rows_ends_with_its_gap(one_problem, monkeypatch):
+    """turn_rate_off keeps the exact z: no row differs, and the message says nothing of rows."""
+    monkeypatch.setitem(_SOLVERS, "slow", _SlowReference)
+    result = _check(f"{PLUGINS}:turn_rate_off", one_problem, tolerance=1e-4, reference_solver="slow")
+    finding = next(f for f in result.findings if f.case == "closed-loop/1")
+    assert finding.message.endswith("(|du| 0.01)") and finding.details["rows"] == []
+
+
+def test_the_rows_that_differ_are_listed_in_the_message_comma_separated():
+    problem = _obstacle_problem()
+    result = differential_qp("tests.falsify.gate_plugins:wrong_sign_solver", [problem], budget=1, seed=3,
+                             reference_solver="daqp", tolerance=1e-4, timeout=30.0, faults=[],
+                             fault_finding=_Collect.fault_finding, say=lambda _: None)
+    finding = next(f for f in result.findings if f.case == "closed-loop/1")
+    rows = finding.details["rows"]
+    assert len(rows) >= 2 and finding.message.endswith("; rows that differ: " + ", ".join(rows))
+
+
+def test_a_certificate_finding_carries_the_problem():
+    problem = _obstacle_problem()
+    result = differential_qp(f"{PLUGINS}:bad_multiplier_variable", [problem], budget=1, seed=3,
+                             reference_solver="daqp", tolerance=1e-4, timeout=30.0, faults=[],
+                             fault_finding=_Collect.fault_finding, say=lambda _: None)
+    finding = next(f for f in result.findings if f.case == "closed-loop/1")
+    assert finding.name == "certificate" and finding.details == {"problem": problem.to_json()}
