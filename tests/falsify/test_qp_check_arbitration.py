@@ -22,7 +22,7 @@ from reference.qp import SolveStatus
 from reference.qp.arbiter import DAQPArbiter
 from reference.registry import _SOLVERS
 
-from .test_qp_check import PLUGINS, _Collect, _crowded_problem, _obstacle_problem, differential_qp
+from .test_qp_check import PLUGINS, _Collect, _crowded_problem, _obstacle_problem, diagnose_rows, differential_qp
 
 OMEGA_UP = np.array([0.0, 0.01])          # the plug-in turn_rate_off's error
 
@@ -46,7 +46,7 @@ def _check(solver, problem, *, tolerance, reference_solver="daqp"):
     result = differential_qp(solver, [problem], budget=1, seed=3, reference_solver=reference_solver,
                              tolerance=tolerance, timeout=30.0, faults=collect.faults,
                              fault_finding=collect.fault_finding, say=collect.say)
-    assert collect.faults == []
+    assert collect.faults == [] and result.name == "differential.qp"
     return result
 
 
@@ -155,3 +155,11 @@ def test_a_certificate_finding_carries_the_problem():
                              fault_finding=_Collect.fault_finding, say=lambda _: None)
     finding = next(f for f in result.findings if f.case == "closed-loop/1")
     assert finding.name == "certificate" and finding.details == {"problem": problem.to_json()}
+
+
+def test_a_candidate_solution_with_any_non_finite_entry_names_no_rows():
+    problem = _crowded_problem()
+    exact = reference.make_solver("daqp").solve(problem)
+    z = exact.z.copy()
+    z[-1] = np.nan
+    assert diagnose_rows(problem, z, exact.z) == []
