@@ -55,7 +55,7 @@ class ActiveSetStatus(enum.IntEnum):
     OPTIMAL = 0
     INFEASIBLE = 1      # a violated constraint no step can satisfy (Goldfarb-Idnani step 2(c)(i))
     MAX_ITER = 2
-    SINGULAR = 3        # a working set whose Schur complement is not positive definite
+    SINGULAR = 3        # a working set whose KKT point is not known to rounding accuracy (solve_on_working_set)
 
 
 @jit
@@ -115,7 +115,8 @@ def solve_on_working_set(P: np.ndarray, q: np.ndarray, data: np.ndarray, l: np.n
     Writes ``z`` (nz,), ``y`` (n_con,; OSQP's sign convention, 0 off the set)
     and ``held`` (n_con,; the rows held).  Returns False, with z and y NaN,
     when the held rows are linearly dependent (the Schur complement is not
-    positive definite).
+    positive definite) or so nearly that refinement does not converge
+    (``hot_start.REFINEMENT_TOLERANCE``).
     """
     nz, n_con = P.shape[0], l.shape[0]
     p_inv = 1.0 / P
