@@ -49,9 +49,12 @@ def draw_example(strategy, seed_value: int) -> reference.Scenario:
 
     That is its second example: the first is the strategy's simplest one
     whatever the seed (hypothesis tries it first), so it would make every
-    seed draw the same scenario.
+    seed draw the same scenario.  The draw depends on the seed only, not on
+    what the process has imported (:func:`falsify.seeded.without_local_constants`).
     """
     from hypothesis import HealthCheck, Phase, given, seed, settings
+
+    from .seeded import without_local_constants
 
     drawn: list[reference.Scenario] = []
 
@@ -62,7 +65,8 @@ def draw_example(strategy, seed_value: int) -> reference.Scenario:
     def grab(scenario: reference.Scenario) -> None:
         drawn.append(scenario)
 
-    grab()
+    with without_local_constants():
+        grab()
     return drawn[-1]  # a strategy with a single example gives that one
 
 

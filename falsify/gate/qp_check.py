@@ -22,7 +22,7 @@ from reference.qp import LocalProblem
 from .checks import CheckResult, Finding
 from .containment import ContainedFault, ContainedSolver
 
-__all__ = ["differential_qp", "diagnose_rows", "sample_problems"]
+__all__ = ["differential_qp", "diagnose_rows", "random_local_problems", "sample_problems"]
 
 
 def _row_name(problem: LocalProblem, label: str) -> str:
@@ -69,12 +69,7 @@ def differential_qp(solver: str, problems: Sequence[LocalProblem], *, budget: in
     """Solve random local QPs and ``problems`` (closed-loop states) with the
     contained ``solver``; compare with ``reference_solver``, the exact
     arbiter and the certificate."""
-    from hypothesis import HealthCheck, Phase, given, settings
-    from hypothesis import seed as hypothesis_seed
-
     from reference.qp.certificate import certify
-
-    from ..qp_strategies import local_qp_problems
 
     say("differential.qp")
     if budget < 1:
@@ -131,15 +126,9 @@ def differential_qp(solver: str, problems: Sequence[LocalProblem], *, budget: in
                 findings.append(Finding("differential.qp", "certificate", case,
                                         f"solution fails the certificate check ({cert})", None, details))
 
-    @settings(max_examples=10 * budget, database=None, deadline=None, phases=[Phase.generate],
-              suppress_health_check=list(HealthCheck))
-    @hypothesis_seed(seed)
-    @given(local_qp_problems())
-    def random_problems(problem) -> None:
-        check(problem, f"qp/{len(cases) + 1}")
-
     try:
-        random_problems()
+        for k, problem in enumerate(random_local_problems(10 * budget, seed)):
+            check(problem, f"qp/{k + 1}")
         for k, problem in enumerate(problems):
             check(problem, f"closed-loop/{k + 1}")
     finally:
@@ -147,6 +136,30 @@ def differential_qp(solver: str, problems: Sequence[LocalProblem], *, budget: in
     return CheckResult("differential.qp", tuple(cases), tuple(findings), (),
                        f"{10 * budget} random problems and {len(problems)} closed-loop states; {arbitrated[0]} "
                        "disagreements with the reference settled by the exact arbiter or the certificate in the implementation's favour")
+
+
+def random_local_problems(count: int, seed: int) -> list[LocalProblem]:
+    """``count`` local QPs drawn by ``falsify.qp_strategies.local_qp_problems``
+    for ``seed``; the draw depends on the seed only, not on what the process
+    has imported (:func:`falsify.seeded.without_local_constants`)."""
+    from hypothesis import HealthCheck, Phase, given, settings
+    from hypothesis import seed as hypothesis_seed
+
+    from ..qp_strategies import local_qp_problems
+    from ..seeded import without_local_constants
+
+    drawn: list[LocalProblem] = []
+
+    @settings(max_examples=count, database=None, deadline=None, phases=[Phase.generate],
+              suppress_health_check=list(HealthCheck))
+    @hypothesis_seed(seed)
+    @given(local_qp_problems())
+    def collect(problem: LocalProblem) -> None:
+        drawn.append(problem)
+
+    with without_local_constants():
+        collect()
+    return drawn
 
 
 def sample_problems(pool: Sequence[LocalProblem], count: int, seed: int) -> list[LocalProblem]:

@@ -8,15 +8,19 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 
-# Draw 40 open-field scenarios with the search engine (a black box that never fails), after importing
-# every module of the packages named on the command line; print the scenario keys.
-PROGRAM = """
+# Imports every module of the packages named on the command line.
+IMPORT_ALL = """
 import importlib, pkgutil, sys
 for package in sys.argv[1:]:
     root = importlib.import_module(package)
     for info in pkgutil.walk_packages(root.__path__, prefix=package + "."):
         if not info.name.endswith("__main__"):
             importlib.import_module(info.name)
+"""
+
+# Draw 40 open-field scenarios with the search engine (a black box that never fails), after importing
+# every module of the packages named on the command line; print the scenario keys.
+PROGRAM = IMPORT_ALL + """
 from falsify.engines import hypothesis_search
 from falsify.evaluate import Evaluation
 from falsify.shard import scenario_key
@@ -31,15 +35,37 @@ print(" ".join(keys))
 """
 
 
-def _keys(*packages: str) -> list[str]:
-    result = subprocess.run([sys.executable, "-c", PROGRAM, *packages], capture_output=True, text=True, cwd=ROOT,
+def _printed(program: str, *packages: str) -> list[str]:
+    """The words ``program`` prints after importing every module of ``packages``."""
+    result = subprocess.run([sys.executable, "-c", program, *packages], capture_output=True, text=True, cwd=ROOT,
                             timeout=600)
     assert result.returncode == 0, result.stderr
     return result.stdout.split()
 
 
 def test_the_search_draws_the_same_scenarios_after_unrelated_imports() -> None:
-    alone = _keys()
+    alone = _printed(PROGRAM)
     assert len(alone) == 40 and len(set(alone)) > 30
-    assert _keys("reference", "reports") == alone
-    assert _keys("falsify") == alone
+    assert _printed(PROGRAM, "reference", "reports") == alone
+    assert _printed(PROGRAM, "falsify") == alone
+
+
+# The seeded draws outside the search: a family's example for a seed (campaign shards, the gate's generated
+# cases, ``falsify scenarios --show``) and the gate's random local QPs.
+DRAWS = IMPORT_ALL + """
+import hashlib, json
+from falsify.gate.qp_check import random_local_problems
+from falsify.shard import draw_example, scenario_key
+from falsify.strategies import FAMILIES
+keys = [scenario_key(draw_example(FAMILIES[f](), s)) for f in ("obstacle-field", "disc-ahead") for s in range(8)]
+keys += [hashlib.sha256(json.dumps(p.to_json(), sort_keys=True).encode()).hexdigest()[:12]
+         for p in random_local_problems(30, 3)]
+print(" ".join(keys))
+"""
+
+
+def test_seeded_examples_and_local_qps_do_not_depend_on_unrelated_imports() -> None:
+    alone = _printed(DRAWS)
+    assert len(alone) == 16 + 30 and len(set(alone[:16])) == 16 and len(set(alone[16:])) > 25
+    assert _printed(DRAWS, "reference", "reports") == alone
+    assert _printed(DRAWS, "falsify") == alone
