@@ -10,8 +10,17 @@ On each scenario, a combination of readings scores four claims of Sec. IV
 * **connected** (Problem 1.2: every group's proximity graph at every sample).
 
 A combination *reproduces* a figure when all four hold on its scenario
-(Fig. 3 apartment, Fig. 4 crossing, Fig. 5 narrow).  Outcomes and margins
-are those of :mod:`falsify.outcomes`.
+(Fig. 3 apartment, Fig. 4 crossing, Fig. 5 narrow).  On any other scenario
+-- a variant, or a family's example such as ``disc-ahead@3``, the situation
+of Fig. 2 -- the paper claims nothing of the CBF-QP, so the hierarchical
+controller's three claims decide; a family's figure is reproduced when they
+hold on every example of it in the sweep.  Outcomes and margins are those of
+:mod:`falsify.outcomes`.
+
+The **charitable** combination (:func:`charitable`) is the one that
+reproduces the most figures of Figs. 3-5, then holds the most claims, ties
+broken toward the most literal (the most varied readings at their
+``literal`` value, ``reference.readings.LITERAL``), then the grid order.
 """
 
 from __future__ import annotations
@@ -21,37 +30,65 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from reference.atomic import write_json_atomic, write_text_atomic
-from reference.readings import format_value, reading
+import reference
+from reference.readings import LITERAL, format_value, reading
 from reports.reading_figure import outcome_grid_png
 
-from .reading_sweep import Combination, SweepConfig, load_run
+from .reading_sweep import Combination, SweepConfig, family_of, load_run
 
-__all__ = ["FIGURES", "Claims", "Row", "claims", "rows", "markdown", "write_report"]
+__all__ = ["FIGURES", "FAMILY_FIGURES", "figure_of", "Claims", "Row", "claims", "rows", "charitable", "literalness",
+           "markdown", "write_report"]
 
 FIGURES = {"apartment": "Fig. 3", "crossing": "Fig. 4", "narrow": "Fig. 5"}
+FAMILY_FIGURES = {"disc-ahead": "Fig. 2"}
+
+
+def _group(scenario: str) -> str:
+    """Where a scenario is counted: its family for a drawn example, else itself."""
+    drawn = family_of(scenario)
+    return scenario if drawn is None else drawn[0]
+
+
+def _group_figure(group: str) -> str:
+    return FIGURES.get(group) or FAMILY_FIGURES.get(group, group)
+
+
+def figure_of(scenario: str) -> str:
+    """The figure of the paper a sweep scenario stands for (its name, or its family's, when none)."""
+    return _group_figure(_group(scenario))
 _SHORT = {"completed": "done", "deadlocked": "dead", "collided": "COLL", "disconnected": "DISC", "timed out": "time",
           "capped": "cap", "unavailable": "n/a", "error": "ERR", "missing": "-"}
 
 
 @dataclass(frozen=True)
 class Claims:
-    """The four claims on one scenario (module docstring); None where a run is missing."""
+    """The claims on one scenario (module docstring); None where a run is missing.
+
+    ``baseline_claimed`` is False where the paper claims nothing of the CBF-QP
+    (``baseline_stalls`` is then recorded but not counted)."""
 
     completes: bool | None
     baseline_stalls: bool | None
     safe: bool | None
     connected: bool | None
+    baseline_claimed: bool = True
+
+    @property
+    def counted(self) -> tuple[bool | None, ...]:
+        mine = (self.completes, self.safe, self.connected)
+        return (*mine, self.baseline_stalls) if self.baseline_claimed else mine
 
     @property
     def held(self) -> int:
-        return sum(bool(c) for c in (self.completes, self.baseline_stalls, self.safe, self.connected))
+        return sum(bool(c) for c in self.counted)
 
     @property
     def reproduces(self) -> bool:
-        return self.held == 4
+        return self.held == len(self.counted)
 
 
-def claims(hierarchical: Mapping[str, Any] | None, baseline: Mapping[str, Any] | None) -> Claims:
+def claims(hierarchical: Mapping[str, Any] | None, baseline: Mapping[str, Any] | None, *,
+           baseline_claimed: bool = True) -> Claims:
     """The claims from the two run records (``falsify.paper.RunResult.to_json``)."""
     ok = hierarchical is not None and hierarchical["outcome"] not in ("error", "unavailable")
     base_ok = baseline is not None and baseline["outcome"] not in ("error", "unavailable")
@@ -61,6 +98,7 @@ def claims(hierarchical: Mapping[str, Any] | None, baseline: Mapping[str, Any] |
         baseline_stalls=None if baseline is None else base_ok and baseline["outcome"] != "completed",
         safe=None if hierarchical is None else ok and hierarchical["outcome"] != "collided",
         connected=None if hierarchical is None else ok and (margin is None or margin >= 0),
+        baseline_claimed=baseline_claimed,
     )
 
 
@@ -78,8 +116,25 @@ class Row:
         return sum(c.held for c in self.claims.values())
 
     @property
+    def possible(self) -> int:
+        return sum(len(c.counted) for c in self.claims.values())
+
+    @property
+    def reproduced(self) -> tuple[str, ...]:
+        """The scenarios and families (every example of it) on which every claim holds."""
+        groups: dict[str, bool] = {}
+        for s, c in self.claims.items():
+            groups[_group(s)] = groups.get(_group(s), True) and c.reproduces
+        return tuple(g for g, ok in groups.items() if ok)
+
+    @property
     def figures(self) -> tuple[str, ...]:
-        return tuple(FIGURES.get(s, s) for s, c in self.claims.items() if c.reproduces)
+        return tuple(_group_figure(g) for g in self.reproduced)
+
+    @property
+    def paper_figures(self) -> int:
+        """How many of Figs. 3-5 this combination reproduces."""
+        return sum(1 for g in self.reproduced if g in FIGURES)
 
     def to_json(self) -> dict[str, Any]:
         return {"index": self.index, "varied": dict(self.varied), "score": self.score, "figures": list(self.figures),
@@ -94,9 +149,20 @@ def rows(out: Path, config: SweepConfig, combos: Sequence[Combination]) -> list[
     for index, combo in enumerate(combos):
         records = {k: (load_run(out, r.key) or {}).get("result") for k, r in combo.runs.items()}
         outcomes = {k: (rec or {}).get("outcome", "missing") for k, rec in records.items()}
-        per = {s: claims(records.get((s, "hierarchical")), records.get((s, "cbfqp"))) for s in config.scenarios}
+        per = {s: claims(records.get((s, "hierarchical")), records.get((s, "cbfqp")),
+                         baseline_claimed=s in reference.PAPER_SCENARIOS) for s in config.scenarios}
         result.append(Row(index, combo.varied, outcomes, per))
     return result
+
+
+def literalness(row: Row) -> int:
+    """How many of the row's varied readings take their ``literal`` value."""
+    return sum(1 for n, v in row.varied.items() if n in LITERAL and LITERAL[n] == v)
+
+
+def charitable(table: Sequence[Row]) -> Row | None:
+    """The charitable combination (module docstring); None for an empty table."""
+    return min(table, key=lambda r: (-r.paper_figures, -r.score, -literalness(r), r.index), default=None)
 
 
 def _value(name: str, value: Any) -> str:
@@ -114,7 +180,7 @@ def markdown(table: Sequence[Row], config: SweepConfig) -> str:
         cells = [str(row.index), *(_value(n, row.varied[n]) if n in row.varied else "" for n in names)]
         cells += [f"{_SHORT.get(row.outcomes.get((s, 'hierarchical'), 'missing'), '?')} / "
                   f"{_SHORT.get(row.outcomes.get((s, 'cbfqp'), 'missing'), '?')}" for s in config.scenarios]
-        cells += [f"{row.score}/{4 * len(config.scenarios)}", ", ".join(row.figures) or "-"]
+        cells += [f"{row.score}/{row.possible}", ", ".join(row.figures) or "-"]
         lines.append("| " + " | ".join(cells) + " |")
     text = [
         f"# Readings of the paper: sweep ({config.name})", "",
@@ -126,18 +192,29 @@ def markdown(table: Sequence[Row], config: SweepConfig) -> str:
         "steps of mean speed below u_min. H: the hierarchical controller, C: the CBF-QP baseline under the same "
         "low-level readings. Outcomes: done (completed), dead (deadlocked), cap (step or wall cap), time "
         "(ran max_steps), COLL (collided), DISC (disconnected), ERR. Claims per scenario: H completes, C does "
-        "not, H safe, H connected.", "", *lines, "", "## Readings that reproduce each figure", "",
+        "not (on the paper's three scenarios only), H safe, H connected.", "", *lines, "",
+        "## Readings that reproduce each figure", "",
     ]
-    for s in config.scenarios:
-        good = [r for r in table if r.claims[s].reproduces]
+    for group in dict.fromkeys(_group(s) for s in config.scenarios):
+        members = [s for s in config.scenarios if _group(s) == group]
+        good = [r for r in table if group in r.reproduced]
         listed = "; ".join(", ".join(f"{n}={_value(n, v)}" for n, v in r.varied.items()) or "base set" for r in good)
-        text.append(f"- {FIGURES.get(s, s)} ({s}): {len(good)} of {len(table)}" + (f": {listed}" if good else ""))
+        where = group if members == [group] else f"{group}, all of {', '.join(members)}"
+        text.append(f"- {figure_of(members[0])} ({where}): {len(good)} of {len(table)}" + (f": {listed}" if good else ""))
+    best = charitable(table)
+    if best is not None:
+        text += ["", "## The charitable combination", "",
+                 f"#{best.index}: " + (", ".join(f"{n}={_value(n, v)}" for n, v in best.varied.items()) or "base set")
+                 + f" -- reproduces {best.paper_figures} of Figs. 3-5 ({', '.join(best.figures) or 'none'}), holds "
+                 f"{best.score} of {best.possible} claims, {literalness(best)} of {len(best.varied)} varied readings "
+                 "at their literal value (most figures of Figs. 3-5, then most claims, then most literal, then grid "
+                 "order)."]
     text += ["", "## How often each claim held", ""]
     for s in config.scenarios:
         c = [r.claims[s] for r in table]
-        text.append(f"- {s}: H completes {sum(bool(x.completes) for x in c)}, C does not "
-                    f"{sum(bool(x.baseline_stalls) for x in c)}, H safe {sum(bool(x.safe) for x in c)}, "
-                    f"H connected {sum(bool(x.connected) for x in c)} (of {len(c)})")
+        stalls = f", C does not {sum(bool(x.baseline_stalls) for x in c)}" if c and c[0].baseline_claimed else ""
+        text.append(f"- {s}: H completes {sum(bool(x.completes) for x in c)}{stalls}, H safe "
+                    f"{sum(bool(x.safe) for x in c)}, H connected {sum(bool(x.connected) for x in c)} (of {len(c)})")
     return "\n".join(text) + "\n"
 
 
@@ -146,7 +223,9 @@ def write_report(out: Path, config: SweepConfig, combos: Sequence[Combination]) 
     table = rows(out, config, combos)
     paths = {"markdown": out / "readings.md", "json": out / "readings.json", "figure": out / "readings.png"}
     write_text_atomic(paths["markdown"], markdown(table, config))
+    best = charitable(table)
     write_json_atomic(paths["json"], {"schema": "reading-sweep/1", "config": config.to_json(),
+                                      "charitable": None if best is None else best.index,
                                       "rows": [r.to_json() for r in table]})
     labels = [f"{row.index}: " + (" / ".join(_value(n, v) for n, v in row.varied.items()) or "base set")
               for row in table]

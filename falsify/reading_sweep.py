@@ -17,6 +17,11 @@ A sweep directory holds::
     combinations/<key>.json    one file per finished combination (its runs)
     readings.md, readings.json, readings.png   the table, written at the end
 
+A scenario of the sweep is a built-in (``narrow``) or a family's seeded
+example (``disc-ahead@3``: what ``falsify scenarios --show disc-ahead --seed 3``
+prints), so the readings can be scored on generated situations such as the
+paper's Fig. 2 too.
+
 A run's key hashes everything that decides it (controller, scenario, resolved
 readings, caps, deadlock window, solver), so a rerun -- with the same or a
 larger grid -- skips every run already on disk and loses nothing when killed.
@@ -39,9 +44,10 @@ from reference.reading_apply import applies, select
 from reference.readings import READING_SETS, ReadingError, reading
 
 from .errors import FalsifyError
+from .family_catalog import FAMILY_NAMES
 from .pool import run_pool
 
-__all__ = ["SweepConfig", "Run", "Combination", "quick_config", "full_config", "grid", "plan", "run_job",
+__all__ = ["sweep_scenario", "family_of", "SweepConfig", "Run", "Combination", "quick_config", "full_config", "grid", "plan", "run_job",
            "run_sweep", "load_run", "sample", "restrict", "DEFAULT_VARY", "QUICK_VARY", "CONTROLLERS"]
 
 DEFAULT_VARY = ("heading_scope", "probe", "temp_goal_set", "follower_target", "mode_end")
@@ -51,6 +57,25 @@ _QUICK_VALUES = {"heading_scope": ("all", "radius"), "probe": ("step", "turned")
 CONTROLLERS = ("hierarchical", "cbfqp")
 
 
+def family_of(name: str) -> tuple[str, int] | None:
+    """``(family, seed)`` of a drawn scenario name ``FAMILY@SEED``; None for any other name."""
+    family, at, seed_text = name.partition("@")
+    if not at or family not in FAMILY_NAMES or not seed_text.isdigit():
+        return None
+    return family, int(seed_text)
+
+
+def sweep_scenario(name: str) -> reference.Scenario:
+    """The scenario a sweep runs under ``name`` (module docstring)."""
+    drawn = family_of(name)
+    if drawn is None:
+        return reference.builtin_scenario(name)
+    from .shard import draw_example          # hypothesis loads in the worker, not with the CLI
+    from .strategies import FAMILIES
+
+    return draw_example(FAMILIES[drawn[0]](), drawn[1])
+
+
 @dataclass(frozen=True)
 class SweepConfig:
     """What a sweep runs.
@@ -58,7 +83,8 @@ class SweepConfig:
     Attributes
     ----------
     scenarios : tuple of str
-        Built-in scenarios (default: the paper's three).
+        Built-in scenarios or family examples ``FAMILY@SEED`` (default: the
+        paper's three).
     vary : tuple of str
         Readings whose alternatives form the grid.
     values : mapping of str to tuple
@@ -92,10 +118,11 @@ class SweepConfig:
     def __post_init__(self) -> None:
         if self.base_set not in READING_SETS:
             raise FalsifyError(f"unknown reading set {self.base_set!r} (known: {', '.join(READING_SETS)})")
-        unknown = [s for s in self.scenarios if s not in reference.builtin_names()]
+        unknown = [s for s in self.scenarios if s not in reference.builtin_names() and family_of(s) is None]
         if unknown or not self.scenarios:
             raise FalsifyError(f"--scenarios: unknown scenario {unknown[0] if unknown else ''!r} "
-                               f"(known: {', '.join(reference.builtin_names())})")
+                               f"(known: {', '.join(reference.builtin_names())}, or FAMILY@SEED with a family of "
+                               f"{', '.join(FAMILY_NAMES)})")
         try:
             for name in (*self.vary, *self.fixed, *self.values):
                 reading(name)
@@ -215,7 +242,7 @@ def run_job(run_json: Mapping[str, Any]) -> dict[str, Any]:
     from .paper import Budget, Method, run_one  # the simulation stack loads in the worker, not with the CLI
 
     run = Run(**{**run_json, "readings": dict(run_json["readings"])})
-    scenario = reference.builtin_scenario(run.scenario)
+    scenario = sweep_scenario(run.scenario)
     method = Method(run.controller, run.controller, run.controller, run.solver)
     result = run_one(scenario, method, Budget(run.steps, run.wall), window=run.deadlock_window, readings=run.readings)
     return {"schema": "reading-run/1", "key": run.key, "run": run.to_json(), "result": result.to_json()}

@@ -40,7 +40,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="restrict a varied reading to these values (repeatable)")
     add_reading_arguments(parser, subject="every combination (--readings: the set under the grid)")
     parser.add_argument("--scenarios", metavar="LIST",
-                        help=f"comma-separated built-in scenarios (default: {', '.join(reference.PAPER_SCENARIOS)})")
+                        help="comma-separated built-in scenarios or family examples FAMILY@SEED (disc-ahead@3: what "
+                             "`falsify scenarios --show disc-ahead --seed 3` prints; a family's figure is reproduced "
+                             f"when every example of it in the list is) (default: {', '.join(reference.PAPER_SCENARIOS)})")
     parser.add_argument("--steps", type=int, metavar="N", help="step cap of every run (default: max_steps; --quick 300)")
     parser.add_argument("--wall", type=float, metavar="S", help="wall-time cap of every run in s (default: none; --quick 90)")
     parser.add_argument("--deadlock-window", type=int, metavar="N", help="default 100 steps, --quick 50")

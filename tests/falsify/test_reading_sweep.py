@@ -10,8 +10,10 @@ import pytest
 import falsify.reading_sweep as sweep_module
 from falsify.cli import main
 from falsify.errors import FalsifyError
-from falsify.reading_report import claims, markdown, rows
-from falsify.reading_sweep import SweepConfig, full_config, grid, plan, quick_config, run_sweep, sample
+import reference
+from falsify.reading_report import Row, charitable, claims, figure_of, literalness, markdown, rows
+from falsify.reading_sweep import (SweepConfig, family_of, full_config, grid, plan, quick_config, run_sweep, sample,
+                                   sweep_scenario)
 from reports.reading_figure import outcome_grid_png
 
 
@@ -114,3 +116,56 @@ def test_outcome_grid_png():
     png = outcome_grid_png(["0: a", "1: b"], ["x\nH", "x\nC"], [["completed", "deadlocked"], ["weird", "missing"]],
                            title="t")
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 1000
+
+
+@pytest.mark.parametrize("name", ["disc-ahead@x", "maze@1", "disc-ahead@", "disc-ahead"])
+def test_a_drawn_scenario_names_a_family_and_a_seed(name):
+    with pytest.raises(FalsifyError, match=f"unknown scenario '{name}'.*FAMILY@SEED"):
+        SweepConfig(scenarios=(name,))
+
+
+def test_a_drawn_scenario_is_the_family_example_for_its_seed():
+    from falsify.shard import draw_example
+    from falsify.strategies import FAMILIES
+
+    assert family_of("disc-ahead@12") == ("disc-ahead", 12) and family_of("narrow") is None
+    assert sweep_scenario("disc-ahead@3").dumps() == draw_example(FAMILIES["disc-ahead"](), 3).dumps()
+    assert sweep_scenario("disc-ahead@3").dumps() != sweep_scenario("disc-ahead@4").dumps()
+    assert sweep_scenario("narrow").dumps() == reference.builtin_scenario("narrow").dumps()
+
+
+def test_off_the_paper_scenarios_the_baseline_is_not_claimed():
+    c = claims(_record("completed"), _record("completed"), baseline_claimed=False)
+    assert c.reproduces and c.held == 3 and c.baseline_stalls is False
+    c = claims(_record("deadlocked"), _record("deadlocked"), baseline_claimed=False)
+    assert not c.reproduces and c.held == 2
+
+
+def _row(index, varied, per):
+    return Row(index, varied, {}, {s: claims(_record(h), _record(b), baseline_claimed=s in reference.PAPER_SCENARIOS)
+                                   for s, (h, b) in per.items()})
+
+
+def test_a_family_figure_needs_every_example():
+    both = _row(0, {}, {"disc-ahead@0": ("completed", "deadlocked"), "disc-ahead@1": ("completed", "completed")})
+    one = _row(1, {}, {"disc-ahead@0": ("completed", "deadlocked"), "disc-ahead@1": ("deadlocked", "deadlocked")})
+    assert both.reproduced == ("disc-ahead",) and both.figures == ("Fig. 2",) and both.possible == 6
+    assert one.reproduced == () and one.figures == () and one.score == 5
+    assert figure_of("disc-ahead@7") == "Fig. 2" and figure_of("crossing") == "Fig. 4"
+    assert figure_of("narrow-wide") == "narrow-wide"
+
+
+def test_the_charitable_combination():
+    done, dead = ("completed", "deadlocked"), ("deadlocked", "deadlocked")
+    # 0 reproduces one figure; 1 holds more claims but reproduces none; 2 and 3 tie with 0, 3 the more literal
+    rows_ = [_row(0, {"probe": "step", "mode_end": "reached"}, {"crossing": done, "narrow": ("timed out", "deadlocked")}),
+             _row(1, {"probe": "step", "mode_end": "reached"}, {"crossing": ("completed", "completed"),
+                                                               "narrow": ("completed", "completed")}),
+             _row(2, {"probe": "free", "mode_end": "reached"}, {"crossing": done, "narrow": ("timed out", "deadlocked")}),
+             _row(3, {"probe": "step", "mode_end": "never"}, {"crossing": done, "narrow": ("timed out", "deadlocked")})]
+    assert [r.paper_figures for r in rows_] == [1, 0, 1, 1] and [r.score for r in rows_] == [7, 6, 7, 7]
+    assert [literalness(r) for r in rows_] == [1, 1, 0, 2]            # literal: probe=step, mode_end=never
+    assert charitable(rows_).index == 3
+    assert charitable(rows_[:3]).index == 0 and charitable(rows_[1:3]).index == 2 and charitable([]) is None
+    text = markdown(rows_, SweepConfig(vary=("probe", "mode_end"), scenarios=("crossing", "narrow")))
+    assert "#3: probe=step, mode_end=never -- reproduces 1 of Figs. 3-5 (Fig. 4), holds 7 of 8 claims, 2 of 2" in text
