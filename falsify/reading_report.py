@@ -188,7 +188,8 @@ def markdown(table: Sequence[Row], config: SweepConfig) -> str:
         f"`{config.base_set}` set" + (f" with {', '.join(f'{k}={v}' for k, v in config.fixed.items())}" if config.fixed
                                        else "") + "; runs capped at "
         + (f"{config.steps} steps" if config.steps else "the scenarios' max_steps")
-        + (f" and {config.wall:g} s" if config.wall else "") + f", stopped after {config.deadlock_window} "
+        + (f" and {config.wall:g} s" if config.wall else "") + f", QP solver `{config.solver}`, stopped after "
+        f"{config.deadlock_window} "
         "steps of mean speed below u_min. H: the hierarchical controller, C: the CBF-QP baseline under the same "
         "low-level readings. Outcomes: done (completed), dead (deadlocked), cap (step or wall cap), time "
         "(ran max_steps), COLL (collided), DISC (disconnected), ERR. Claims per scenario: H completes, C does "

@@ -100,6 +100,12 @@ class SweepConfig:
     deadlock_window : int
         Steps of mean speed below u_min that stop a run as deadlocked.
     solver : str
+        Local-QP solver of every run.  Default ``exact``: the claims are
+        judged within 1 nm (``falsify.outcomes.SAFETY_SLACK``), and the OSQP
+        build's answers, accepted at its KKT tolerance, let an agent sliding
+        along a barrier sink a few nm into it (crossing, probe=turned,
+        follower_target=standoff: -4.9e-9 m with ``osqp``, -2.9e-13 m with
+        ``exact``) -- a solver artifact the sweep would count as a collision.
     name : str
         ``"quick"``, ``"full"`` or ``"custom"``.
     """
@@ -112,10 +118,12 @@ class SweepConfig:
     steps: int | None = None
     wall: float | None = None
     deadlock_window: int = 100
-    solver: str = "osqp"
+    solver: str = "exact"
     name: str = "full"
 
     def __post_init__(self) -> None:
+        if self.solver not in reference.solver_names():
+            raise FalsifyError(f"--solver: unknown solver {self.solver!r} (known: {', '.join(reference.solver_names())})")
         if self.base_set not in READING_SETS:
             raise FalsifyError(f"unknown reading set {self.base_set!r} (known: {', '.join(READING_SETS)})")
         unknown = [s for s in self.scenarios if s not in reference.builtin_names() and family_of(s) is None]

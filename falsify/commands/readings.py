@@ -46,6 +46,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--steps", type=int, metavar="N", help="step cap of every run (default: max_steps; --quick 300)")
     parser.add_argument("--wall", type=float, metavar="S", help="wall-time cap of every run in s (default: none; --quick 90)")
     parser.add_argument("--deadlock-window", type=int, metavar="N", help="default 100 steps, --quick 50")
+    parser.add_argument("--solver", metavar="NAME",
+                        help="local-QP solver of every run (default: exact; known: "
+                             f"{', '.join(reference.solver_names())}); the OSQP build's KKT tolerance lets agents "
+                             "sink a few nm into a barrier, which the 1 nm safety slack counts as a collision")
     parser.add_argument("--sample", type=int, metavar="N", help="run N combinations drawn from the grid (seeded)")
     parser.add_argument("--seed", type=int, default=0, metavar="S", help="seed of --sample (default: 0)")
     parser.add_argument("--list", action="store_true", help="print the grid and the readings, run nothing")
@@ -66,7 +70,7 @@ def _config(args: argparse.Namespace):
     choice = reading_choice(args)
     return restrict(base, vary=tuple(args.vary) if args.vary else None, values=values or None,
                     base_set=choice.set_name, fixed=dict(choice.overrides) or None, scenarios=scenarios,
-                    steps=args.steps, wall=args.wall, deadlock_window=args.deadlock_window)
+                    steps=args.steps, wall=args.wall, deadlock_window=args.deadlock_window, solver=args.solver)
 
 
 def _listing(config, combos) -> str:

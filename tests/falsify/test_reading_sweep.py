@@ -169,3 +169,10 @@ def test_the_charitable_combination():
     assert charitable(rows_[:3]).index == 0 and charitable(rows_[1:3]).index == 2 and charitable([]) is None
     text = markdown(rows_, SweepConfig(vary=("probe", "mode_end"), scenarios=("crossing", "narrow")))
     assert "#3: probe=step, mode_end=never -- reproduces 1 of Figs. 3-5 (Fig. 4), holds 7 of 8 claims, 2 of 2" in text
+
+
+def test_the_sweep_runs_the_exact_solver_unless_told():
+    assert full_config().solver == quick_config().solver == "exact"
+    with pytest.raises(FalsifyError, match="unknown solver 'gurobi'"):
+        SweepConfig(solver="gurobi")
+    assert main(["readings", "--out", "unused", "--solver", "gurobi", "--list"]) == 2
