@@ -100,12 +100,12 @@ class SweepConfig:
     deadlock_window : int
         Steps of mean speed below u_min that stop a run as deadlocked.
     solver : str
-        Local-QP solver of every run.  Default ``exact``: the claims are
-        judged within 1 nm (``falsify.outcomes.SAFETY_SLACK``), and the OSQP
-        build's answers, accepted at its KKT tolerance, let an agent sliding
-        along a barrier sink a few nm into it (crossing, probe=turned,
-        follower_target=standoff: -4.9e-9 m with ``osqp``, -2.9e-13 m with
-        ``exact``) -- a solver artifact the sweep would count as a collision.
+        Local-QP solver of every run.  Default ``exact``: the compiled
+        kernel at the exact arbiter's KKT tolerances, so that a claim judged
+        within the 1 nm safety slack (``falsify.outcomes.SAFETY_SLACK``) does
+        not depend on a solver's acceptance tolerance (at the OSQP build's
+        former primal tolerance of 1e-8, agents sliding along each other sank
+        4.9 nm into their barrier on the crossing).
     name : str
         ``"quick"``, ``"full"`` or ``"custom"``.
     """

@@ -48,8 +48,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--deadlock-window", type=int, metavar="N", help="default 100 steps, --quick 50")
     parser.add_argument("--solver", metavar="NAME",
                         help="local-QP solver of every run (default: exact; known: "
-                             f"{', '.join(reference.solver_names())}); the OSQP build's KKT tolerance lets agents "
-                             "sink a few nm into a barrier, which the 1 nm safety slack counts as a collision")
+                             f"{', '.join(reference.solver_names())}): the exact arbiter's tolerances, so that the 1 nm "
+                             "safety slack judges the controller, not a solver's acceptance tolerance")
     parser.add_argument("--sample", type=int, metavar="N", help="run N combinations drawn from the grid (seeded)")
     parser.add_argument("--seed", type=int, default=0, metavar="S", help="seed of --sample (default: 0)")
     parser.add_argument("--list", action="store_true", help="print the grid and the readings, run nothing")

@@ -69,8 +69,17 @@ __all__ = ["OSQPBuildSettings", "OSQPBuildSolver", "KKT_CHECK", "MODES", "KERNEL
 MODES = ("per-agent", "block")
 KERNELS = ("compiled", "numpy")
 
-KKT_CHECK = KKTTolerances(primal=1e-8, dual=1e-7, complementarity=1e-9)
-"""Residual tolerances a solution must meet to be OPTIMAL (see module docstring)."""
+KKT_CHECK = KKTTolerances(primal=1e-10, dual=1e-7, complementarity=1e-9)
+"""Residual tolerances a solution must meet to be OPTIMAL (see module docstring).
+
+The primal residual is a rate error of a barrier row (units of z).  An agent
+sliding along a barrier with each step's row short by r sinks to about
+-r / alpha into it, so the tolerance must stay well under the properties'
+1 nm safety slack: at 1e-8 a crossing run (probe=turned,
+follower_target=standoff) sank two agents 4.9 nm into each other within 400
+steps through hot starts that left a newly binding row 1e-9 short; at 1e-10
+the deepest is 3e-11 m, at no measurable cost (the GI method or OSQP takes
+the few blocks the hot start no longer settles)."""
 
 _OSQP_INFTY = 1e30
 

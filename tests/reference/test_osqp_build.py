@@ -217,3 +217,20 @@ def test_hard_rows_meeting_at_a_vertex_are_recovered_by_the_arbiter():
         assert sol.status is SolveStatus.OPTIMAL and np.abs(sol.u - exact.u).max() <= 1e-9
         assert sol.info["recovered_by"] == "arbiter"
         assert certify(p, sol).ok
+
+
+def test_agents_sliding_along_each_other_stay_within_the_safety_slack():
+    """Hot starts that leave a newly binding barrier row short by the primal
+    tolerance let agents sink into each other step by step: at a tolerance
+    of 1e-8 this crossing run reached -4.9e-9 m within 400 steps."""
+    from falsify.controllers import ControllerSpec
+    from falsify.outcomes import SAFETY_SLACK
+
+    spec = ControllerSpec("hierarchical", "osqp", {},
+                          {"probe": "turned", "follower_target": "standoff", "follow_standoff": 0.3})
+    prepared = spec.prepare(reference.builtin_scenario("crossing"))
+    trace = reference.simulate(prepared.scenario, spec.controller_for(prepared), steps=403)
+    p = trace.poses[:, :, :2]
+    gap = np.linalg.norm(p[:, :, None] - p[:, None], axis=3) + 9.0 * np.eye(p.shape[1])
+    margin = float(gap.min()) - 2 * prepared.scenario.params.safety_distance
+    assert -SAFETY_SLACK / 10 < margin < 1e-6      # the agents do touch, and sink less than a tenth of the slack
