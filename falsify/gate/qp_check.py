@@ -99,8 +99,10 @@ def differential_qp(solver: str, problems: Sequence[LocalProblem], *, budget: in
             exact = arbiter.solve(problem)
             agrees = exact.status.ok == got.status.ok and (
                 not got.status.ok or float(np.abs(got.u - exact.u).max()) <= tolerance)
-            # an optimum the independent certificate accepts is right whatever the references say
+            # an optimum the independent certificate accepts is right whatever the references say -- if the
+            # control the implementation returns is that optimum's (the certificate reads z, the loop u)
             if agrees or (got.status.ok and not exact.status.ok and got.z is not None
+                          and float(np.abs(got.u - np.asarray(got.z)[:2]).max()) <= tolerance
                           and certify(problem, got).ok):
                 arbitrated[0] += 1
                 return

@@ -111,6 +111,17 @@ def test_an_optimum_the_certificate_accepts_is_settled_when_the_arbiter_fails(on
     assert result.findings == () and _settled(result) == 2
 
 
+def test_the_certificate_settles_nothing_for_a_control_that_is_not_its_optimum(one_problem, monkeypatch):
+    """turn_rate_off returns the exact z (which the certificate accepts) with a
+    control 0.01 rad/s off it: with the arbiter broken, the control is what
+    the loop applies, so the gap to the reference is a finding."""
+    monkeypatch.setitem(_SOLVERS, "slow", _SlowReference)
+    monkeypatch.setitem(_SOLVERS, "daqp", _BrokenArbiter)
+    result = _check(f"{PLUGINS}:turn_rate_off", one_problem, tolerance=1e-4, reference_solver="slow")
+    assert [(f.case, f.name) for f in result.findings] == [("qp/1", "u-mismatch"), ("closed-loop/1", "u-mismatch")]
+    assert _settled(result) == 0 and "(|du| 0.02)" in result.findings[1].message
+
+
 def test_without_the_arbiter_a_wrong_optimum_is_measured_against_the_reference(one_problem, monkeypatch):
     """The arbiter broken and the implementation's answer failing the
     certificate (its turn rate 0.01 off): the gap is to the reference's control."""
