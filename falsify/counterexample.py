@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import reference
+from reference.json_numbers import json_number
 from reference.atomic import write_json_atomic
 
 from .controllers import ControllerSpec
@@ -64,12 +65,6 @@ def tool_versions() -> dict[str, str]:
         except metadata.PackageNotFoundError:
             pass
     return out
-
-
-def _num(x: Any) -> Any:
-    if isinstance(x, float) and not math.isfinite(x):
-        return None if math.isnan(x) else ("inf" if x > 0 else "-inf")
-    return x
 
 
 @dataclass(frozen=True, eq=False)
@@ -140,7 +135,7 @@ class Counterexample:
         return {
             "schema": SCHEMA,
             "property": self.property,
-            "margin": _num(self.margin),
+            "margin": json_number(self.margin),
             "step": self.witness.get("step"),
             "agents": list(self.witness.get("agents", [])),
             "witness": dict(self.witness),
@@ -309,6 +304,6 @@ def confirm(cex: Counterexample, *, closed_loop: bool = True) -> Counterexample:
                  ConformanceStatus.INCONCLUSIVE: Label.INCONCLUSIVE}[report.status]
     if closed_loop:
         own = evaluate(cex.scenario, ref_spec, property_ids=pid, steps=cex.steps, seed=cex.seed)
-        record.update({"margin": _num(own.margins.get(cex.property, math.nan)),
+        record.update({"margin": json_number(own.margins.get(cex.property, math.nan)),
                        "violated": cex.property in own.violated, "error": own.error})
     return replace(cex, label=label, reference=record)

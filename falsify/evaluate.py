@@ -8,7 +8,6 @@ is recorded with the pseudo-property ``controller.fault`` violated (margin
 
 from __future__ import annotations
 
-import math
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -16,6 +15,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import properties
 import reference
+from reference.json_numbers import json_number
 
 from .controllers import ControllerSpec
 
@@ -87,17 +87,13 @@ class Evaluation:
 
     def to_json(self) -> dict[str, Any]:
         return {
-            "margins": {k: _finite(v) for k, v in self.margins.items()},
+            "margins": {k: json_number(v) for k, v in self.margins.items()},
             "violated": list(self.violated),
             "steps": self.steps,
             "wall_time": self.wall_time,
             "error": self.error,
-            "robustness": {k: _finite(v) for k, v in self.robustness.items()},
+            "robustness": {k: json_number(v) for k, v in self.robustness.items()},
         }
-
-
-def _finite(x: float) -> float | str:
-    return x if math.isfinite(x) else ("inf" if x > 0 else "-inf")
 
 
 def simulate_spec(scenario: reference.Scenario, spec: ControllerSpec, *, steps: int | None = None, seed: int = 0,

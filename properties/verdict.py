@@ -15,9 +15,9 @@ from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any, Mapping
 
-import numpy as np
+from reference.json_numbers import json_number, json_value
 
-__all__ = ["Status", "Semantics", "Witness", "Verdict", "json_number", "json_value"]
+__all__ = ["Status", "Semantics", "Witness", "Verdict"]
 
 
 class Status(enum.Enum):
@@ -48,38 +48,6 @@ class Semantics(enum.Enum):
     BETWEEN_SAMPLES = "between_samples"
     WINDOW = "window"
     RECORD = "record"
-
-
-def json_number(x: Any) -> Any:
-    """A float for JSON: finite as is, infinities as ``"inf"`` / ``"-inf"``, NaN as None."""
-    if x is None:
-        return None
-    x = float(x)
-    if math.isnan(x):
-        return None
-    if math.isinf(x):
-        return "inf" if x > 0 else "-inf"
-    return x
-
-
-def json_value(x: Any) -> Any:
-    """Recursively convert NumPy scalars, arrays, tuples and enums for ``json.dumps``."""
-    if isinstance(x, enum.Enum):
-        return x.value
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return json_number(x)
-    if isinstance(x, np.ndarray):
-        return [json_value(v) for v in x.tolist()]
-    if isinstance(x, Mapping):
-        return {str(k): json_value(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple, set, frozenset)):
-        items = sorted(x) if isinstance(x, (set, frozenset)) else x
-        return [json_value(v) for v in items]
-    return x
 
 
 @dataclass(frozen=True)

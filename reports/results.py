@@ -12,10 +12,11 @@ Margins follow the suite's JSON convention: +-infinity as ``"inf"`` /
 
 from __future__ import annotations
 
-import math
 from dataclasses import fields
 from pathlib import Path
 from typing import Any, Mapping
+
+from reference.json_numbers import json_value
 
 from .content import verdict_sentence
 from .errors import ResultFormatError
@@ -29,24 +30,8 @@ SCHEMA = "report/1"
 _FLOAT_FIELDS = {TableRow: {"min_margin"}, Violation: {"margin", "t", "value"}}
 
 
-def _json(x: Any) -> Any:
-    if isinstance(x, float):
-        if math.isnan(x):
-            return None
-        if math.isinf(x):
-            return "inf" if x > 0 else "-inf"
-        return x
-    if isinstance(x, Mapping):
-        return {str(k): _json(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_json(v) for v in x]
-    if isinstance(x, Path):
-        return str(x)
-    return x
-
-
 def _record(obj: Any) -> dict[str, Any]:
-    return {f.name: _json(getattr(obj, f.name)) for f in fields(obj)}
+    return {f.name: json_value(getattr(obj, f.name)) for f in fields(obj)}
 
 
 def report_to_json(report: Report, figures: ReportFigures | None = None, *,
@@ -75,7 +60,7 @@ def report_to_json(report: Report, figures: ReportFigures | None = None, *,
         "table": [_record(r) for r in report.rows],
         "violations": [_record(v) for v in report.violations],
         "notes": list(report.notes),
-        "suites": [{"name": name, "time_s": _json(float(t))} for name, t in report.suites],
+        "suites": [{"name": name, "time_s": json_value(float(t))} for name, t in report.suites],
         "figures": [] if figures is None else [
             {"file": f"{figures_dir}/{f.name}", "section": f.section, "title": f.title, "alt": f.alt}
             for f in figures.all],

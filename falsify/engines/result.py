@@ -4,11 +4,11 @@ evaluator the engines call, and the failures they keep."""
 from __future__ import annotations
 
 import enum
-import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Protocol
 
 import reference
+from reference.json_numbers import json_number, number_from_json
 
 from ..evaluate import Evaluation
 
@@ -34,14 +34,14 @@ class Evaluator(Protocol):
         ...
 
 
-def encode_margin(value: float) -> float | str:
-    """A margin as JSON: finite numbers as they are, else ``"inf"``, ``"-inf"``, ``"nan"``."""
-    return value if math.isfinite(value) else str(value)
+def encode_margin(value: float) -> float | str | None:
+    """A margin as JSON (``reference.json_numbers``: NaN as null; older checkpoints wrote ``"nan"``)."""
+    return json_number(value)
 
 
 def decode_margin(value: Any) -> float:
     """The inverse of :func:`encode_margin`."""
-    return float(value)
+    return number_from_json(value)
 
 
 @dataclass(frozen=True)

@@ -27,6 +27,7 @@ from typing import Any, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
+from ..json_numbers import json_number, number_from_json
 from ..params import Params
 
 __all__ = [
@@ -220,9 +221,6 @@ class LocalProblem:
         masks only when some row is inactive)."""
         import dataclasses
 
-        def enc(x: float) -> Any:
-            return x if math.isfinite(x) else ("inf" if x > 0 else "-inf")
-
         return {
             "agent": self.agent,
             "pose": self.pose.tolist(),
@@ -234,17 +232,14 @@ class LocalProblem:
             "n_connected": self.n_connected,
             "obstacle_ids": self.obstacle_ids.tolist(),
             "obstacle_points": self.obstacle_points.tolist(),
-            "obstacle_curvature": [enc(x) for x in self.obstacle_curvature.tolist()],
-            "params": {k: enc(v) for k, v in dataclasses.asdict(self.params).items()},
+            "obstacle_curvature": [json_number(x) for x in self.obstacle_curvature.tolist()],
+            "params": {k: json_number(v) for k, v in dataclasses.asdict(self.params).items()},
             **({"obstacle_heading_active": self.obstacle_heading_active.tolist(),
                 "agent_heading_active": self.agent_heading_active.tolist()} if self.heading_masked else {}),
         }
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> "LocalProblem":
-        def dec(x: Any) -> float:
-            return float(x)  # float("inf") parses the encoded infinities
-
         return cls(
             agent=int(data["agent"]),
             pose=np.asarray(data["pose"], dtype=float),
@@ -256,8 +251,8 @@ class LocalProblem:
             n_connected=int(data["n_connected"]),
             obstacle_ids=np.asarray(data["obstacle_ids"], dtype=int).reshape(-1),
             obstacle_points=np.asarray(data["obstacle_points"], dtype=float).reshape(-1, 2),
-            obstacle_curvature=np.asarray([dec(x) for x in data["obstacle_curvature"]], dtype=float),
-            params=QPParams(**{k: dec(v) for k, v in data["params"].items()}),
+            obstacle_curvature=np.asarray([number_from_json(x) for x in data["obstacle_curvature"]], dtype=float),
+            params=QPParams(**{k: number_from_json(v) for k, v in data["params"].items()}),
             obstacle_heading_active=data.get("obstacle_heading_active"),
             agent_heading_active=data.get("agent_heading_active"),
         )
