@@ -368,11 +368,16 @@ selected.  Readings absent here (d_min, u_min, goal_tolerance) take the
 scenario's parameters."""
 
 LITERAL: Mapping[str, Any] = {
-    **DEFAULT, "neighbour_velocity": "previous", "temp_goal_filter": "none", "tie_break": "first",
-    "follow_update": "fixed", "mode_end": "never", "trigger_speed": "instant", "leader_pool": "all",
+    **DEFAULT,
+    "heading_scope": "all", "alpha_bounds": "free", "connect_radius": "rs", "neighbour_velocity": "previous",
+    "probe": "step", "temp_goal_set": "circle", "temp_goal_filter": "none", "tie_break": "first",
+    "follower_target": "leader", "follow_update": "fixed", "mode_end": "never", "trigger_speed": "instant",
+    "leader_pool": "all", "leader_speed": "goal", "goal_swap": "ahead",
 }
 """The ``literal`` set: the alternative that reads the printed text most
-directly (where the text prints no value, the default's)."""
+directly, named for every reading with alternatives (so that it does not
+move with :data:`DEFAULT`); a numeric reading whose value the text does not
+print takes the default's."""
 
 READING_SETS: Mapping[str, Mapping[str, Any]] = {"default": DEFAULT, "literal": LITERAL}
 

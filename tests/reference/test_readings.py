@@ -155,3 +155,14 @@ def test_every_default_grid_combination_is_a_valid_selection():
     for combo in combos[::17]:
         for (scenario, kind), run in combo.runs.items():
             prepare(reference.builtin_scenario(scenario), kind, run.readings, {})
+
+
+def test_the_literal_set_reads_the_printed_text_wherever_an_alternative_quotes_it():
+    from reference.readings import LITERAL, READINGS
+
+    for r in READINGS:
+        if r.numeric is not None:
+            continue
+        chosen = r.alternative(LITERAL[r.name])
+        if any(a.reads.is_quote for a in r.alternatives):
+            assert chosen.reads.is_quote, r.name
