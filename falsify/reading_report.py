@@ -18,14 +18,16 @@ hold on every example of it in the sweep.  Outcomes and margins are those of
 :mod:`falsify.outcomes`.
 
 The **charitable** combination (:func:`charitable`) is the one that
-reproduces the most figures of Figs. 3-5, then holds the most claims, ties
-broken toward the most literal (the most varied readings at their
-``literal`` value, ``reference.readings.LITERAL``), then the grid order.
+reproduces the most of Figs. 3-5: the most figures, then the most claims,
+then the largest share of agents its hierarchical runs bring to their goals
+on the paper's scenarios (the graded form of "completes"); ties broken
+toward the most literal (the most varied readings at their ``literal``
+value, ``reference.readings.LITERAL``), then the grid order.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -110,6 +112,8 @@ class Row:
     varied: Mapping[str, Any]
     outcomes: Mapping[tuple[str, str], str]
     claims: Mapping[str, Claims]
+    at_goal: Mapping[str, tuple[int, int]] = field(default_factory=dict)
+    """Per scenario, (agents at their goals at the end, agents) of the hierarchical run."""
 
     @property
     def score(self) -> int:
@@ -132,12 +136,20 @@ class Row:
         return tuple(_group_figure(g) for g in self.reproduced)
 
     @property
+    def goal_share(self) -> float:
+        """Share of the agents at their goals at the end, over the hierarchical runs on the paper's scenarios."""
+        pairs = [v for s, v in self.at_goal.items() if s in FIGURES]
+        total = sum(n for _, n in pairs)
+        return sum(g for g, _ in pairs) / total if total else 0.0
+
+    @property
     def paper_figures(self) -> int:
         """How many of Figs. 3-5 this combination reproduces."""
         return sum(1 for g in self.reproduced if g in FIGURES)
 
     def to_json(self) -> dict[str, Any]:
         return {"index": self.index, "varied": dict(self.varied), "score": self.score, "figures": list(self.figures),
+                "at_goal": {s: list(v) for s, v in self.at_goal.items()},
                 "outcomes": {f"{s}/{k}": v for (s, k), v in self.outcomes.items()},
                 "claims": {s: {"completes": c.completes, "baseline_stalls": c.baseline_stalls, "safe": c.safe,
                                "connected": c.connected} for s, c in self.claims.items()}}
@@ -151,7 +163,9 @@ def rows(out: Path, config: SweepConfig, combos: Sequence[Combination]) -> list[
         outcomes = {k: (rec or {}).get("outcome", "missing") for k, rec in records.items()}
         per = {s: claims(records.get((s, "hierarchical")), records.get((s, "cbfqp")),
                          baseline_claimed=s in reference.PAPER_SCENARIOS) for s in config.scenarios}
-        result.append(Row(index, combo.varied, outcomes, per))
+        at_goal = {s: (int(rec.get("agents_at_goal", 0)), int(rec.get("agents", 0))) for (s, kind), rec in records.items()
+                   if kind == "hierarchical" and rec}
+        result.append(Row(index, combo.varied, outcomes, per, at_goal))
     return result
 
 
@@ -162,12 +176,18 @@ def literalness(row: Row) -> int:
 
 def charitable(table: Sequence[Row]) -> Row | None:
     """The charitable combination (module docstring); None for an empty table."""
-    return min(table, key=lambda r: (-r.paper_figures, -r.score, -literalness(r), r.index), default=None)
+    return min(table, key=lambda r: (-r.paper_figures, -r.score, -r.goal_share, -literalness(r), r.index),
+               default=None)
 
 
 def _value(name: str, value: Any) -> str:
     r = reading(name)
     return format_value(value, r.numeric.units if r.numeric else "")
+
+
+def _share(row: Row, scenario: str) -> str:
+    at = row.at_goal.get(scenario)
+    return f" {at[0]}/{at[1]}" if at else ""
 
 
 def markdown(table: Sequence[Row], config: SweepConfig) -> str:
@@ -178,7 +198,7 @@ def markdown(table: Sequence[Row], config: SweepConfig) -> str:
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row in sorted(table, key=lambda r: (-r.score, r.index)):
         cells = [str(row.index), *(_value(n, row.varied[n]) if n in row.varied else "" for n in names)]
-        cells += [f"{_SHORT.get(row.outcomes.get((s, 'hierarchical'), 'missing'), '?')} / "
+        cells += [f"{_SHORT.get(row.outcomes.get((s, 'hierarchical'), 'missing'), '?')}{_share(row, s)} / "
                   f"{_SHORT.get(row.outcomes.get((s, 'cbfqp'), 'missing'), '?')}" for s in config.scenarios]
         cells += [f"{row.score}/{row.possible}", ", ".join(row.figures) or "-"]
         lines.append("| " + " | ".join(cells) + " |")
@@ -192,7 +212,7 @@ def markdown(table: Sequence[Row], config: SweepConfig) -> str:
         f"{config.deadlock_window} "
         "steps of mean speed below u_min. H: the hierarchical controller, C: the CBF-QP baseline under the same "
         "low-level readings. Outcomes: done (completed), dead (deadlocked), cap (step or wall cap), time "
-        "(ran max_steps), COLL (collided), DISC (disconnected), ERR. Claims per scenario: H completes, C does "
+        "(ran max_steps), COLL (collided), DISC (disconnected), ERR; after H's outcome, its agents at their goals at the end. Claims per scenario: H completes, C does "
         "not (on the paper's three scenarios only), H safe, H connected.", "", *lines, "",
         "## Readings that reproduce each figure", "",
     ]
@@ -207,9 +227,10 @@ def markdown(table: Sequence[Row], config: SweepConfig) -> str:
         text += ["", "## The charitable combination", "",
                  f"#{best.index}: " + (", ".join(f"{n}={_value(n, v)}" for n, v in best.varied.items()) or "base set")
                  + f" -- reproduces {best.paper_figures} of Figs. 3-5 ({', '.join(best.figures) or 'none'}), holds "
-                 f"{best.score} of {best.possible} claims, {literalness(best)} of {len(best.varied)} varied readings "
-                 "at their literal value (most figures of Figs. 3-5, then most claims, then most literal, then grid "
-                 "order)."]
+                 f"{best.score} of {best.possible} claims, brings {best.goal_share:.0%} of the agents of the paper's "
+                 f"scenarios to their goals, {literalness(best)} of {len(best.varied)} varied readings at their "
+                 "literal value (most figures of Figs. 3-5, then most claims, then the largest share at goal, then "
+                 "most literal, then grid order)."]
     text += ["", "## How often each claim held", ""]
     for s in config.scenarios:
         c = [r.claims[s] for r in table]

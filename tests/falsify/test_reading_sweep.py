@@ -88,7 +88,7 @@ def test_a_tiny_sweep_writes_its_table_and_resumes(tmp_path, monkeypatch):
     assert [r.outcomes[("crossing", "hierarchical")] for r in table] == ["capped", "capped"]
     assert all(r.claims["crossing"].held == 3 for r in table)   # safe, connected, C does not complete; H neither
     text = markdown(table, config)
-    assert "| 0 | all | cap / cap | 3/4 | - |" in text and "- Fig. 4 (crossing): 0 of 2" in text
+    assert "| 0 | all | cap 0/10 / cap | 3/4 | - |" in text and "- Fig. 4 (crossing): 0 of 2" in text
 
     calls = []
     monkeypatch.setattr(sweep_module, "run_job", lambda job: calls.append(job) or {})
@@ -141,9 +141,9 @@ def test_off_the_paper_scenarios_the_baseline_is_not_claimed():
     assert not c.reproduces and c.held == 2
 
 
-def _row(index, varied, per):
+def _row(index, varied, per, at_goal=None):
     return Row(index, varied, {}, {s: claims(_record(h), _record(b), baseline_claimed=s in reference.PAPER_SCENARIOS)
-                                   for s, (h, b) in per.items()})
+                                   for s, (h, b) in per.items()}, at_goal or {})
 
 
 def test_a_family_figure_needs_every_example():
@@ -167,8 +167,12 @@ def test_the_charitable_combination():
     assert [literalness(r) for r in rows_] == [1, 1, 0, 2]            # literal: probe=step, mode_end=never
     assert charitable(rows_).index == 3
     assert charitable(rows_[:3]).index == 0 and charitable(rows_[1:3]).index == 2 and charitable([]) is None
+    # a combination that brings more agents to their goals wins a tie of figures and claims before literalness
+    closer = _row(4, {"probe": "free", "mode_end": "reached"}, {"crossing": done, "narrow": ("timed out", "deadlocked")},
+                  {"crossing": (10, 10), "narrow": (3, 24)})
+    assert closer.goal_share == 13 / 34 and charitable([*rows_, closer]).index == 4
     text = markdown(rows_, SweepConfig(vary=("probe", "mode_end"), scenarios=("crossing", "narrow")))
-    assert "#3: probe=step, mode_end=never -- reproduces 1 of Figs. 3-5 (Fig. 4), holds 7 of 8 claims, 2 of 2" in text
+    assert "#3: probe=step, mode_end=never -- reproduces 1 of Figs. 3-5 (Fig. 4), holds 7 of 8 claims, brings 0% of the agents of the paper's scenarios to their goals, 2 of 2" in text
 
 
 def test_the_sweep_runs_the_exact_solver_unless_told():
