@@ -174,10 +174,13 @@ def literalness(row: Row) -> int:
     return sum(1 for n, v in row.varied.items() if n in LITERAL and LITERAL[n] == v)
 
 
+def _rank(row: Row) -> tuple[float, ...]:
+    return (-row.paper_figures, -row.score, -row.goal_share, -literalness(row), row.index)
+
+
 def charitable(table: Sequence[Row]) -> Row | None:
     """The charitable combination (module docstring); None for an empty table."""
-    return min(table, key=lambda r: (-r.paper_figures, -r.score, -r.goal_share, -literalness(r), r.index),
-               default=None)
+    return min(table, key=_rank, default=None)
 
 
 def _value(name: str, value: Any) -> str:
@@ -191,12 +194,13 @@ def _share(row: Row, scenario: str) -> str:
 
 
 def markdown(table: Sequence[Row], config: SweepConfig) -> str:
-    """The sweep as Markdown: the table (best score first), the readings that
-    reproduce each figure, and how often each claim held."""
+    """The sweep as Markdown: the table (in the order of :func:`charitable`,
+    the charitable combination first), the readings that reproduce each
+    figure, the charitable combination, and how often each claim held."""
     names = list(dict.fromkeys(n for row in table for n in row.varied))
     head = ["#", *names, *(f"{s} (H / C)" for s in config.scenarios), "claims", "figures"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for row in sorted(table, key=lambda r: (-r.score, r.index)):
+    for row in sorted(table, key=_rank):
         cells = [str(row.index), *(_value(n, row.varied[n]) if n in row.varied else "" for n in names)]
         cells += [f"{_SHORT.get(row.outcomes.get((s, 'hierarchical'), 'missing'), '?')}{_share(row, s)} / "
                   f"{_SHORT.get(row.outcomes.get((s, 'cbfqp'), 'missing'), '?')}" for s in config.scenarios]
