@@ -9,9 +9,10 @@ constants of ``QPParams.from_params``) and scenario parameters.  A numeric
 reading (theta_thr, d_min, ...) takes any value of its domain; its
 alternatives are the grid the sweep (``falsify readings``) visits.
 
-Two named sets: ``literal`` (the most literal alternative of each reading)
-and ``default`` (:data:`DEFAULT`, the one place that says what a run reads
-when nothing is selected).  How a selection is applied to a scenario and a
+Three named sets: ``literal`` (the most literal alternative of each reading),
+``default`` (:data:`DEFAULT`, the one place that says what a run reads
+when nothing is selected) and ``charitable`` (:data:`CHARITABLE`, the reading
+sweep's best combination).  How a selection is applied to a scenario and a
 controller is :mod:`reference.reading_apply`.
 """
 
@@ -26,7 +27,7 @@ from typing import Any, Mapping
 from .errors import ControllerError
 
 __all__ = ["ReadingError", "Level", "Citation", "Relative", "Alternative", "Numeric", "Reading", "READINGS", "DEFAULT",
-           "LITERAL", "READING_SETS", "reading", "reading_names", "parse_value", "format_value"]
+           "LITERAL", "CHARITABLE", "READING_SETS", "reading", "reading_names", "parse_value", "format_value"]
 
 
 class ReadingError(ControllerError):
@@ -379,7 +380,15 @@ directly, named for every reading with alternatives (so that it does not
 move with :data:`DEFAULT`); a numeric reading whose value the text does not
 print takes the default's."""
 
-READING_SETS: Mapping[str, Mapping[str, Any]] = {"default": DEFAULT, "literal": LITERAL}
+CHARITABLE: Mapping[str, Any] = {**DEFAULT, "heading_scope": "radius", "mode_end": "untriggered"}
+"""The ``charitable`` set: the combination of the reading sweep that comes
+closest to the paper's Figs. 3-5 (docs/paper-reproduction.md, section The
+readings sweep: ``falsify readings`` over 216 combinations of heading_scope,
+probe, temp_goal_set, follower_target and mode_end; none reproduces a
+figure, this one holds the most claims and brings the most agents to their
+goals), on top of the default set."""
+
+READING_SETS: Mapping[str, Mapping[str, Any]] = {"default": DEFAULT, "literal": LITERAL, "charitable": CHARITABLE}
 
 
 def reading(name: str) -> Reading:

@@ -3,10 +3,9 @@
 A counterexample refutes the paper only if it is not an artifact of how the
 paper was read.  :func:`readings_check` re-runs it under each reading set of
 :data:`CHARITABLE_SETS` -- the suite's ``default``, the ``literal`` reading,
-and the most charitable reading measured so far (``heading-radius``: the
-heading barriers (3c)/(3e) active within 0.5 m only, under which the
-hierarchical controller completes the crossing; docs/paper-reproduction.md)
--- each restricted to the readings that concern the counterexample's
+and the ``charitable`` set, the reading sweep's best combination (the
+heading barriers (3c)/(3e) within 0.5 m only, leader-follower mode ending
+when its trigger no longer holds; docs/paper-reproduction.md) -- each restricted to the readings that concern the counterexample's
 controller.  It is *robust* when the property is violated under every one,
 *reading-dependent* otherwise, with the sets that do not violate named.
 Sets that resolve to the same selection for the controller run once; a
@@ -31,7 +30,7 @@ __all__ = ["CHARITABLE_SETS", "ReadingOutcome", "ReadingsCheck", "readings_check
 CHARITABLE_SETS: Mapping[str, tuple[str, Mapping[str, Any]]] = {
     "default": ("default", {}),
     "literal": ("literal", {}),
-    "heading-radius": ("default", {"heading_scope": "radius"}),
+    "charitable": ("charitable", {}),
 }
 """Label -> (named reading set, readings on top of it)."""
 

@@ -163,8 +163,8 @@ def test_each_reading_set_runs_once_per_distinct_selection_and_names_where_the_p
     sets = {**module.CHARITABLE_SETS, "default-again": ("default", {})}
     check = module.readings_check(cex, sets)
     assert len(asked) == 3  # default-again resolves to default's selection
-    assert [o.label for o in check.outcomes] == ["default", "literal", "heading-radius", "default-again"]
-    assert not check.robust and check.holding_under == ("heading-radius",)
+    assert [o.label for o in check.outcomes] == ["default", "literal", "charitable", "default-again"]
+    assert not check.robust and check.holding_under == ("charitable",)
     assert asked[1]["neighbour_velocity"] == "previous" and asked[2]["heading_scope"] == "radius"
     data = check.to_json()
     assert data["robust"] is False and data["outcomes"][2]["margin"] == 0.5
@@ -178,7 +178,7 @@ def test_each_outcome_is_the_run_under_its_own_selection():
 
     cex = _cex(_two_agents_head_on(), "no-deadlock", kind="cbfqp", steps=120)
     check = readings_check(cex)
-    assert {o.label for o in check.outcomes} == {"default", "literal", "heading-radius"}
+    assert {o.label for o in check.outcomes} == {"default", "literal", "charitable"}
     for outcome, (name, extra) in zip(check.outcomes, [("default", {}), ("literal", {}),
                                                         ("default", {"heading_scope": "radius"})]):
         assert outcome.readings == select(name, extra, "cbfqp")

@@ -105,7 +105,7 @@ def test_simulate_records_and_rejects_readings(tmp_path, capsys):
     (["--reading", "nonsense=1"], "unknown reading 'nonsense' (known: heading_scope, heading_radius"),
     (["--reading", "heading_scope=everywhere"], "unknown value 'everywhere' (known: all, radius, cone)"),
     (["--reading", "heading_scope"], "expected NAME=VALUE"),
-    (["--readings", "charitable"], "unknown reading set 'charitable' (known: default, literal)"),
+    (["--readings", "generous"], "unknown reading set 'generous' (known: default, literal, charitable)"),
 ])
 def test_unknown_readings_are_exit_2_with_the_known_ones(tmp_path, capsys, command, flag, message):
     args = [a.replace("{out}", str(tmp_path / "o")) for a in command]

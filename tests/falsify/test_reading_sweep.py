@@ -39,7 +39,7 @@ def test_combinations_that_differ_only_in_planner_readings_share_their_baseline_
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    ({"base_set": "charitable"}, "unknown reading set 'charitable'"),
+    ({"base_set": "generous"}, "unknown reading set 'generous'"),
     ({"scenarios": ("maze",)}, "unknown scenario 'maze'"),
     ({"vary": ("nonsense",)}, "unknown reading 'nonsense'"),
     ({"vary": ("probe",), "fixed": {"probe": "step"}}, "both varied and fixed"),

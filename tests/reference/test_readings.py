@@ -166,3 +166,15 @@ def test_the_literal_set_reads_the_printed_text_wherever_an_alternative_quotes_i
         chosen = r.alternative(LITERAL[r.name])
         if any(a.reads.is_quote for a in r.alternatives):
             assert chosen.reads.is_quote, r.name
+
+
+def test_the_charitable_set_is_the_default_with_the_sweeps_best_combination():
+    from reference.readings import CHARITABLE
+
+    changed = {k: v for k, v in CHARITABLE.items() if DEFAULT.get(k) != v}
+    assert changed == {"heading_scope": "radius", "mode_end": "untriggered"}
+    hierarchical = select("charitable", {}, "hierarchical")
+    assert hierarchical["heading_radius"] == 0.5 and "leader_max_steps" not in hierarchical
+    assert selection_label(hierarchical, "hierarchical") == "charitable"
+    assert select("charitable", {}, "cbfqp")["heading_scope"] == "radius" and "mode_end" not in select(
+        "charitable", {}, "cbfqp")
