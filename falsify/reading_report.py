@@ -32,7 +32,6 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from reference.atomic import write_json_atomic, write_text_atomic
-import reference
 from reference.readings import LITERAL, format_value, reading
 from reports.reading_figure import outcome_grid_png
 
@@ -42,6 +41,7 @@ __all__ = ["FIGURES", "FAMILY_FIGURES", "figure_of", "Claims", "Row", "claims", 
            "markdown", "write_report"]
 
 FIGURES = {"apartment": "Fig. 3", "crossing": "Fig. 4", "narrow": "Fig. 5"}
+"""The paper's scenarios (``reference.PAPER_SCENARIOS``) and the figures that report them."""
 FAMILY_FIGURES = {"disc-ahead": "Fig. 2"}
 
 
@@ -58,6 +58,8 @@ def _group_figure(group: str) -> str:
 def figure_of(scenario: str) -> str:
     """The figure of the paper a sweep scenario stands for (its name, or its family's, when none)."""
     return _group_figure(_group(scenario))
+
+
 _SHORT = {"completed": "done", "deadlocked": "dead", "collided": "COLL", "disconnected": "DISC", "timed out": "time",
           "capped": "cap", "unavailable": "n/a", "error": "ERR", "missing": "-"}
 
@@ -162,7 +164,7 @@ def rows(out: Path, config: SweepConfig, combos: Sequence[Combination]) -> list[
         records = {k: (load_run(out, r.key) or {}).get("result") for k, r in combo.runs.items()}
         outcomes = {k: (rec or {}).get("outcome", "missing") for k, rec in records.items()}
         per = {s: claims(records.get((s, "hierarchical")), records.get((s, "cbfqp")),
-                         baseline_claimed=s in reference.PAPER_SCENARIOS) for s in config.scenarios}
+                         baseline_claimed=s in FIGURES) for s in config.scenarios}
         at_goal = {s: (int(rec.get("agents_at_goal", 0)), int(rec.get("agents", 0))) for (s, kind), rec in records.items()
                    if kind == "hierarchical" and rec}
         result.append(Row(index, combo.varied, outcomes, per, at_goal))

@@ -180,3 +180,9 @@ def test_the_sweep_runs_the_exact_solver_unless_told():
     with pytest.raises(FalsifyError, match="unknown solver 'gurobi'"):
         SweepConfig(solver="gurobi")
     assert main(["readings", "--out", "unused", "--solver", "gurobi", "--list"]) == 2
+
+
+def test_the_figures_are_the_papers_scenarios():
+    from falsify.reading_report import FIGURES
+
+    assert tuple(FIGURES) == reference.PAPER_SCENARIOS
