@@ -218,8 +218,9 @@ def markdown(table: Sequence[Row], config: SweepConfig) -> str:
         f"{config.deadlock_window} "
         "steps of mean speed below u_min. H: the hierarchical controller, C: the CBF-QP baseline under the same "
         "low-level readings. Outcomes: done (completed), dead (deadlocked), cap (step or wall cap), time "
-        "(ran max_steps), COLL (collided), DISC (disconnected), ERR; after H's outcome, its agents at their goals at the end. Claims per scenario: H completes, C does "
-        "not (on the paper's three scenarios only), H safe, H connected.", "", *lines, "",
+        "(ran max_steps), COLL (collided), DISC (disconnected), ERR; after H's outcome, its agents at their goals "
+        "at the end. Claims per scenario: H completes, C does not (on the paper's three scenarios only), H safe, "
+        "H connected.", "", *lines, "",
         "## Readings that reproduce each figure", "",
     ]
     for group in dict.fromkeys(_group(s) for s in config.scenarios):

@@ -47,8 +47,9 @@ from .errors import FalsifyError
 from .family_catalog import FAMILY_NAMES
 from .pool import run_pool
 
-__all__ = ["sweep_scenario", "family_of", "SweepConfig", "Run", "Combination", "quick_config", "full_config", "grid", "plan", "run_job",
-           "run_sweep", "load_run", "sample", "restrict", "DEFAULT_VARY", "QUICK_VARY", "CONTROLLERS"]
+__all__ = ["sweep_scenario", "family_of", "SweepConfig", "Run", "Combination", "quick_config", "full_config", "grid",
+           "plan", "run_job", "run_sweep", "load_run", "sample", "restrict", "DEFAULT_VARY", "QUICK_VARY",
+           "CONTROLLERS"]
 
 DEFAULT_VARY = ("heading_scope", "probe", "temp_goal_set", "follower_target", "mode_end")
 """The readings the full grid varies by default (3 x 4 x 2 x 3 x 3 = 216 combinations)."""
