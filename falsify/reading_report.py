@@ -185,6 +185,11 @@ def charitable(table: Sequence[Row]) -> Row | None:
     return min(table, key=_rank, default=None)
 
 
+def _charitable_of(table: Sequence[Row], config: SweepConfig) -> Row | None:
+    """The charitable combination of a sweep that runs some of the paper's scenarios, else None."""
+    return charitable(table) if any(s in FIGURES for s in config.scenarios) else None
+
+
 def _value(name: str, value: Any) -> str:
     r = reading(name)
     return format_value(value, r.numeric.units if r.numeric else "")
@@ -229,7 +234,7 @@ def markdown(table: Sequence[Row], config: SweepConfig) -> str:
         listed = "; ".join(", ".join(f"{n}={_value(n, v)}" for n, v in r.varied.items()) or "base set" for r in good)
         where = group if members == [group] else f"{group}, all of {', '.join(members)}"
         text.append(f"- {figure_of(members[0])} ({where}): {len(good)} of {len(table)}" + (f": {listed}" if good else ""))
-    best = charitable(table)
+    best = _charitable_of(table, config)
     if best is not None:
         text += ["", "## The charitable combination", "",
                  f"#{best.index}: " + (", ".join(f"{n}={_value(n, v)}" for n, v in best.varied.items()) or "base set")
@@ -252,7 +257,7 @@ def write_report(out: Path, config: SweepConfig, combos: Sequence[Combination]) 
     table = rows(out, config, combos)
     paths = {"markdown": out / "readings.md", "json": out / "readings.json", "figure": out / "readings.png"}
     write_text_atomic(paths["markdown"], markdown(table, config))
-    best = charitable(table)
+    best = _charitable_of(table, config)
     write_json_atomic(paths["json"], {"schema": "reading-sweep/1", "config": config.to_json(),
                                       "charitable": None if best is None else best.index,
                                       "rows": [r.to_json() for r in table]})

@@ -186,3 +186,10 @@ def test_the_figures_are_the_papers_scenarios():
     from falsify.reading_report import FIGURES
 
     assert tuple(FIGURES) == reference.PAPER_SCENARIOS
+
+
+def test_a_sweep_of_family_examples_names_no_charitable_combination():
+    done = ("completed", "deadlocked")
+    rows_ = [_row(0, {"probe": "step"}, {"disc-ahead@0": done}), _row(1, {"probe": "free"}, {"disc-ahead@0": done})]
+    text = markdown(rows_, SweepConfig(vary=("probe",), scenarios=("disc-ahead@0",)))
+    assert "## The charitable combination" not in text and "- Fig. 2 (disc-ahead, all of disc-ahead@0): 2 of 2" in text
