@@ -21,11 +21,12 @@ HELP = ("sweep the readings of the paper: the hierarchical controller and the CB
         "scenarios under every combination of the varied readings, scored against the claims of Figs. 3-5")
 
 EPILOG = (
-    "Writes DIR/readings.md (the table, the readings that reproduce each figure), readings.json, readings.png "
+    "Writes DIR/readings.md (the table, the readings that reproduce each figure, the charitable combination), "
+    "readings.json, readings.png "
     "(outcome per reading), one file per run in DIR/runs and per finished combination in DIR/combinations. "
     "Rerunning resumes: finished runs are not run again. --quick runs 8 combinations on 300-step horizons "
-    "(minutes); the default grid (" + " x ".join(DEFAULT_VARY) + ", 216 combinations at full horizon) takes "
-    "hours. Exit codes: 0 done, 2 bad usage."
+    "(minutes); the default grid (" + " x ".join(DEFAULT_VARY) + ", 216 combinations at full horizon) took about an "
+    "hour on 2 cores. Exit codes: 0 done, 2 bad usage."
 )
 
 
