@@ -79,8 +79,9 @@ def test_osqp_build_matches_the_exact_arbiter(problem):
     _check_against_arbiter(problem, OSQP_COLD.solve(problem), exact)
 
 
-@pytest.mark.xfail(strict=False, reason="open: hypothesis found a list on which the block-diagonal mode (not the "
-                   "default) reports ERROR after a false OSQP infeasibility claim that the arbiter solves exactly")
+@pytest.mark.xfail(strict=False, reason="open: with 2000 examples hypothesis finds a list on which the block-diagonal "
+                   "mode (not the default) answers with an omega 7.9e-7 rad/s from the arbiter's, both passing their "
+                   "KKT checks; the CI profile's 25 derandomized examples pass")
 @given(problems=st.lists(PROBLEMS, min_size=1, max_size=4))
 def test_block_diagonal_mode_matches_the_exact_arbiter(problems):
     problems = [p.__class__(**{**p.__dict__, "agent": k}) for k, p in enumerate(problems)]
