@@ -71,10 +71,9 @@ def sweep_scenario(name: str) -> reference.Scenario:
     drawn = family_of(name)
     if drawn is None:
         return reference.builtin_scenario(name)
-    from .shard import draw_example          # hypothesis loads in the worker, not with the CLI
-    from .strategies import FAMILIES
+    from .shard import family_example        # hypothesis loads in the worker, not with the CLI
 
-    return draw_example(FAMILIES[drawn[0]](), drawn[1])
+    return family_example(*drawn)
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,7 @@ from .evaluate import FAULT, Evaluation, evaluate
 from .horizon import bounded_violations, cut_short
 from .threads import default_one_blas_thread
 
-__all__ = ["StopRequested", "ShardRunner", "scenario_key", "draw_example", "run_shard"]
+__all__ = ["StopRequested", "ShardRunner", "scenario_key", "draw_example", "family_example", "run_shard"]
 
 
 class StopRequested(BaseException):
@@ -68,6 +68,14 @@ def draw_example(strategy, seed_value: int) -> reference.Scenario:
     with without_local_constants():
         grab()
     return drawn[-1]  # a strategy with a single example gives that one
+
+
+def family_example(family: str, seed_value: int) -> reference.Scenario:
+    """The example the search family ``family`` draws for ``seed_value``
+    (``falsify scenarios --show FAMILY --seed S``, a sweep's ``FAMILY@SEED``)."""
+    from .strategies import FAMILIES
+
+    return draw_example(FAMILIES[family](), seed_value)
 
 
 class ShardRunner:

@@ -5,8 +5,9 @@ paper was read.  :func:`readings_check` re-runs it under each reading set of
 :data:`CHARITABLE_SETS` -- the suite's ``default``, the ``literal`` reading,
 and the ``charitable`` set, the reading sweep's best combination (the
 heading barriers (3c)/(3e) within 0.5 m only, leader-follower mode ending
-when its trigger no longer holds; docs/paper-reproduction.md) -- each restricted to the readings that concern the counterexample's
-controller.  It is *robust* when the property is violated under every one,
+when its trigger no longer holds; docs/paper-reproduction.md) -- each
+restricted to the readings that concern the counterexample's controller.
+It is *robust* when the property is violated under every one,
 *reading-dependent* otherwise, with the sets that do not violate named.
 Sets that resolve to the same selection for the controller run once; a
 controller no reading concerns (the nominal one) has nothing to check.

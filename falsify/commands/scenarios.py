@@ -26,20 +26,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--schema", action="store_true", help="print the JSON Schema of the scenario/1 format")
 
 
-def _drawn(family: str, seed_value: int) -> reference.Scenario:
-    from ..shard import draw_example
-    from ..strategies import FAMILIES
-
-    return draw_example(FAMILIES[family](), seed_value)
-
-
 def run(args: argparse.Namespace) -> int:
     if args.schema:
         print(reference.scenario.SCHEMA_FILE.read_text(encoding="utf-8"), end="")
         return 0
     if args.show:
         if args.show in FAMILY_DESCRIPTIONS:
-            print(_drawn(args.show, 0 if args.seed is None else args.seed).dumps())
+            from ..shard import family_example  # hypothesis loads only to draw
+
+            print(family_example(args.show, 0 if args.seed is None else args.seed).dumps())
             return 0
         if args.seed is not None:
             raise UsageError(f"--seed: only a family's example is drawn; {args.show!r} is not a family "
