@@ -20,7 +20,8 @@ from reference.qp.compiled.step import Settled, solve_step
 from reference.qp.hot_start import active_signs, solve_on_active_set
 from reference.qp.kkt import KKTTolerances, kkt_residuals
 from reference.qp.osqp_assembly import Padding, assemble, padding_for
-from reference.qp.osqp_build import KKT_CHECK, OSQPBuildSolver
+from reference.qp.osqp_build import OSQPBuildSolver
+from reference.qp.osqp_settings import KKT_CHECK
 from reference.qp.problem import LocalProblem, QPParams, SolveStatus
 from tests.reference.qp_cases import HEAD_ON_V, connectivity_edge, connectivity_edge_v, free_path, head_on, make_problem
 

@@ -15,7 +15,8 @@ from reference.qp.arbiter import DAQPArbiter
 from reference.qp.hot_start import active_signs, solve_on_active_set
 from reference.qp.kkt import KKTTolerances, kkt_residuals
 from reference.qp.osqp_assembly import assemble, padding_for
-from reference.qp.osqp_build import KKT_CHECK, OSQPBuildSolver
+from reference.qp.osqp_build import OSQPBuildSolver
+from reference.qp.osqp_settings import KKT_CHECK
 from reference.qp.problem import SolveStatus
 
 from .qp_cases import HEAD_ON_V, free_path, head_on, make_problem
