@@ -127,7 +127,7 @@ def _with_probe_solver(spec: ControllerSpec, scenario: reference.Scenario, prope
     in_force = spec.prepare(scenario).options
     if "neighbour_velocity" in in_force:
         merged.setdefault("neighbour_velocity", in_force["neighbour_velocity"])
-    if in_force.get("heading_scope", "all") != "all":
+    if "heading_scope" in in_force:
         from reference.qp.heading_scope import HeadingScope, HeadingScopeRule
 
         constants = {field: float(in_force[option]) for option, field in (("heading_radius", "radius"),

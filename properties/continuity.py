@@ -285,8 +285,9 @@ class Continuity:
             poses = base.copy()
             poses[i] = poses[i] + delta
             return local_problems(trace.scenario, poses, prev, prev, goals, connected_edges=edges,
-                                  neighbour_velocity=opts.neighbour_velocity, heading_scope=opts.heading_scope)[i]
+                                  neighbour_velocity=opts.neighbour_velocity, heading_scope=heading)[i]
 
+        heading = opts.heading_scope if opts.heading_scope is not None else _recorded_heading_scope(trace)
         return make
 
     def _probe_point(self, trace, opts: Options, solve, k: int, i: int, probes: list[_Probe], stats: dict) -> None:
@@ -352,3 +353,16 @@ class Continuity:
             if change > threshold:
                 sc = (strict_complementarity(pa, sa, self._rows)[0], strict_complementarity(pb, sb, self._rows)[0])
             probes.append(_Probe(k, i, tuple(d), a, b - a, change, threshold, sc))
+
+
+def _recorded_heading_scope(trace) -> Any:
+    """The heading-barrier scope (A38) the trace's ``summary.json`` records
+    among its readings, or None (``local_problems``' default) when it has none."""
+    readings = (trace.summary or {}).get("readings") or {}
+    if readings.get("heading_scope") not in ("all", "radius", "cone"):
+        return None
+    from reference.qp.heading_scope import HeadingScope, HeadingScopeRule
+
+    constants = {field: float(readings[name]) for name, field in (("heading_radius", "radius"), ("heading_cone", "cone"))
+                 if isinstance(readings.get(name), (int, float))}
+    return HeadingScopeRule(HeadingScope(readings["heading_scope"]), **constants)

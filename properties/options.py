@@ -102,7 +102,9 @@ class Options:
     neighbour_velocity : {"previous", "zero"}
         A11 for the reconstructed local problems (default "zero", as the controllers).
     heading_scope : reference.qp.heading_scope.HeadingScopeRule or None
-        A38 for the reconstructed local problems (default None: every heading row).
+        A38 for the reconstructed local problems (default None: the scope the
+        trace's ``summary.json`` records among its readings, else the
+        default reading's, ``heading_scope=radius``).
     seed : int
         Seed of the continuity sample (default 0).
     """

@@ -68,7 +68,7 @@ class CBFQPController:
         neighbour_velocity: str = "zero",
         fallback: str = "stop",
         qp_params: QPParams | None = None,
-        heading_scope: str | HeadingScope = HeadingScope.ALL,
+        heading_scope: str | HeadingScope = HeadingScope.RADIUS,
         heading_radius: float = 0.5,
         heading_cone: float = math.pi / 2,
     ) -> None:

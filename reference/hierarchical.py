@@ -167,7 +167,7 @@ class HierarchicalOptions:
     fallback: str = "stop"
     neighbour_velocity: str = "zero"
     seed: int = 0
-    heading_scope: HeadingScope = HeadingScope.ALL
+    heading_scope: HeadingScope = HeadingScope.RADIUS
     heading_radius: float = 0.5
     heading_cone: float = math.pi / 2
     probe_rule: ProbeRule = ProbeRule.QP

@@ -206,7 +206,7 @@ class PlannerParams:
     goal_set: GoalSet = GoalSet.CIRCLE
     rings: int = 3
     follow_point: FollowPoint = FollowPoint.LEADER
-    mode_end: ModeEnd = ModeEnd.REACHED
+    mode_end: ModeEnd = ModeEnd.UNTRIGGERED
 
     def __post_init__(self) -> None:
         for name in ("u_min", "d_min", "goal_tolerance", "circle_radius", "reach_radius", "speed_floor", "dt"):

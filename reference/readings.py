@@ -9,10 +9,12 @@ constants of ``QPParams.from_params``) and scenario parameters.  A numeric
 reading (theta_thr, d_min, ...) takes any value of its domain; its
 alternatives are the grid the sweep (``falsify readings``) visits.
 
-Three named sets: ``literal`` (the most literal alternative of each reading),
-``default`` (:data:`DEFAULT`, the one place that says what a run reads
-when nothing is selected) and ``charitable`` (:data:`CHARITABLE`, the reading
-sweep's best combination).  How a selection is applied to a scenario and a
+Named sets: ``default`` (:data:`DEFAULT`, the one place that says what a run
+reads when nothing is selected: the reading sweep's charitable combination,
+also named ``charitable``), ``literal`` (the most literal alternative of each
+reading), ``runner-up`` (the sweep's best combination with other planner
+readings) and ``former-default`` (what ran before the sweep chose the
+default).  How a selection is applied to a scenario and a
 controller is :mod:`reference.reading_apply`.
 """
 
@@ -27,7 +29,7 @@ from typing import Any, Mapping
 from .errors import ControllerError
 
 __all__ = ["ReadingError", "Level", "Citation", "Relative", "Alternative", "Numeric", "Reading", "READINGS", "DEFAULT",
-           "LITERAL", "CHARITABLE", "READING_SETS", "reading", "reading_names", "parse_value", "format_value"]
+           "LITERAL", "CHARITABLE", "RUNNER_UP", "FORMER_DEFAULT", "READING_SETS", "reading", "reading_names", "parse_value", "format_value"]
 
 
 class ReadingError(ControllerError):
@@ -354,19 +356,26 @@ READINGS: tuple[Reading, ...] = (
 _BY_NAME = {r.name: r for r in READINGS}
 
 DEFAULT: Mapping[str, Any] = {
-    "heading_scope": "all", "heading_radius": 0.5, "heading_cone": math.pi / 2, "theta_thr": math.pi / 6,
+    "heading_scope": "radius", "heading_radius": 0.5, "heading_cone": math.pi / 2, "theta_thr": math.pi / 6,
     "alpha_bounds": "free", "connect_radius": "rs", "neighbour_velocity": "zero", "probe": "step",
     "probe_steps": 5.0, "temp_goal_set": "circle", "temp_goal_radius": 1.0, "temp_goal_filter": "clear",
     "tie_break": "goal", "follower_target": "leader", "follow_standoff": 0.3, "follow_update": "track",
-    "mode_end": "reached", "leader_max_steps": 200.0, "trigger_speed": "net", "leader_pool": "away",
+    "mode_end": "untriggered", "leader_max_steps": 200.0, "trigger_speed": "net", "leader_pool": "away",
     "leader_speed": "goal", "goal_swap": "ahead",
 }
 """The ``default`` set: what a run reads where nothing is selected -- the one
-place to change it (today: the controllers' own defaults).  A reading that
-requires another's value (``heading_radius`` needs ``heading_scope=radius``)
-is in force only when that holds, and then takes its value here unless it is
-selected.  Readings absent here (d_min, u_min, goal_tolerance) take the
-scenario's parameters."""
+place to change it (the controllers' own option defaults agree with it, and a
+test keeps them so).  It is the charitable combination of the reading sweep
+(``falsify readings`` over 216 combinations of heading_scope, probe,
+temp_goal_set, follower_target and mode_end on the paper's scenarios,
+docs/paper-reproduction.md): none reproduces a figure of the paper; this one
+holds the most claims, brings the most agents to their goals, and among
+those is the most literal -- heading rows (3c), (3e) only within
+``heading_radius`` (A38) and leader-follower mode ending when its trigger no
+longer holds (A20).  A reading that requires another's value
+(``heading_radius`` needs ``heading_scope=radius``) is in force only when
+that holds, and then takes its value here unless it is selected.  Readings
+absent here (d_min, u_min, goal_tolerance) take the scenario's parameters."""
 
 LITERAL: Mapping[str, Any] = {
     **DEFAULT,
@@ -380,15 +389,23 @@ directly, named for every reading with alternatives (so that it does not
 move with :data:`DEFAULT`); a numeric reading whose value the text does not
 print takes the default's."""
 
-CHARITABLE: Mapping[str, Any] = {**DEFAULT, "heading_scope": "radius", "mode_end": "untriggered"}
-"""The ``charitable`` set: the combination of the reading sweep that comes
-closest to the paper's Figs. 3-5 (docs/paper-reproduction.md, section The
-readings sweep: ``falsify readings`` over 216 combinations of heading_scope,
-probe, temp_goal_set, follower_target and mode_end; none reproduces a
-figure, this one holds the most claims and brings the most agents to their
-goals), on top of the default set."""
+CHARITABLE: Mapping[str, Any] = DEFAULT
+"""The ``charitable`` set: another name of :data:`DEFAULT`, the reading sweep's
+charitable combination, for a run that names it whatever the default is."""
 
-READING_SETS: Mapping[str, Mapping[str, Any]] = {"default": DEFAULT, "literal": LITERAL, "charitable": CHARITABLE}
+RUNNER_UP: Mapping[str, Any] = {**DEFAULT, "temp_goal_set": "disc", "mode_end": "never"}
+"""The ``runner-up`` set: the sweep's best combination with other planner
+readings than :data:`DEFAULT` (the same claims, 6 instead of 7 of the
+crossing's agents at their goals): temporary goals on a disc, held until
+the next trigger (Algorithm 1 returns them; A20)."""
+
+FORMER_DEFAULT: Mapping[str, Any] = {**DEFAULT, "heading_scope": "all", "mode_end": "reached"}
+"""The ``former-default`` set: what ran where nothing was selected before the
+sweep chose :data:`DEFAULT` -- every heading row as printed, leader-follower
+mode until the leader reaches its goal; results recorded before then read it."""
+
+READING_SETS: Mapping[str, Mapping[str, Any]] = {"default": DEFAULT, "literal": LITERAL, "charitable": CHARITABLE,
+                                                 "runner-up": RUNNER_UP, "former-default": FORMER_DEFAULT}
 
 
 def reading(name: str) -> Reading:

@@ -14,7 +14,7 @@ FINDINGS = ROOT / "docs" / "findings.md"
 PLACES = (ROOT / "falsify" / "corpus" / "counterexamples", ROOT / "docs" / "findings" / "counterexamples",
           ROOT / "tests" / "reference" / "data")
 FIXED = {"divergence-feasibility-38d518dbe2f5.json",   # a defect of the OSQP build, fixed: replays clean
-         "connectivity.maintained-b78197d1ca26.json"}  # a knife edge: the build now takes the connected branch
+         "connectivity.maintained-fbdf0337f386.json"}  # a knife edge: the build now takes the connected branch
 
 
 def _named_files() -> list[Path]:
@@ -30,7 +30,7 @@ def _named_files() -> list[Path]:
 def test_the_page_names_the_corpus_counterexamples():
     names = {p.name for p in _named_files()}
     corpus = {p.name for p in PLACES[0].glob("*.json")}
-    assert corpus - names <= {"goal-reaching-9e6360a57724.json"}     # a second goal-reaching file, not discussed
+    assert corpus - names <= {"goal-reaching-259237d44b46.json"}     # a second goal-reaching file, not discussed
 
 
 @pytest.mark.slow

@@ -2,11 +2,11 @@
 
 A counterexample refutes the paper only if it is not an artifact of how the
 paper was read.  :func:`readings_check` re-runs it under each reading set of
-:data:`CHARITABLE_SETS` -- the suite's ``default``, the ``literal`` reading,
-and the ``charitable`` set, the reading sweep's best combination (the
-heading barriers (3c)/(3e) within 0.5 m only, leader-follower mode ending
-when its trigger no longer holds; docs/paper-reproduction.md) -- each
-restricted to the readings that concern the counterexample's controller.
+:data:`CHARITABLE_SETS` -- the suite's ``default`` (the reading sweep's
+charitable combination: the heading barriers (3c)/(3e) within 0.5 m only,
+leader-follower mode ending when its trigger no longer holds;
+docs/paper-reproduction.md), the sweep's ``runner-up`` with other planner
+readings, and the ``literal`` reading -- each restricted to the readings that concern the counterexample's controller.
 It is *robust* when the property is violated under every one,
 *reading-dependent* otherwise, with the sets that do not violate named.
 Sets that resolve to the same selection for the controller run once; a
@@ -30,8 +30,8 @@ __all__ = ["CHARITABLE_SETS", "ReadingOutcome", "ReadingsCheck", "readings_check
 
 CHARITABLE_SETS: Mapping[str, tuple[str, Mapping[str, Any]]] = {
     "default": ("default", {}),
+    "runner-up": ("runner-up", {}),
     "literal": ("literal", {}),
-    "charitable": ("charitable", {}),
 }
 """Label -> (named reading set, readings on top of it)."""
 

@@ -66,27 +66,31 @@ class SamplingCheck:
         return cls(int(data["factor"]), bool(data["violated"]), math.inf if margin is None else float(margin))
 
 
-def _same_durations(spec: ControllerSpec, params: Any, factor: int) -> ControllerSpec:
-    """``spec`` with every step-counted duration of the hierarchical controller
-    ``factor`` times as many steps (the same time at ``dt / factor``)."""
+def _same_durations(spec: ControllerSpec, scenario: Any, factor: int) -> tuple[Any, ControllerSpec]:
+    """``scenario`` and ``spec`` with every step-counted duration of the
+    hierarchical controller ``factor`` times as many steps (the same time at
+    ``dt / factor``), under the same readings: the readings are applied first
+    (``ControllerSpec.prepare``) and their options and scenario kept, so that a
+    reading that sets such a duration (``leader_max_steps``) is scaled too."""
     if spec.kind != "hierarchical":
-        return spec
+        return scenario, spec
     from reference.hierarchical import HierarchicalOptions
 
-    o = HierarchicalOptions.build(params, **spec.options)
+    prepared = spec.prepare(scenario)
+    o = HierarchicalOptions.build(prepared.scenario.params, **prepared.options)
     counted = {"trigger_window": o.planner.trigger_window, "trigger_grace": o.planner.trigger_grace,
                "leader_max_steps": o.planner.max_mode_steps, "auction_every": o.auction_every,
                "swap_window": o.swaps.window, "swap_cooldown": o.swaps.cooldown}
-    return ControllerSpec(spec.kind, spec.solver, {**spec.options, **{k: v * factor for k, v in counted.items()}})
+    scaled = {**prepared.options, **{k: v * factor for k, v in counted.items()}}
+    return prepared.scenario, ControllerSpec(spec.kind, spec.solver, scaled)
 
 
 def sampling_check(cex: Counterexample, *, factor: int = 10) -> SamplingCheck | None:
     """Re-run ``cex`` at ``dt / factor``; None for a property this does not apply to."""
     if cex.property not in SAMPLED_PROPERTIES or cex.controller.is_plugin:
         return None
-    s = cex.scenario
+    s, spec = _same_durations(cex.controller, cex.scenario, factor)
     steps = (cex.steps or s.params.max_steps) * factor
     finer = s.replace(params=s.params.replace(dt=s.params.dt / factor, max_steps=steps))
-    spec = _same_durations(cex.controller, s.params, factor)
     run = evaluate(finer, spec, property_ids=[cex.property], steps=steps, seed=cex.seed)
     return SamplingCheck(factor, cex.property in run.violated, run.margins.get(cex.property, math.inf))

@@ -35,7 +35,7 @@ from .. import barriers
 from .certificate import DEFAULT_TOL, certify
 from .problem import LocalProblem, LocalSolution, SolveStatus
 
-__all__ = ["CLARABEL_SETTINGS", "CvxpyReferenceSolver"]
+__all__ = ["CLARABEL_SETTINGS", "RETRY_SETTINGS", "CvxpyReferenceSolver"]
 
 CLARABEL_SETTINGS: dict[str, Any] = {
     # Clarabel's own setting names (clarabel.DefaultSettings), passed through
@@ -48,6 +48,13 @@ CLARABEL_SETTINGS: dict[str, Any] = {
     "tol_ktratio": 1e-8,
     "max_iter": 200,
 }
+
+RETRY_SETTINGS: dict[str, Any] = {"max_step_fraction": 0.9}
+"""Settings of the one retry of a solve that ran out of iterations.  With
+Clarabel's step fraction of 0.99 an interior-point iterate can settle into a
+cycle (period 4, duality gap stuck near 1; tests/reference/data has such a
+QP (3), from apartment-sealed under heading_scope=radius, where 1000
+iterations do not help); shorter steps converge there in 15."""
 
 # The six CBF families of QP (3): (row name, alpha block of z).
 _CBF_FAMILIES = (
@@ -286,13 +293,17 @@ class CvxpyReferenceSolver:
         versus INACCURATE.
     cache_size : int
         Compiled programs kept (one per problem shape).
+    retry : mapping or None
+        Settings of the one retry of a solve out of iterations
+        (:data:`RETRY_SETTINGS`); None: no retry.
     """
 
     name = "cvxpy"
 
     def __init__(self, *, settings: dict[str, Any] | None = None, certificate_tol: float = DEFAULT_TOL,
-                 cache_size: int = 64) -> None:
+                 cache_size: int = 64, retry: dict[str, Any] | None = RETRY_SETTINGS) -> None:
         self.settings = {**CLARABEL_SETTINGS, **(settings or {})}
+        self.retry = None if retry is None else {**self.settings, **retry}
         self.certificate_tol = certificate_tol
         self.cache_size = cache_size
         self._programs: OrderedDict[tuple, _Program] = OrderedDict()
@@ -320,8 +331,9 @@ class CvxpyReferenceSolver:
         LocalSolution
             ``status`` OPTIMAL only when the certificate passes (else
             INACCURATE when there is a z); INFEASIBLE, UNBOUNDED, MAX_ITER or
-            ERROR from Clarabel's status; ERROR with ``info["message"]`` when
-            building or solving raised.  ``duals`` in the row order of
+            ERROR from Clarabel's status (a solve out of iterations is
+            retried once with :data:`RETRY_SETTINGS`, ``info["retried"]``);
+            ERROR with ``info["message"]`` when building or solving raised.  ``duals`` in the row order of
             ``docs/formalization.md`` §Certificate.
         """
         began = time.perf_counter()
@@ -335,6 +347,9 @@ class CvxpyReferenceSolver:
                 # warm_start=False: cvxpy's default would update and reuse the previous
                 # Clarabel solver, making the answer depend on earlier solves
                 prog.problem.solve(solver=cp.CLARABEL, warm_start=False, **self.settings)
+                retried = self.retry is not None and prog.problem.status == cp.USER_LIMIT
+                if retried:
+                    prog.problem.solve(solver=cp.CLARABEL, warm_start=False, **self.retry)
         except Exception as exc:  # noqa: BLE001 -- any failure is a status, never a crash
             return LocalSolution(u=nan_u, status=SolveStatus.ERROR, solve_time=time.perf_counter() - began,
                                  info={"message": f"{type(exc).__name__}: {exc}", "solver": "clarabel"})
@@ -345,6 +360,7 @@ class CvxpyReferenceSolver:
             "cvxpy_status": status,
             "iterations": getattr(stats, "num_iters", None),
             "clarabel_time": getattr(stats, "solve_time", None),
+            "retried": retried,
         }
         if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
             return LocalSolution(u=nan_u, status=_STATUS.get(status, SolveStatus.ERROR),

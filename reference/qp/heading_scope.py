@@ -57,7 +57,7 @@ class HeadingScopeRule:
         Half-width (rad) of the heading cone of ``CONE``, in (0, pi].
     """
 
-    scope: HeadingScope = HeadingScope.ALL
+    scope: HeadingScope = HeadingScope.RADIUS  # the default reading (reference.readings.DEFAULT)
     radius: float = 0.5
     cone: float = math.pi / 2
 

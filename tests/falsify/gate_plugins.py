@@ -157,12 +157,14 @@ def faithful_hierarchical(scenario):
 def rounding_the_other_way(scenario):
     """The hierarchical controller taking the other branch at every near-tie
     of "within R_s" (as a squared-distance test does at the boundary): an
-    execution of the specification."""
+    execution of the specification, under the readings ``former-default``
+    (every heading row; the stretched chain disconnects through the near-tie
+    only there: under the default, leader-follower mode steers it apart)."""
     from reference.decisions import DecisionKind
 
     from tests.falsify.branch_candidates import Contrarian
 
-    return Contrarian(scenario, solver="osqp", kinds=[DecisionKind.NEIGHBOUR])
+    return Contrarian(scenario, solver="osqp", kinds=[DecisionKind.NEIGHBOUR], heading_scope="all", mode_end="reached")
 
 
 class _FlippedRow:

@@ -77,6 +77,23 @@ def test_a_collision_at_full_speed_is_not_a_sampling_artifact():
     assert check is not None and check.violated and not check.artifact and check.margin < -0.1
 
 
+def test_the_faster_sampled_run_keeps_the_readings_and_scales_every_counted_duration():
+    """Regression: the dt / 10 re-run dropped the counterexample's readings
+    and ran under the default set."""
+    from falsify.assessment.sampling import _same_durations
+
+    spec = ControllerSpec("hierarchical", "osqp", {"neighbour_velocity": "previous"},
+                          readings={"heading_scope": "all", "mode_end": "reached", "leader_max_steps": 100})
+    scenario, finer = _same_durations(spec, _two_agents_head_on(), 10)
+    assert finer.options["leader_max_steps"] == 1000 and finer.options["trigger_window"] == 200
+    assert finer.options["neighbour_velocity"] == "previous" and finer.options["heading_scope"] == "all"
+    in_force = finer.prepare(scenario)
+    assert in_force.readings["heading_scope"] == "all" and in_force.readings["mode_end"] == "reached"
+    assert in_force.readings["leader_max_steps"] == 1000
+    cbf = ControllerSpec("cbfqp", readings={"heading_scope": "all"})
+    assert _same_durations(cbf, scenario, 10) == (scenario, cbf)
+
+
 def test_sampling_does_not_apply_to_window_properties():
     assert sampling_check(_cex(_two_agents_head_on(), "no-deadlock")) is None
 
@@ -93,10 +110,10 @@ def test_a_run_cut_short_is_a_bounded_horizon():
 
 
 def test_continuity_at_a_box_corner_is_outside_theorem_1s_premises():
-    cex = Counterexample.load(CORPUS / "continuity-f3b947fd5ad5.json")
+    cex = Counterexample.load(CORPUS / "continuity-2211c2331cdf.json")
     check = theorem_premises(cex)
     assert check is not None and not check.inside and "vertex" in check.reason
-    turn = Counterexample.load(CORPUS / "continuity-8f193de64f7a.json")  # no obstacle at all
+    turn = Counterexample.load(CORPUS / "continuity-fa0e19d2e0f9.json")  # no obstacle at all
     assert theorem_premises(turn).inside
     assert theorem_premises(_cex(_two_agents_head_on(), "safety.agents")) is None
 
@@ -154,20 +171,25 @@ def test_each_reading_set_runs_once_per_distinct_selection_and_names_where_the_p
 
     def fake(scenario, spec, *, property_ids, steps, seed):
         asked.append(dict(spec.readings))
-        violated = spec.readings.get("heading_scope") != "radius"  # only the radius reading keeps the property
+        violated = spec.readings.get("temp_goal_set") != "disc"  # only the disc reading keeps the property
         return Evaluation(margins={"no-deadlock": -1.0 if violated else 0.5}, violated=("no-deadlock",) * violated,
                           verdicts=(), steps=1, wall_time=0.0)
 
     monkeypatch.setattr(module, "evaluate", fake)
-    cex = _cex(_two_agents_head_on(), "no-deadlock", kind="cbfqp")
+    cex = _cex(_two_agents_head_on(), "no-deadlock", kind="hierarchical")
     sets = {**module.CHARITABLE_SETS, "default-again": ("default", {})}
     check = module.readings_check(cex, sets)
     assert len(asked) == 3  # default-again resolves to default's selection
-    assert [o.label for o in check.outcomes] == ["default", "literal", "charitable", "default-again"]
-    assert not check.robust and check.holding_under == ("charitable",)
-    assert asked[1]["neighbour_velocity"] == "previous" and asked[2]["heading_scope"] == "radius"
+    assert [o.label for o in check.outcomes] == ["default", "runner-up", "literal", "default-again"]
+    assert not check.robust and check.holding_under == ("runner-up",)
+    assert asked[0]["heading_scope"] == "radius" and asked[1]["temp_goal_set"] == "disc"
+    assert asked[2]["neighbour_velocity"] == "previous"
     data = check.to_json()
-    assert data["robust"] is False and data["outcomes"][2]["margin"] == 0.5
+    assert data["robust"] is False and data["outcomes"][1]["margin"] == 0.5 and data["outcomes"][2]["margin"] == -1.0
+    # planner readings do not concern the CBF-QP: its runner-up is its default, run once
+    asked.clear()
+    cbf = module.readings_check(_cex(_two_agents_head_on(), "no-deadlock", kind="cbfqp"))
+    assert len(asked) == 2 and cbf.outcomes[0].readings == cbf.outcomes[1].readings
     assert qualifiers_of(Label.CONFIRMED, None, None, None, None, data) == (Qualifier.READING_DEPENDENT,)
 
 
@@ -178,9 +200,9 @@ def test_each_outcome_is_the_run_under_its_own_selection():
 
     cex = _cex(_two_agents_head_on(), "no-deadlock", kind="cbfqp", steps=120)
     check = readings_check(cex)
-    assert {o.label for o in check.outcomes} == {"default", "literal", "charitable"}
-    for outcome, (name, extra) in zip(check.outcomes, [("default", {}), ("literal", {}),
-                                                        ("default", {"heading_scope": "radius"})]):
+    assert [o.label for o in check.outcomes] == ["default", "runner-up", "literal"]
+    for outcome, (name, extra) in zip(check.outcomes, [("default", {}), ("runner-up", {}),
+                                                        ("literal", {})]):
         assert outcome.readings == select(name, extra, "cbfqp")
         run = evaluate(cex.scenario, ControllerSpec("cbfqp", readings=outcome.readings), property_ids=["no-deadlock"],
                        steps=120)

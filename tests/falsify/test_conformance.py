@@ -100,10 +100,11 @@ def test_a_pair_held_at_exactly_r_s_is_a_knife_edge_of_the_specification(chain):
     boundary of "within R_s"; an implementation whose rounding puts the pair
     just outside drops the constraint and the group disconnects.  Its
     trajectory conforms: the disconnection is the specification's."""
-    trace = reference.simulate(chain, Contrarian(chain, kinds=[DecisionKind.NEIGHBOUR]), steps=300)
+    printed = {"heading_scope": "all", "mode_end": "reached"}   # the former default: every heading row
+    trace = reference.simulate(chain, Contrarian(chain, kinds=[DecisionKind.NEIGHBOUR], **printed), steps=300)
     (v,) = properties.check_trace(trace, ids=["connectivity.proximity"])
     assert v.status is properties.Status.VIOLATED
-    report = check_conformance(trace, EXACT)
+    report = check_conformance(trace, ControllerSpec("hierarchical", "daqp", printed))
     assert report.status is ConformanceStatus.CONFORMS
     tie = report.taken[0]
     assert tie.record.kind is DecisionKind.NEIGHBOUR and tie.record.chosen is False
@@ -135,10 +136,17 @@ def test_a_neighbour_radius_one_millimetre_short_is_caught_where_it_first_matter
 
 
 def test_nominal_controller_conforms_to_itself_and_not_to_the_cbf_qp(disc):
-    trace = reference.simulate(disc, reference.make_controller("nominal", disc), steps=20)
+    """The CBF-QP drives as the nominal controller while no barrier row acts:
+    they part once an agent heading at the disc comes within the heading
+    radius (0.5 m, A38) of it, not before."""
+    trace = reference.simulate(disc, reference.make_controller("nominal", disc), steps=60)
     assert check_conformance(trace, ControllerSpec("nominal")).conforms
     report = check_conformance(trace, ControllerSpec("cbfqp", "daqp"))
-    assert report.status is ConformanceStatus.NONCONFORMING and report.first.step == 0
+    assert report.status is ConformanceStatus.NONCONFORMING
+    (obstacle,) = disc.obstacles
+    clearance = np.linalg.norm(trace.poses[..., :2] - np.asarray(obstacle.center), axis=-1) - obstacle.radius
+    within = np.flatnonzero((clearance <= 0.5).any(axis=1))
+    assert 0 < within[0] <= report.first.step
 
 
 def test_the_report_survives_json(disc):

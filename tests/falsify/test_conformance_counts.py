@@ -28,13 +28,14 @@ CBF_EXACT = ControllerSpec("cbfqp", "daqp")
 
 @pytest.fixture(scope="module")
 def row() -> reference.Scenario:
-    """Three agents in a row 0.25 m apart near (4, -3), goals 2 m ahead: the
-    agent-distance barriers bind from the first step."""
+    """Three agents in a row 0.24 m apart near (4, -3), goals 2 m ahead: the
+    agent-distance barriers bind from the first step, and every pair is
+    within the heading radius (0.5 m, A38) by a margin no rounding decides."""
     return reference.scenario_from_json({
         "schema": "scenario/1", "name": "row", "params": {},
         "agents": [{"start": [4.0, -3.0, 0.0], "goal": [6.0, -3.0], "group": 0},
-                   {"start": [4.25, -3.0, 0.0], "goal": [6.0, -2.7], "group": 0},
-                   {"start": [4.5, -3.0, 0.0], "goal": [6.0, -2.4], "group": 0}], "obstacles": []})
+                   {"start": [4.24, -3.0, 0.0], "goal": [6.0, -2.7], "group": 0},
+                   {"start": [4.48, -3.0, 0.0], "goal": [6.0, -2.4], "group": 0}], "obstacles": []})
 
 
 @pytest.fixture(scope="module")

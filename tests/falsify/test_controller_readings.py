@@ -18,7 +18,7 @@ from falsify.evaluate import simulate_spec
 from falsify.reading_args import parse_pairs
 
 CORPUS = Path(__file__).resolve().parents[2] / "falsify" / "corpus" / "counterexamples"
-TWO_AGENTS = CORPUS / "goal-reaching-9e6360a57724.json"
+TWO_AGENTS = CORPUS / "goal-reaching-259237d44b46.json"
 
 
 def test_spec_json_round_trip_with_readings():
@@ -78,7 +78,7 @@ def test_trace_summaries_record_the_readings_in_force(tmp_path):
     reference.write_trace(trace, tmp_path / "t")
     back = reference.read_trace(tmp_path / "t")
     assert back.summary["reading_selection"] == {"theta_thr": 0.3, "alpha_bounds": "class_k"}
-    assert back.summary["readings"] == {"heading_scope": "all", "theta_thr": 0.3, "alpha_bounds": "class_k",
+    assert back.summary["readings"] == {"heading_scope": "radius", "heading_radius": 0.5, "theta_thr": 0.3, "alpha_bounds": "class_k",
                                         "connect_radius": "rs", "neighbour_velocity": "zero", "u_min": 0.02,
                                         "goal_tolerance": 0.05}
     assert back.scenario.params.gains == {"alpha_min": 0.0, "theta_threshold": 0.3}
@@ -105,7 +105,7 @@ def test_simulate_records_and_rejects_readings(tmp_path, capsys):
     (["--reading", "nonsense=1"], "unknown reading 'nonsense' (known: heading_scope, heading_radius"),
     (["--reading", "heading_scope=everywhere"], "unknown value 'everywhere' (known: all, radius, cone)"),
     (["--reading", "heading_scope"], "expected NAME=VALUE"),
-    (["--readings", "generous"], "unknown reading set 'generous' (known: default, literal, charitable)"),
+    (["--readings", "generous"], "unknown reading set 'generous' (known: default, literal, charitable, runner-up, former-default)"),
 ])
 def test_unknown_readings_are_exit_2_with_the_known_ones(tmp_path, capsys, command, flag, message):
     args = [a.replace("{out}", str(tmp_path / "o")) for a in command]

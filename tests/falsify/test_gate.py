@@ -175,7 +175,7 @@ def test_the_hierarchical_controller_through_the_plugin_interface_passes(tmp_pat
 @pytest.mark.slow
 def test_a_violation_through_a_near_tie_is_known_not_a_failure(tmp_path, chain_corpus) -> None:
     result, summary = gate(tmp_path, chain_corpus, "--controller", "tests.falsify.gate_plugins:rounding_the_other_way",
-                           budget=0, reference_kind="hierarchical")
+                           "--readings", "former-default", budget=0, reference_kind="hierarchical")
     assert result.returncode == 0, (result.stdout, _findings(summary))
     corpus = next(c for c in summary["checks"] if c["name"] == "corpus")
     known = {f["name"]: f for f in corpus["known"]}

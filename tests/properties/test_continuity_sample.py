@@ -4,6 +4,8 @@ step's auction, the heading scope."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 
 import numpy as np
@@ -114,5 +116,12 @@ def test_the_heading_scope_option_reaches_the_rebuilt_problem():
     """Neighbour 1 m away: outside a 0.5 m heading radius, so its heading row (3e) is out of scope."""
     tr = resting(3, [(4.0, 3.0, 0.0), (5.0, 3.0, 0.0)])
     scoped = Options(heading_scope=HeadingScopeRule(HeadingScope.RADIUS, radius=0.5))
+    printed = Options(heading_scope=HeadingScopeRule(HeadingScope.ALL))
     assert Continuity.problem_factory(tr, scoped, 1)(np.zeros(3), 0).agent_heading_active.tolist() == [False]
-    assert Continuity.problem_factory(tr, Options(), 1)(np.zeros(3), 0).agent_heading_active.tolist() == [True]
+    assert Continuity.problem_factory(tr, printed, 1)(np.zeros(3), 0).agent_heading_active.tolist() == [True]
+    # without the option: the scope the trace records among its readings, else the default reading's (0.5 m)
+    assert Continuity.problem_factory(tr, Options(), 1)(np.zeros(3), 0).agent_heading_active.tolist() == [False]
+    recorded = dataclasses.replace(tr, summary={"readings": {"heading_scope": "all"}})
+    assert Continuity.problem_factory(recorded, Options(), 1)(np.zeros(3), 0).agent_heading_active.tolist() == [True]
+    wide = dataclasses.replace(tr, summary={"readings": {"heading_scope": "radius", "heading_radius": 1.5}})
+    assert Continuity.problem_factory(wide, Options(), 1)(np.zeros(3), 0).agent_heading_active.tolist() == [True]

@@ -15,7 +15,7 @@ from falsify.qp_strategies import local_qp_problems, qp_params
 from reference.barriers import agent_distance_barrier, connectivity_distance_barrier
 from reference.qp.certificate import certify, dense_qp
 from reference.qp.cvxpy_ref import CvxpyReferenceSolver
-from reference.qp.problem import LocalSolution, QPParams, SolveStatus
+from reference.qp.problem import LocalProblem, LocalSolution, QPParams, SolveStatus
 
 from .qp_cases import HEAD_ON_V, connectivity_edge, connectivity_edge_v, free_path, head_on, make_problem
 
@@ -243,3 +243,20 @@ def test_answers_do_not_depend_on_earlier_solves(problems):
         assert a.status is b.status is fresh.status
         if a.z is not None:
             assert np.array_equal(a.z, b.z) and np.array_equal(a.z, fresh.z)
+
+
+def test_a_solve_that_cycles_is_retried_with_shorter_steps():
+    """A QP (3) on which Clarabel's default steps cycle until the iteration
+    limit: the reference retries it and agrees with the exact active-set solve."""
+    import json
+    from pathlib import Path
+
+    from reference.registry import make_solver
+
+    problem = LocalProblem.from_json(json.loads((Path(__file__).with_name("data") / "clarabel_cycle.json").read_text()))
+    stuck = CvxpyReferenceSolver(settings={"max_iter": 1000}, retry=None).solve(problem)
+    assert stuck.status is SolveStatus.MAX_ITER and not stuck.info["retried"]   # more iterations do not help
+    solved = CvxpyReferenceSolver().solve(problem)
+    exact = make_solver("exact").solve(problem)
+    assert solved.status is SolveStatus.OPTIMAL and solved.info["retried"]
+    assert exact.status is SolveStatus.OPTIMAL and np.abs(solved.u - exact.u).max() < 1e-7

@@ -25,8 +25,15 @@ def _masks(rule, log=None):
 
 
 def test_all_imposes_every_row():
-    obs, nb = _masks(HeadingScopeRule())
+    obs, nb = _masks(HeadingScopeRule(HeadingScope.ALL))
     assert obs.tolist() == [True, True, True] and nb.tolist() == [True, True]
+
+
+def test_the_rule_defaults_to_the_default_reading():
+    from reference.readings import DEFAULT
+
+    rule = HeadingScopeRule()
+    assert (rule.scope.value, rule.radius) == (DEFAULT["heading_scope"], DEFAULT["heading_radius"])
 
 
 def test_radius_keeps_what_is_within_it():

@@ -26,6 +26,7 @@ from reference.planner import (
     follower_tree,
     group_mean_speed,
 )
+from reference.planner_rules import ModeEnd
 
 
 def positions(*, min_agents: int = 1, max_agents: int = 12, span: float = 5.0):
@@ -212,7 +213,7 @@ def test_a_group_at_its_goals_never_triggers():
 
 def test_leaders_and_tracked_temporary_goals():
     p, goals = _line_group()
-    planner = Planner(np.zeros(4, int), INSTANT(trigger_window=1, trigger_grace=0))
+    planner = Planner(np.zeros(4, int), INSTANT(trigger_window=1, trigger_grace=0, mode_end=ModeEnd.REACHED))
     s = planner.update(0, p, goals, np.full(4, 0.3), lambda i, g: 0.3)
     assert s.modes == (GroupMode.FREE,)
     s = planner.update(1, p, goals, np.zeros(4), lambda i, g: 0.1)
@@ -226,7 +227,7 @@ def test_leaders_and_tracked_temporary_goals():
 
 def test_fixed_follow_keeps_the_assignment_positions():
     p, goals = _line_group()
-    planner = Planner(np.zeros(4, int), INSTANT(trigger_window=1, trigger_grace=0, follow=FollowTarget.FIXED))
+    planner = Planner(np.zeros(4, int), INSTANT(trigger_window=1, trigger_grace=0, mode_end=ModeEnd.REACHED, follow=FollowTarget.FIXED))
     planner.update(0, p, goals, np.zeros(4), lambda i, g: 0.1)
     s = planner.update(1, p + [0.0, 0.2], goals, np.full(4, 0.3), lambda i, g: 0.1)
     assert np.allclose(s.qp_goals[0], p[1])
@@ -234,7 +235,7 @@ def test_fixed_follow_keeps_the_assignment_positions():
 
 def test_mode_ends_when_the_leader_reaches_its_temporary_goal():
     p, goals = _line_group()
-    planner = Planner(np.zeros(4, int), INSTANT(trigger_window=1, trigger_grace=0))
+    planner = Planner(np.zeros(4, int), INSTANT(trigger_window=1, trigger_grace=0, mode_end=ModeEnd.REACHED))
 
     def probe(i, g):
         return 0.3 if g[1] > p[i][1] + 0.5 else 0.0
@@ -253,7 +254,7 @@ def test_mode_ends_when_the_leader_reaches_its_temporary_goal():
 
 def test_mode_ends_after_the_maximum_duration():
     p, goals = _line_group()
-    planner = Planner(np.zeros(4, int), INSTANT(trigger_window=1, trigger_grace=0, max_mode_steps=5))
+    planner = Planner(np.zeros(4, int), INSTANT(trigger_window=1, trigger_grace=0, mode_end=ModeEnd.REACHED, max_mode_steps=5))
     planner.update(0, p, goals, np.zeros(4), lambda i, g: 0.0)
     plans = _run(planner, p, goals, np.full(4, 0.3), 5, start=1)
     assert [e["reason"] for s in plans for e in s.events if e["kind"] == "planner.end"] == ["timeout"]

@@ -78,16 +78,18 @@ def test_the_default_set_is_what_the_controllers_do_today():
     assert HierarchicalOptions.build(APARTMENT.params, **prepared.options) == HierarchicalOptions.build(APARTMENT.params)
     assert prepared.readings == {**{k: v for k, v in DEFAULT.items() if k in prepared.readings},
                                  "d_min": 0.3, "u_min": 0.02, "goal_tolerance": 0.05}
-    assert "heading_radius" not in prepared.readings   # requires heading_scope=radius
+    assert "heading_cone" not in prepared.readings      # requires heading_scope=cone
+    assert "leader_max_steps" not in prepared.readings  # requires mode_end=reached
+    assert prepared.readings["heading_radius"] == 0.5 and prepared.readings["mode_end"] == "untriggered"
     cbf = prepare(APARTMENT, "cbfqp", {}, {})
-    assert cbf.options == {"heading_scope": "all", "neighbour_velocity": "zero"}
-    assert set(cbf.readings) == {r.name for r in READINGS if applies(r, "cbfqp") and r.requires is None}
+    assert cbf.options == {"heading_scope": "radius", "heading_radius": 0.5, "neighbour_velocity": "zero"}
+    assert set(cbf.readings) == {r.name for r in READINGS if applies(r, "cbfqp")} - {"heading_cone"}
 
 
 def test_literal_differs_from_default_where_the_text_is_read_literally():
     changed = {k for k in LITERAL if LITERAL[k] != DEFAULT.get(k)}
-    assert changed == {"neighbour_velocity", "temp_goal_filter", "tie_break", "follow_update", "mode_end",
-                       "trigger_speed", "leader_pool"}
+    assert changed == {"heading_scope", "neighbour_velocity", "temp_goal_filter", "tie_break", "follow_update",
+                       "mode_end", "trigger_speed", "leader_pool"}
     assert selection_label(select("literal", {}, "hierarchical"), "hierarchical") == "literal"
     assert "leader_max_steps" not in select("literal", {}, "hierarchical")   # mode_end=never: no timeout
     assert set(select("literal", {}, "cbfqp")) == {"heading_scope", "theta_thr", "alpha_bounds", "connect_radius",
@@ -109,7 +111,7 @@ def test_parse_value_refuses(text):
     ({"nope": 1}, "hierarchical", "unknown reading 'nope' (known: heading_scope, "),
     ({"heading_scope": "wide"}, "hierarchical", "unknown value 'wide' (known: all, radius, cone)"),
     ({"theta_thr": 2.0}, "cbfqp", "expected a number in [0.01, pi/2] rad, got 2.0 (grid: pi/12, pi/6, pi/4)"),
-    ({"heading_radius": 0.4}, "hierarchical", "applies only with heading_scope=radius"),
+    ({"heading_cone": 1.0}, "hierarchical", "applies only with heading_scope=cone"),
     ({"probe": "turned"}, "cbfqp", "does not concern controller 'cbfqp'"),
     ({"d_min": 0.2}, "mpc", "does not concern controller 'mpc'"),
 ])
@@ -168,13 +170,18 @@ def test_the_literal_set_reads_the_printed_text_wherever_an_alternative_quotes_i
             assert chosen.reads.is_quote, r.name
 
 
-def test_the_charitable_set_is_the_default_with_the_sweeps_best_combination():
-    from reference.readings import CHARITABLE
+def test_the_default_is_the_sweeps_charitable_combination_and_the_other_sets_differ_where_named():
+    from reference.readings import CHARITABLE, FORMER_DEFAULT, RUNNER_UP
 
-    changed = {k: v for k, v in CHARITABLE.items() if DEFAULT.get(k) != v}
-    assert changed == {"heading_scope": "radius", "mode_end": "untriggered"}
-    hierarchical = select("charitable", {}, "hierarchical")
+    assert CHARITABLE == DEFAULT
+    assert {k: v for k, v in DEFAULT.items() if FORMER_DEFAULT.get(k) != v} == {"heading_scope": "radius",
+                                                                               "mode_end": "untriggered"}
+    assert {k: v for k, v in RUNNER_UP.items() if DEFAULT.get(k) != v} == {"temp_goal_set": "disc", "mode_end": "never"}
+    hierarchical = select("default", {}, "hierarchical")
     assert hierarchical["heading_radius"] == 0.5 and "leader_max_steps" not in hierarchical
-    assert selection_label(hierarchical, "hierarchical") == "charitable"
-    assert select("charitable", {}, "cbfqp")["heading_scope"] == "radius" and "mode_end" not in select(
-        "charitable", {}, "cbfqp")
+    assert select("charitable", {}, "hierarchical") == hierarchical
+    assert selection_label(select("former-default", {}, "hierarchical"), "hierarchical") == "former-default"
+    assert select("former-default", {}, "hierarchical")["leader_max_steps"] == 200.0
+    assert select("runner-up", {}, "cbfqp") == select("default", {}, "cbfqp")   # planner readings only
+    assert select("former-default", {}, "cbfqp")["heading_scope"] == "all" and "mode_end" not in select(
+        "former-default", {}, "cbfqp")

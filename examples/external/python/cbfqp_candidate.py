@@ -10,7 +10,9 @@ Each agent solves QP (3) of the paper without the planner and the auction
 (docs/formalization.md, "QP (3)"): barriers (3b)-(3g) with one free slack
 alpha each, Lyapunov rows (3h)-(3i) with one free slack delta each, the
 input box (3j), neighbours taken as standing still (A11, ``zero``), every
-same-group neighbour within R_s under connectivity constraints (A12).
+same-group neighbour within R_s under connectivity constraints (A12), and the
+heading rows (3c), (3e) only for obstacles and neighbours within 0.5 m (A38:
+the suite's default reading ``heading_scope=radius``).
 Every slack appears in one row only, so eliminating it leaves a smooth,
 strongly convex, piecewise-quadratic function of u = (v, omega),
 
@@ -37,6 +39,7 @@ import time
 
 PROTOCOL = "step-protocol/1"
 FAULTS = ("sign-flip", "hang", "crash", "exit", "garbage", "nan")
+HEADING_RADIUS = 0.5  # m: heading rows (3c), (3e) only within it (A38, reading heading_scope=radius)
 
 
 def wrap(angle: float) -> float:
@@ -271,6 +274,7 @@ class CBFQP:
         self.weights = (gain("weight_v", 1.0), gain("weight_omega", 1.0))
         self.w_alpha, self.w_delta = gain("weight_alpha", 1.0), gain("weight_delta", 1.0)
         self.u_prev = [(0.0, 0.0)] * len(self.agents)
+        self.heading_radius = HEADING_RADIUS
 
     def step(self, poses: list, step: int) -> tuple[list[tuple[float, float]], list[str]]:
         """Every agent's (v, omega) and QP status at one step."""
@@ -302,8 +306,9 @@ class CBFQP:
             norm_q = math.hypot(dx, dy)
             eps = wrap(pose[2] - math.atan2(-dy, -dx)) if norm_q > 0 else 0.0
             gx, gy = (-dy / (norm_q * rho), dx / (norm_q * rho)) if norm_q > 0 and math.isfinite(rho) else (0.0, 0.0)
-            program.row(-eps * (gx * ex + gy * ey), eps, 0.5 * eps * eps - 0.5 * thr * thr, 0.0,
-                        self.w_alpha, alpha)                                            # (3c)
+            if norm_q <= self.heading_radius:                    # (3c) within the heading radius (A38)
+                program.row(-eps * (gx * ex + gy * ey), eps, 0.5 * eps * eps - 0.5 * thr * thr, 0.0,
+                            self.w_alpha, alpha)
         group = self.agents[i].get("group", 0)
         for j, other in enumerate(poses):
             dx, dy = pose[0] - other[0], pose[1] - other[1]
@@ -315,7 +320,8 @@ class CBFQP:
             eps, gx, gy = heading_error(pose, other)
             g_e = gx * ex + gy * ey
             program.row(d_e, 0.0, 0.5 * (dx * dx + dy * dy) - 2.0 * self.d_m ** 2, 0.0, self.w_alpha, alpha)
-            program.row(-eps * g_e, eps, 0.5 * eps * eps - 0.5 * thr * thr, 0.0, self.w_alpha, alpha)
+            if math.hypot(dx, dy) <= self.heading_radius:        # (3e) within the heading radius (A38)
+                program.row(-eps * g_e, eps, 0.5 * eps * eps - 0.5 * thr * thr, 0.0, self.w_alpha, alpha)
             if self.agents[j].get("group", 0) == group:                                      # (3f), (3g)
                 program.row(-d_e, 0.0, 0.5 * self.connect_radius ** 2 - 0.5 * (dx * dx + dy * dy), 0.0,
                             self.w_alpha, alpha)
