@@ -66,21 +66,25 @@ class BenchProblem:
 
 
 def problems() -> tuple[BenchProblem, ...]:
-    """The fixed suite (module docstring); each base scenario is valid with the premise margin."""
+    """The fixed suite (module docstring); each base scenario is valid with the premise margin and does not
+    violate its property, and uniform sampling of the box violates it rarely (docs/search-bench.md, the probe)."""
     cbf, hier = ControllerSpec("cbfqp", "osqp"), ControllerSpec("hierarchical", "osqp")
+    cbf_previous = ControllerSpec("cbfqp", "osqp", readings={"neighbour_velocity": "previous"})
+    hier_previous = ControllerSpec("hierarchical", "osqp", readings={"neighbour_velocity": "previous"})
     p300, p150 = Params(max_steps=300), Params(max_steps=150)
     return (
-        BenchProblem("doorway-deadlock", "no-deadlock", cbf, Scenario("doorway", p300, (
-            Agent((0.0, 0.3, 0.0), (2.5, -0.3), 0), Agent((0.0, -0.3, 0.0), (2.5, 0.3), 0)),
-            (Box((1.0, 0.55), (1.2, 2.0)), Box((1.0, -2.0), (1.2, -0.55)))),
-            note="two agents cross through a 1.1 m doorway; the CBF-QP stalls in it (Fig. 3's deadlock)"),
-        BenchProblem("box-connectivity", "connectivity.proximity", cbf, Scenario("box", p300, (
+        BenchProblem("head-on-deadlock", "no-deadlock", cbf, Scenario("head-on", p300, (
+            Agent((0.0, 0.0, 0.0), (2.0, 0.0), 0), Agent((2.0, 0.25, math.pi), (0.0, 0.25), 1))),
+            note="two agents of two groups swap places head-on, 25 cm off axis: the CBF-QP's symmetric deadlock "
+                 "when the perturbation brings them close to the axis"),
+        BenchProblem("literal-agent-safety", "safety.agents", cbf_previous, Scenario("head-on-wide", p150, (
+            Agent((0.0, 0.0, 0.0), (2.0, 0.0), 0), Agent((2.0, 0.27, math.pi), (0.0, 0.27), 1))),
+            note="A11 read literally (the neighbours' previous controls): two agents passing head-on 27 cm apart "
+                 "can each count on the other's last move and collide"),
+        BenchProblem("literal-box-connectivity", "connectivity.proximity", hier_previous, Scenario("box", p300, (
             Agent((0.0, 0.0, 0.0), (3.0, 0.0), 0), Agent((0.0, 0.5, 0.0), (3.0, 0.5), 0),
             Agent((0.0, -0.5, 0.0), (3.0, -0.5), 0)), (Box((1.2, -0.3), (1.8, 0.3)),)),
-            note="a group of three passes a box that splits it; R_c = R_s holds the widest pair on R_s"),
-        BenchProblem("head-on-deadlock", "no-deadlock", cbf, Scenario("head-on", p300, (
-            Agent((0.0, 0.0, 0.0), (2.0, 0.0), 0), Agent((2.0, 0.05, math.pi), (0.0, 0.05), 1))),
-            note="two agents of two groups swap places head-on, 5 cm off axis"),
+            note="a group of three passes a box that splits it; under A11 previous a pair can leave R_s"),
         BenchProblem("disc-ahead-deadlock", "no-deadlock", hier, Scenario("disc-ahead", p300, (
             Agent((-1.0, 0.0, 0.0), (1.5, 0.0), 0), Agent((-1.0, 0.4, 0.0), (1.5, 0.4), 0),
             Agent((-1.0, -0.4, 0.0), (1.5, -0.4), 0)), (Circle((0.3, 0.0), 0.2),)),

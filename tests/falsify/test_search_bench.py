@@ -14,7 +14,9 @@ import pytest
 from falsify import search_bench
 from falsify.evaluate import Evaluation
 from falsify.premises import PREMISE_MARGIN, least_slack
-from falsify.search_bench import BenchRun, problems, render, run_bench, run_one, summarise
+from falsify.controllers import ControllerSpec
+from falsify.search_bench import BenchProblem, BenchRun, problems, render, run_bench, run_one, summarise
+from reference import Agent, Box, Params, Scenario
 
 FALSIFY = [sys.executable, "-m", "falsify"]
 
@@ -28,10 +30,27 @@ def test_the_suite_has_six_valid_problems_over_four_property_families_and_both_c
         assert least_slack(problem.base) >= PREMISE_MARGIN, problem.name
 
 
+def test_no_base_scenario_violates_its_property() -> None:
+    """A search must move away from the base to find a violation (the first
+    hypothesis example is the base itself)."""
+    from falsify.evaluate import evaluate
+
+    for problem in problems():
+        run = evaluate(problem.base, problem.controller, property_ids=[problem.property_id])
+        assert problem.property_id not in run.violated and run.robustness[problem.property_id] > 0, problem.name
+
+
+def _doorway() -> BenchProblem:
+    """Two agents crossing through a doorway between two walls."""
+    return BenchProblem("doorway", "no-deadlock", ControllerSpec("cbfqp", "osqp"), Scenario("doorway", Params(), (
+        Agent((0.0, 0.3, 0.0), (2.5, -0.3), 0), Agent((0.0, -0.3, 0.0), (2.5, 0.3), 0)),
+        (Box((1.0, 0.55), (1.2, 2.0)), Box((1.0, -2.0), (1.2, -0.55)))))
+
+
 def _box_problem():
-    """The doorway problem's geometry with a black box: violated when agent 0 starts within 3 cm of a corner
+    """The doorway's geometry with a black box: violated when agent 0 starts within 3 cm of a corner
     of its box while another agent is there too; the walls do not matter."""
-    problem = problems()[0]
+    problem = _doorway()
     corner = problem.base.starts[0, :2] + [0.09, -0.09]  # 0.41 m or more from agent 1's box
 
     def simulate(scenario):
