@@ -127,12 +127,11 @@ def _with_probe_solver(spec: ControllerSpec, scenario: reference.Scenario, prope
     in_force = spec.prepare(scenario).options
     if "neighbour_velocity" in in_force:
         merged.setdefault("neighbour_velocity", in_force["neighbour_velocity"])
-    if "heading_scope" in in_force:
-        from reference.qp.heading_scope import HeadingScope, HeadingScopeRule
+    from reference.qp.heading_scope import HeadingScopeRule
 
-        constants = {field: float(in_force[option]) for option, field in (("heading_radius", "radius"),
-                                                                           ("heading_cone", "cone")) if option in in_force}
-        merged.setdefault("heading_scope", HeadingScopeRule(HeadingScope(in_force["heading_scope"]), **constants))
+    rule = HeadingScopeRule.from_values(in_force)
+    if rule is not None:
+        merged.setdefault("heading_scope", rule)
     return merged
 
 

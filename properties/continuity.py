@@ -355,14 +355,14 @@ class Continuity:
             probes.append(_Probe(k, i, tuple(d), a, b - a, change, threshold, sc))
 
 
+
 def _recorded_heading_scope(trace) -> Any:
     """The heading-barrier scope (A38) the trace's ``summary.json`` records
     among its readings, or None (``local_problems``' default) when it has none."""
-    readings = (trace.summary or {}).get("readings") or {}
-    if readings.get("heading_scope") not in ("all", "radius", "cone"):
-        return None
-    from reference.qp.heading_scope import HeadingScope, HeadingScopeRule
+    from reference.qp.heading_scope import HeadingScopeRule
 
-    constants = {field: float(readings[name]) for name, field in (("heading_radius", "radius"), ("heading_cone", "cone"))
-                 if isinstance(readings.get(name), (int, float))}
-    return HeadingScopeRule(HeadingScope(readings["heading_scope"]), **constants)
+    readings = (trace.summary or {}).get("readings") or {}
+    try:
+        return HeadingScopeRule.from_values(readings)
+    except (ValueError, TypeError):   # "custom" or a value this version does not know: the default
+        return None

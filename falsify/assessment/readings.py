@@ -6,7 +6,8 @@ paper was read.  :func:`readings_check` re-runs it under each reading set of
 charitable combination: the heading barriers (3c)/(3e) within 0.5 m only,
 leader-follower mode ending when its trigger no longer holds;
 docs/paper-reproduction.md), the sweep's ``runner-up`` with other planner
-readings, and the ``literal`` reading -- each restricted to the readings that concern the counterexample's controller.
+readings, and the ``literal`` reading -- each restricted to the readings
+that concern the counterexample's controller.
 It is *robust* when the property is violated under every one,
 *reading-dependent* otherwise, with the sets that do not violate named.
 Sets that resolve to the same selection for the controller run once; a

@@ -106,7 +106,8 @@ def local_problems(
         Takes the "within R_s" tests of neighbours and obstacles (near-ties),
         and the heading-scope tests.
     heading_scope : HeadingScopeRule, optional
-        Which heading rows (3c), (3e) are imposed (A38); default ``HeadingScopeRule()``, the default reading (within 0.5 m).
+        Which heading rows (3c), (3e) are imposed (A38); default
+        ``HeadingScopeRule()``, the default reading (within 0.5 m).
 
     Returns
     -------

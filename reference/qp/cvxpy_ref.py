@@ -333,8 +333,8 @@ class CvxpyReferenceSolver:
             INACCURATE when there is a z); INFEASIBLE, UNBOUNDED, MAX_ITER or
             ERROR from Clarabel's status (a solve out of iterations is
             retried once with :data:`RETRY_SETTINGS`, ``info["retried"]``);
-            ERROR with ``info["message"]`` when building or solving raised.  ``duals`` in the row order of
-            ``docs/formalization.md`` §Certificate.
+            ERROR with ``info["message"]`` when building or solving raised.
+            ``duals`` in the row order of ``docs/formalization.md`` §Certificate.
         """
         began = time.perf_counter()
         nan_u = np.full(2, np.nan)

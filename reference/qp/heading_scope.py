@@ -28,6 +28,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -60,6 +61,17 @@ class HeadingScopeRule:
     scope: HeadingScope = HeadingScope.RADIUS  # the default reading (reference.readings.DEFAULT)
     radius: float = 0.5
     cone: float = math.pi / 2
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Any]) -> "HeadingScopeRule | None":
+        """The rule that ``values`` name -- controller options or readings in
+        force (``heading_scope``, ``heading_radius``, ``heading_cone``; the
+        same names in both) --, or None when they name no ``heading_scope``."""
+        if values.get("heading_scope") is None:
+            return None
+        constants = {field: float(values[name]) for name, field in (("heading_radius", "radius"), ("heading_cone", "cone"))
+                     if isinstance(values.get(name), (int, float))}
+        return cls(HeadingScope(values["heading_scope"]), **constants)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.radius) and self.radius > 0):

@@ -96,3 +96,12 @@ def test_local_problems_carry_the_masks_in_neighbour_order():
     decision = controller.step(reference.State(0, 0.0, poses.copy(), np.zeros((n, 2))))
     assert [p.agent_heading_active.tolist() for p in decision.problems] == \
         [p.agent_heading_active.tolist() for p in problems]
+
+
+def test_the_rule_named_by_options_or_readings():
+    assert HeadingScopeRule.from_values({}) is None
+    assert HeadingScopeRule.from_values({"heading_scope": "all", "theta_thr": 0.5}) == HeadingScopeRule(HeadingScope.ALL)
+    rule = HeadingScopeRule.from_values({"heading_scope": "radius", "heading_radius": 1.5})
+    assert (rule.scope, rule.radius, rule.cone) == (HeadingScope.RADIUS, 1.5, math.pi / 2)
+    with pytest.raises(ValueError):
+        HeadingScopeRule.from_values({"heading_scope": "custom"})
