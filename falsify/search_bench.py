@@ -103,28 +103,16 @@ def problems() -> tuple[BenchProblem, ...]:
     )
 
 
-UNIT_GRID = 1000
-"""Points per half-width of the hypothesis engine's draws: each coordinate of the
-unit perturbation is ``k / UNIT_GRID`` for an integer ``k`` in
-``[-UNIT_GRID, UNIT_GRID]``.  Hypothesis draws floats in [-1, 1] at every
-scale: drawn as floats, 30-44 % of the coordinates were within 1e-3 of zero
-(three seeds of 150 examples) -- those agents started where the base's do,
-where these problems do not violate; on the grid, 3.4 % are (at zero), with
-a median magnitude of 0.33-0.39."""
-
-
 def perturbations(problem: BenchProblem):
-    """A hypothesis strategy of the problem's valid perturbed scenarios (the optimizers' box, drawn by
-    hypothesis on the grid of :data:`UNIT_GRID`)."""
+    """A hypothesis strategy of the problem's valid perturbed scenarios (the optimizers' box, drawn by hypothesis)."""
     from hypothesis import assume
     from hypothesis import strategies as st
 
     half = problem.box.half_widths(problem.base.n_agents)
-    coordinate = st.integers(-UNIT_GRID, UNIT_GRID)
 
     @st.composite
     def draw(d) -> Scenario:
-        unit = np.array(d(st.lists(coordinate, min_size=len(half), max_size=len(half))), dtype=float) / UNIT_GRID
+        unit = np.array(d(st.lists(st.floats(-1.0, 1.0), min_size=len(half), max_size=len(half))))
         scenario = valid_scenario(problem.base, unit * half)
         assume(scenario is not None)
         return scenario

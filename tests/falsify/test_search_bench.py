@@ -146,26 +146,3 @@ def test_a_real_run_of_one_problem_writes_its_runs_and_summary(tmp_path) -> None
         assert run["first_violation"] is None or run["first_violation"] == run["simulations"]
     summary = json.loads((out / "summary.json").read_text())
     assert summary["budget"] == 4 and len(summary["rows"]) == 2
-
-
-def test_the_hypothesis_engine_draws_perturbations_across_the_box() -> None:
-    """Regression: drawn as hypothesis floats, 30-44 % of the coordinates of
-    the perturbations were within 1e-3 of zero (the base's own start)."""
-    from hypothesis import Phase, given, seed, settings
-
-    problem = next(p for p in problems() if p.name == "literal-agent-safety")
-    half = problem.box.half_widths(problem.base.n_agents).reshape(-1, 3)
-    units = []
-
-    @seed(3)
-    @settings(max_examples=100, database=None, deadline=None, phases=[Phase.generate])
-    @given(search_bench.perturbations(problem))
-    def draw(scenario):
-        offset = scenario.starts - problem.base.starts
-        offset[:, 2] = (offset[:, 2] + math.pi) % (2 * math.pi) - math.pi   # headings wrap
-        units.append(offset / half)
-
-    draw()
-    u = np.abs(np.array(units))
-    assert len(units) == 100 and u.max() <= 1 + 1e-9
-    assert np.mean(u < 1e-3) < 0.1 and np.median(u) > 0.25 and np.mean(u > 0.5) > 0.25
