@@ -16,6 +16,15 @@ which the mean speed ``(1/N) sum_i |p_i'|(t)`` is zero.  On a sampled trace
 (max_{k in window} s_k - deadlock_speed)`` -- negative exactly when some
 window is a deadlock.
 
+Its search robustness (m/s) looks at the team *en route*: the slowest mean
+speed over a short window (``options.search_speed_window``, 0.5 s) while some
+agent is farther than ``options.approach_radius`` (0.5 m) from its goal, minus
+``deadlock_speed``.  A stop begins as a slowdown, and this falls with it; near
+the goals an agent slows because it arrives (the CLF (3b) shrinks with the
+distance) or circles its goal inside the tolerance band, which the 5 s windows
+of the margin cannot tell from a stop.  A team never en route is graded by its
+windows as before (``_graded_windows``).
+
 A *livelock* is motion without progress: a window of ``livelock_window``
 seconds during which the team moves (mean speed over the window at least
 ``livelock_speed``, default u_min) but the mean distance to the goals
@@ -25,6 +34,8 @@ windows of (D_start - D_end - livelock_progress)``.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
@@ -66,6 +77,21 @@ def _graded_windows(s: np.ndarray, win: int, peak: np.ndarray, threshold: float)
     return np.where(excess > 0, excess * mean / np.where(peak > 0, peak, 1.0), excess)
 
 
+def _en_route_speed(s: np.ndarray, distances: np.ndarray, opts: Options, win: int) -> float:
+    """Slowest mean speed (m/s) over ``win`` consecutive periods while some agent is farther than
+    ``opts.approach_radius`` from its goal at every sample of them; ``nan`` when no such run exists.
+
+    ``s``: (K,) team mean speeds per period; ``distances``: (K+1, N) distances to the goals (m).
+    """
+    en_route = (distances > opts.approach_radius).any(axis=1)
+    if len(s) < win:
+        return math.nan
+    runs = sliding_window_view(en_route, win + 1).all(axis=1)
+    if not runs.any():
+        return math.nan
+    return float(sliding_window_view(s, win).mean(axis=1)[runs].min())
+
+
 def check_no_deadlock(trace, options: Options | None = None) -> Verdict:
     """``no-deadlock``: no window of ``deadlock_window`` s with mean speed below
     ``deadlock_speed`` while some agent is away from its goal (module docstring).
@@ -93,7 +119,10 @@ def check_no_deadlock(trace, options: Options | None = None) -> Verdict:
     values = np.where(qualifies, peak - opts.deadlock_speed, np.inf)
     worst = int(np.argmin(values))
     margin = float(values[worst])
-    robustness = float(np.where(qualifies, _graded_windows(s, win, peak, opts.deadlock_speed), np.inf).min())
+    en_route = _en_route_speed(s, np.linalg.norm(trace.poses[..., :2] - trace.goals, axis=-1), opts,
+                               _window(trace, opts.search_speed_window))
+    robustness = (en_route - opts.deadlock_speed if not math.isnan(en_route)
+                  else float(np.where(qualifies, _graded_windows(s, win, peak, opts.deadlock_speed), np.inf).min()))
 
     def witness(j: int, note: str) -> Witness:
         agents = tuple(np.flatnonzero(away[j]).tolist())

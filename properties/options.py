@@ -63,6 +63,12 @@ class Options:
     deadlock_window : float
         s; a deadlock is a stop at least this long while some agent is away
         from its goal (default 5.0).
+    approach_radius : float
+        m; search robustness of ``no-deadlock`` only: within this distance of
+        its goal an agent's slowing is its arrival, not a stop (default 0.5).
+    search_speed_window : float
+        s; search robustness of ``no-deadlock`` only: the team's speed is
+        averaged over windows this long (default 0.5).
     trigger_window : float
         s. A group stalled this long must see a planner trigger
         (``planner.trigger``, default 5).
@@ -121,6 +127,8 @@ class Options:
     speed_source: str = "controls"
     deadlock_speed: float = 1e-3
     deadlock_window: float = 5.0
+    approach_radius: float = 0.5
+    search_speed_window: float = 0.5
     trigger_window: float = 5.0
     livelock_window: float = 30.0
     livelock_speed: float | None = None
@@ -141,7 +149,7 @@ class Options:
 
     def __post_init__(self) -> None:
         positive = ("distance_tolerance", "time_tolerance", "arc_tolerance", "goal_match_tolerance",
-                    "deadlock_speed", "deadlock_window", "livelock_window", "continuity_radius",
+                    "deadlock_speed", "deadlock_window", "approach_radius", "search_speed_window", "livelock_window", "continuity_radius",
                     "continuity_resolution", "continuity_jump", "continuity_factor")
         for name in positive:
             _positive(name, getattr(self, name))

@@ -87,14 +87,16 @@ def test_the_maintained_bottleneck_follows_the_recorded_edges_only() -> None:
     assert maintained_bottleneck(np.zeros((2, 2)), [[0, 1]]) == 0.0  # coincident, still an edge
 
 
-def _team(speeds: np.ndarray):
+def _team(speeds: np.ndarray, goal_x: float = 5.0):
+    """Two agents driving along +x at ``speeds`` (m/s, one per period of 0.1 s) towards goals at ``goal_x``."""
     u = np.zeros((len(speeds), 2, 2))
     u[:, :, 0] = speeds[:, None]
-    return trace(scenario([(0.0, 0.0, 0.0), (0.0, 1.0, 0.0)], goals=((5.0, 0.0), (5.0, 1.0))), u)
+    return trace(scenario([(0.0, 0.0, 0.0), (0.0, 1.0, 0.0)], goals=((goal_x, 0.0), (goal_x, 1.0))), u)
 
 
 def test_no_deadlock_robustness_falls_as_the_team_slows_while_the_margin_stays() -> None:
-    # a team that stops for 40 periods of every 50-period window but one: the peak, the margin, is the same
+    # a team that crawls for 40 periods of every 50-period window but one: the peak, the margin, is the same;
+    # far from its goals throughout, its robustness is the slowest half second: the crawl
     threshold = Options().deadlock_speed
     values = []
     for crawl in (0.2, 0.05, 0.01):
@@ -102,10 +104,44 @@ def test_no_deadlock_robustness_falls_as_the_team_slows_while_the_margin_stays()
         verdict = check_no_deadlock(_team(speeds))
         assert verdict.status is Status.HOLDS and verdict.margin == pytest.approx(0.3 - threshold)
         values.append(verdict.robustness)
-        # worst window: periods 10..59 (40 crawling, 10 at 0.3): (peak - thr) * mean / peak
-        mean = (40 * crawl + 10 * 0.3) / 50
-        assert verdict.robustness == pytest.approx((0.3 - threshold) * mean / 0.3)
+        assert verdict.robustness == pytest.approx(crawl - threshold)
     assert values[0] > values[1] > values[2] > 0
+
+
+def test_no_deadlock_robustness_averages_over_the_search_speed_window() -> None:
+    # one period at 0.05 m/s among periods at 0.3: every 5-period (0.5 s) window holding it has mean (4 * 0.3 + 0.05) / 5
+    threshold = Options().deadlock_speed
+    speeds = np.full(60, 0.3)
+    speeds[30] = 0.05
+    assert check_no_deadlock(_team(speeds)).robustness == pytest.approx((4 * 0.3 + 0.05) / 5 - threshold)
+    # a window of 1 s (10 periods) dilutes it twice as much
+    wide = check_no_deadlock(_team(speeds), Options(search_speed_window=1.0))
+    assert wide.robustness == pytest.approx((9 * 0.3 + 0.05) / 10 - threshold)
+
+
+def test_no_deadlock_robustness_ignores_the_slowdown_of_arrival() -> None:
+    # 55 periods at 0.3 m/s bring the pair to 0.35 m of goals 2 m ahead (1.65 m), then it crawls at 0.01 m/s:
+    # the crawl is within approach_radius = 0.5 m of the goals, so the robustness is the en-route speed, while
+    # the margin is the peak of the 5 s windows of the crawl at the end
+    threshold = Options().deadlock_speed
+    speeds = np.r_[np.full(55, 0.3), np.full(60, 0.01)]
+    verdict = check_no_deadlock(_team(speeds, goal_x=2.0))
+    assert verdict.holds and verdict.margin == pytest.approx(0.01 - threshold)
+    assert verdict.robustness == pytest.approx(0.3 - threshold)
+    # with an approach radius of 0.2 m the crawl at 0.35 m counts: the slowest en-route window is the crawl
+    strict = check_no_deadlock(_team(speeds, goal_x=2.0), Options(approach_radius=0.2))
+    assert strict.robustness == pytest.approx(0.01 - threshold)
+
+
+def test_a_team_never_en_route_is_graded_by_its_windows() -> None:
+    # goals 0.4 m ahead, crawling: no agent is ever farther than approach_radius from its goal, and the
+    # robustness is the worst 5 s window's (peak - thr) * mean / peak
+    threshold = Options().deadlock_speed
+    speeds = np.r_[np.full(10, 0.02), np.full(40, 0.005), np.full(10, 0.02)]
+    verdict = check_no_deadlock(_team(speeds, goal_x=0.4))
+    assert verdict.holds and verdict.margin == pytest.approx(0.02 - threshold)
+    mean = (40 * 0.005 + 10 * 0.02) / 50
+    assert verdict.robustness == pytest.approx((0.02 - threshold) * mean / 0.02)
 
 
 def test_no_deadlock_robustness_is_continuous_at_the_threshold_and_negative_below_it() -> None:
@@ -117,18 +153,15 @@ def test_no_deadlock_robustness_is_continuous_at_the_threshold_and_negative_belo
     assert check_no_deadlock(_team(np.zeros(60))).robustness == pytest.approx(-threshold)
 
 
+def test_a_brief_stop_en_route_grades_to_zero_and_never_violates() -> None:
+    # stopped for 2 s (20 periods) of a 5 s window: the verdict holds, so the negative en-route value is clipped to 0
+    speeds = np.r_[np.full(20, 0.3), np.zeros(20), np.full(30, 0.3)]
+    verdict = check_no_deadlock(_team(speeds))
+    assert verdict.holds and verdict.robustness == 0.0
+
+
 def test_proximity_robustness_is_decided_by_the_widest_group() -> None:
     # group 0: a pair 1.0 m apart; group 1: a pair 1.4 m apart, 5 m away; nobody moves
     scen = scenario([(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 5.0, 0.0), (1.4, 5.0, 0.0)], groups=[0, 0, 1, 1])
     verdict = check_trace(trace(scen, np.zeros((3, 4, 2))), ids=["connectivity.proximity"])[0]
     assert verdict.holds and verdict.robustness == pytest.approx(R_S - 1.4, abs=1e-12)
-
-
-def test_no_deadlock_robustness_is_its_worst_window() -> None:
-    # 10 periods at 0.3 m/s, 45 crawling, 5 at 0.3: every 50-period window peaks at 0.3, and the windows
-    # from period 5 on hold only 5 fast periods -- the worst, where the window from period 0 holds 10
-    threshold = Options().deadlock_speed
-    crawl = 0.01
-    verdict = check_no_deadlock(_team(np.r_[np.full(10, 0.3), np.full(45, crawl), np.full(5, 0.3)]))
-    worst_mean = (5 * 0.3 + 45 * crawl) / 50
-    assert verdict.holds and verdict.robustness == pytest.approx((0.3 - threshold) * worst_mean / 0.3)
