@@ -20,13 +20,18 @@ Optimizers:
     best point kept) when the population's values or points have converged;
 ``cma``
     CMA-ES of the ``cma`` package (N. Hansen's ``cma.CMAEvolutionStrategy``,
-    ask/tell with box bounds, sigma0 = 0.3), restarted from a random mean
-    whenever its own termination criteria fire;
+    ask/tell with box bounds, sigma0 = 0.3), started from the best point of a
+    uniform initial design of ``INITIAL_DESIGN`` points (the very points
+    ``random`` draws first with the same generator) and restarted from a random
+    mean whenever its own termination criteria fire;
 ``annealing``
     dual annealing of SciPy (``scipy.optimize.dual_annealing``, with its
     L-BFGS-B local search on finite differences, as psy-taliro runs it:
     every difference is a simulation and counts), restarted from a random
-    point when it ends its iterations.
+    point when it ends its iterations;
+``staliro-random``, ``staliro-annealing``
+    psy-taliro's optimizers (:mod:`.staliro_peers`), registered only when
+    psy-taliro is installed.
 """
 
 from __future__ import annotations
@@ -35,11 +40,22 @@ from typing import Callable, Protocol
 
 import numpy as np
 
+from . import staliro_peers
+
 __all__ = ["SearchProblem", "Optimizer", "OPTIMIZERS", "DEFAULT_OPTIMIZER", "make_optimizer",
            "UniformRandom", "DifferentialEvolution", "CMAES", "DualAnnealing"]
 
 _REJECTION_TRIES = 1000
 """Uniform draws before random sampling falls back on a repaired point (a nearly void valid set)."""
+
+INITIAL_DESIGN = 10
+"""Uniform points CMA-ES evaluates before it starts from the best of them.
+
+Started at the base scenario (the centre of the cube), its first generations
+stay near a point that does not violate, where uniform sampling reaches the
+corners at once; in the falsification benchmark that made it slower than
+random on the problems random solves in a few simulations
+(docs/search-bench.md)."""
 
 
 class SearchProblem(Protocol):
@@ -64,6 +80,15 @@ class Optimizer(Protocol):
         ...
 
 
+def _uniform_valid(problem: SearchProblem, rng: np.random.Generator) -> np.ndarray:
+    """A uniform point of the cube that is valid (else, after ``_REJECTION_TRIES`` draws, the last one)."""
+    for _ in range(_REJECTION_TRIES):
+        x = rng.uniform(size=problem.dim)
+        if problem.valid(x):
+            break
+    return x
+
+
 class UniformRandom:
     """Uniform samples of the valid part of the cube (rejection before simulation)."""
 
@@ -71,11 +96,7 @@ class UniformRandom:
 
     def run(self, problem: SearchProblem, rng: np.random.Generator) -> None:
         while True:
-            for _ in range(_REJECTION_TRIES):
-                x = rng.uniform(size=problem.dim)
-                if problem.valid(x):
-                    break
-            problem.objective(x)
+            problem.objective(_uniform_valid(problem, rng))
 
 
 class DifferentialEvolution:
@@ -117,18 +138,24 @@ class DifferentialEvolution:
 
 
 class CMAES:
-    """CMA-ES (the ``cma`` package) with restarts."""
+    """CMA-ES (the ``cma`` package) from the best of a uniform design, with restarts."""
 
     name = "cma"
 
-    def __init__(self, sigma0: float = 0.3) -> None:
-        self.sigma0 = sigma0
+    def __init__(self, sigma0: float = 0.3, design: int = INITIAL_DESIGN) -> None:
+        self.sigma0, self.design = sigma0, design
 
     def run(self, problem: SearchProblem, rng: np.random.Generator) -> None:
         import cma
 
         dim = problem.dim
         x0 = np.full(dim, 0.5)
+        best = np.inf
+        for _ in range(self.design):
+            x = _uniform_valid(problem, rng)
+            value = problem.objective(x)
+            if value < best:
+                best, x0 = value, x
         while True:
             # cma seeds numpy's global generator from its 'seed' option: drawn from ours, so runs repeat
             options = {"bounds": [0.0, 1.0], "seed": int(rng.integers(1, 2**31 - 1)), "verbose": -9,
@@ -163,6 +190,7 @@ OPTIMIZERS: dict[str, Callable[[], Optimizer]] = {
     "de": DifferentialEvolution,
     "cma": CMAES,
     "annealing": DualAnnealing,
+    **(staliro_peers.PEERS if staliro_peers.available() else {}),
 }
 DEFAULT_OPTIMIZER = "cma"
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from falsify.engines.optimizers import DEFAULT_OPTIMIZER, OPTIMIZERS, make_optimizer
+from falsify.engines.optimizers import DEFAULT_OPTIMIZER, INITIAL_DESIGN, OPTIMIZERS, make_optimizer
 
 
 class _Spent(Exception):
@@ -69,7 +69,7 @@ def test_random_samples_only_valid_points_and_covers_the_valid_set() -> None:
     assert counts.min() > 80, counts
 
 
-@pytest.mark.parametrize("name", [n for n in OPTIMIZERS if n != "random"])
+@pytest.mark.parametrize("name", [n for n in OPTIMIZERS if not n.endswith("random")])
 def test_each_optimizer_climbs_faster_than_random_sampling(name: str) -> None:
     # reach within 0.15 of a point in 6 dimensions: uniform sampling needs ~1e5 draws on average
     def calls(optimizer: str, seed: int) -> int:
@@ -79,6 +79,22 @@ def test_each_optimizer_climbs_faster_than_random_sampling(name: str) -> None:
     median = np.median([calls(name, seed) for seed in range(5)])
     assert median < 1500, median
     assert np.median([calls("random", seed) for seed in range(5)]) == 10**9  # random does not get there
+
+
+def test_cma_begins_with_the_points_random_sampling_draws_first_and_climbs_from_the_best() -> None:
+    # only x[0] < 0.5 is valid: both reject the same invalid draws, so the designs are equal point for point
+    def half(x):
+        return x[0] < 0.5
+
+    cma = _run("cma", _Problem(4, 60, centre=np.full(4, 0.3), valid=half), seed=7).points
+    uniform = _run("random", _Problem(4, 60, centre=np.full(4, 0.3), valid=half), seed=7).points
+    np.testing.assert_array_equal(np.array(cma[:INITIAL_DESIGN]), np.array(uniform[:INITIAL_DESIGN]))
+    assert all(half(x) for x in cma[:INITIAL_DESIGN])
+    # the first generation after the design is drawn around the design's best point, not the cube's centre
+    distance = lambda x: float(np.linalg.norm(np.asarray(x) - 0.3))
+    best = min(cma[:INITIAL_DESIGN], key=distance)
+    after = np.array(cma[INITIAL_DESIGN:INITIAL_DESIGN + 6])
+    assert np.linalg.norm(after.mean(axis=0) - best) < np.linalg.norm(after.mean(axis=0) - 0.5)
 
 
 def test_an_unknown_optimizer_names_the_known_ones() -> None:
