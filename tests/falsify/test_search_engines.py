@@ -16,6 +16,7 @@ from reference import Agent, Circle, Params, Scenario
 from reference.scenario import premise_slack
 
 from falsify.engines import hypothesis_search, optimizer_search
+from falsify.engines import staliro_peers
 from falsify.engines.optimizers import OPTIMIZERS
 from falsify.engines.result import Failure, RunPhase
 from falsify.engines.shrink import shrink_by_deletion
@@ -87,7 +88,8 @@ def _first_violations(optimizer: str, robustness, budget: int, seeds=range(5)) -
     return found
 
 
-@pytest.mark.parametrize("optimizer", [n for n in OPTIMIZERS if n != "random"])
+# psy-taliro's peers are measured beside ours (docs/search-bench.md), not held to climbing here
+@pytest.mark.parametrize("optimizer", [n for n in OPTIMIZERS if n != "random" and n not in staliro_peers.PEERS])
 def test_the_optimizer_engine_climbs_the_robustness_and_stops_at_the_violation(optimizer: str) -> None:
     # violated when agent 2's start comes within 2 mm of a corner of its 20 cm box: uniform sampling
     # of agent 2's shift needs about 3,200 draws on average
