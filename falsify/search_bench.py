@@ -74,8 +74,8 @@ def problems() -> tuple[BenchProblem, ...]:
     p300, p150 = Params(max_steps=300), Params(max_steps=150)
     return (
         BenchProblem("head-on-deadlock", "no-deadlock", cbf, Scenario("head-on", p300, (
-            Agent((0.0, 0.0, 0.0), (2.0, 0.0), 0), Agent((2.0, 0.25, math.pi), (0.0, 0.25), 1))),
-            note="two agents of two groups swap places head-on, 25 cm off axis: the CBF-QP's symmetric deadlock "
+            Agent((0.0, 0.0, 0.0), (2.0, 0.0), 0), Agent((2.0, 0.27, math.pi), (0.0, 0.27), 1))),
+            note="two agents of two groups swap places head-on, 27 cm off axis: the CBF-QP's symmetric deadlock "
                  "when the perturbation brings them close to the axis"),
         BenchProblem("literal-agent-safety", "safety.agents", cbf_previous, Scenario("head-on-wide", p150, (
             Agent((0.0, 0.0, 0.0), (2.0, 0.0), 0), Agent((2.0, 0.27, math.pi), (0.0, 0.27), 1))),
@@ -111,13 +111,13 @@ def perturbations(problem: BenchProblem):
     half = problem.box.half_widths(problem.base.n_agents)
 
     @st.composite
-    def draw(d) -> Scenario:
-        unit = np.array(d(st.lists(st.floats(-1.0, 1.0), min_size=len(half), max_size=len(half))))
+    def perturbed(draw) -> Scenario:
+        unit = np.array(draw(st.lists(st.floats(-1.0, 1.0), min_size=len(half), max_size=len(half))))
         scenario = valid_scenario(problem.base, unit * half)
         assume(scenario is not None)
         return scenario
 
-    return draw()
+    return perturbed()
 
 
 @dataclass(frozen=True)
