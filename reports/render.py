@@ -102,7 +102,7 @@ def render_directory(directory: str | Path, *, dpi: int = DEFAULT_DPI, workers: 
     Notes
     -----
     Not thread-safe: figures of the same shape are reused from one
-    counterexample to the next within a process (``reports.plots``).
+    counterexample to the next within a process (``reports.canvas``).
     """
     report = load_directory(Path(directory))
     return write_report(report, report_figures(report, dpi=dpi, workers=workers))

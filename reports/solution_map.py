@@ -19,7 +19,7 @@ import properties
 import reference
 from properties.continuity import solver_function
 
-from .plots import DEFAULT_DPI, _png
+from .canvas import DEFAULT_DPI, _png
 
 __all__ = ["solution_map", "solution_map_png"]
 
