@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import event, given, note, settings
+from hypothesis import event, example, given, note, settings
 from hypothesis import strategies as st
 
 from falsify.qp_strategies import local_qp_problems, qp_params
@@ -180,10 +180,17 @@ def test_generated_problems_near_the_boundaries_are_solved_and_every_status_repo
 
 @settings(max_examples=40)
 @given(local_qp_problems(max_violation=0.0))
+@example(head_on())                       # off the boundary, with CBF rows: the claim is always tried
+@example(connectivity_edge(gap=0.1))
 def test_free_alphas_keep_every_problem_off_the_boundary_feasible(problem):
     """With the paper's free alphas (A7) a CBF row can only bind when its
     barrier is exactly zero; every generated problem whose barriers are all
-    nonzero must be solved to a certified optimum."""
+    nonzero must be solved to a certified optimum.
+
+    The generator aims at the boundaries, so most of its problems have a
+    barrier within 1e-3 of zero (filtering them out with ``assume`` would
+    trip hypothesis's health check): those are checked for a stated reason
+    instead, and the explicit examples keep the claim itself tried."""
     qp = dense_qp(problem)
     cbf = [k for k, label in enumerate(qp.labels) if label[:2] in ("3b", "3c", "3d", "3e", "3f", "3g")]
     barrier_values = [qp.A[k][2:-2][qp.A[k][2:-2] != 0] for k in cbf]
@@ -193,12 +200,11 @@ def test_free_alphas_keep_every_problem_off_the_boundary_feasible(problem):
     if off_boundary:
         assert sol.status is SolveStatus.OPTIMAL, dict(sol.info)
         assert sol.info["certificate"] == "ok"
-        return
     # a barrier on (or within 1e-3 of) its boundary: feasibility there is
     # Theorem 1's assumption, not a fact, and with B ~ 1e-6 the optimal
     # alpha ~ 1/B makes the objective ~1e8, beyond a certified optimum at
     # 1e-6 relative accuracy: such a solve may be INACCURATE, but says why
-    if sol.status is SolveStatus.OPTIMAL:
+    elif sol.status is SolveStatus.OPTIMAL:
         assert sol.info["certificate"] == "ok"
     elif sol.z is not None:
         assert sol.status is SolveStatus.INACCURATE and sol.info["certificate"] != "ok"
