@@ -6,6 +6,13 @@ Bounds, chosen with the arbiter (``falsify bench`` and the measurements in
 * OSQP build vs arbiter: ``|u - u*| <= U_EXACT`` (1e-7).  An OPTIMAL
   answer of the build passed a KKT check whose stationarity part bounds
   ``||z - z*||`` by ~1e-7; measured: <= 3e-10 on thousands of instances.
+* ADMM's own answers (the build without its hot start, and the
+  block-diagonal mode, which has none) vs arbiter: ``|u - u*| <= U_ADMM``
+  (1e-5), objectives within ``U_ADMM (1 + |obj|)``.  Polished and taken on
+  the same KKT check, they are within roughly kappa 1e-6 of the optimum
+  (``reference/qp/osqp_build.py``); where the optimum is flat in omega
+  that is several 1e-6: 3.8e-6 on ``data/osqp_flat_omega.json``, with the
+  objective 3e-11 from the arbiter's.
 * OSQP build vs cvxpy reference: ``|u_osqp - u_cvxpy| <= U_CVXPY`` (1e-3),
   objectives within ``OBJ_CVXPY (1 + |obj|)`` (1e-4).  The slack is the
   reference's: Clarabel at its default tolerances is off from the exact
@@ -21,6 +28,9 @@ Bounds, chosen with the arbiter (``falsify bench`` and the measurements in
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import event, given, note, strategies as st
@@ -31,9 +41,10 @@ from reference.qp.arbiter import DAQPArbiter
 from reference.qp.certificate import certify
 from reference.qp.cvxpy_ref import CvxpyReferenceSolver
 from reference.qp.osqp_build import OSQPBuildSolver
-from reference.qp.problem import SolveStatus
+from reference.qp.problem import LocalProblem, SolveStatus
 
 U_EXACT = 1e-7
+U_ADMM = 1e-5
 U_CVXPY = 1e-3
 OBJ_CVXPY = 1e-4
 DECISIVE = (SolveStatus.OPTIMAL, SolveStatus.INFEASIBLE)
@@ -59,13 +70,13 @@ PROBLEMS = st.one_of(
 )
 
 
-def _check_against_arbiter(problem, sol, exact):
+def _check_against_arbiter(problem, sol, exact, tol=U_EXACT):
     note(f"build: {sol.status} u={sol.u} info={sol.info}")
     note(f"arbiter: {exact.status} u={exact.u} info={exact.info}")
     if exact.status is SolveStatus.OPTIMAL:
         assert sol.status is SolveStatus.OPTIMAL
-        assert np.abs(sol.u - exact.u).max() <= U_EXACT
-        assert abs(sol.objective - exact.objective) <= U_EXACT * (1 + abs(exact.objective))
+        assert np.abs(sol.u - exact.u).max() <= tol
+        assert abs(sol.objective - exact.objective) <= tol * (1 + abs(exact.objective))
     elif exact.status is SolveStatus.INFEASIBLE:
         assert sol.status is SolveStatus.INFEASIBLE
     else:
@@ -76,17 +87,31 @@ def _check_against_arbiter(problem, sol, exact):
 def test_osqp_build_matches_the_exact_arbiter(problem):
     exact = ARBITER.solve(problem)
     _check_against_arbiter(problem, OSQP.solve(problem), exact)
-    _check_against_arbiter(problem, OSQP_COLD.solve(problem), exact)
+    _check_against_arbiter(problem, OSQP_COLD.solve(problem), exact, tol=U_ADMM)
 
 
-@pytest.mark.xfail(strict=False, reason="open: with 2000 examples hypothesis finds a list on which the block-diagonal "
-                   "mode (not the default) answers with an omega 7.9e-7 rad/s from the arbiter's, both passing their "
-                   "KKT checks; the CI profile's 25 derandomized examples pass")
 @given(problems=st.lists(PROBLEMS, min_size=1, max_size=4))
 def test_block_diagonal_mode_matches_the_exact_arbiter(problems):
     problems = [p.__class__(**{**p.__dict__, "agent": k}) for k, p in enumerate(problems)]
     for problem, sol in zip(problems, OSQP_BLOCK.solve_many(problems)):
-        _check_against_arbiter(problem, sol, ARBITER.solve(problem))
+        _check_against_arbiter(problem, sol, ARBITER.solve(problem), tol=U_ADMM)
+
+
+def test_admm_answers_are_off_a_flat_optimum_by_more_than_u_exact_but_within_u_admm():
+    """The known difference between ADMM's answers and the exact optimum, on
+    a recorded problem (found by a targeted search): the optimum is flat in
+    omega, and the polished ADMM answer, which passes the KKT check, has an
+    omega 3.8e-6 rad/s from the arbiter's at the same objective.  The default
+    build settles the problem by its hot start, within U_EXACT.  Red when
+    the difference grows past U_ADMM, or vanishes (then U_ADMM can shrink)."""
+    problem = LocalProblem.from_json(json.loads((Path(__file__).parent / "data" / "osqp_flat_omega.json").read_text()))
+    exact = DAQPArbiter().solve(problem)
+    assert exact.status is SolveStatus.OPTIMAL
+    for sol in (OSQPBuildSolver(mode="block").solve_many([problem])[0], OSQPBuildSolver(hot_start=False).solve(problem)):
+        assert sol.status is SolveStatus.OPTIMAL and certify(problem, sol).ok
+        assert U_EXACT < np.abs(sol.u - exact.u).max() <= U_ADMM
+        assert abs(sol.objective - exact.objective) <= U_EXACT * (1 + abs(exact.objective))
+    assert np.abs(OSQPBuildSolver().solve(problem).u - exact.u).max() <= U_EXACT
 
 
 @given(problem=PROBLEMS)
