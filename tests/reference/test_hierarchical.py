@@ -62,10 +62,14 @@ def test_decision_carries_every_diagnostic_of_the_contract():
     assert d.controls.shape == (5, 2)
     assert np.array_equal(d.goals, s.goals)
     # step 0 is an auction step: group 0's triangle loses the one edge its auction removed (every
-    # edge of a triangle is safe, A16); group 1's single edge is on no cycle and stays
+    # edge of a triangle is safe, A16); group 1's single edge is on no cycle and stays.  Which edge
+    # goes is a near-tie: every removal leaves a path of the same lambda2 and the stand-in's speed
+    # does not depend on the neighbour dropped, so agents 1 and 2 choose by scores that differ by
+    # rounding (margin ~4e-16, epsilon ~1e-5): the edge is the winner's choice, not a fixed one
     edges = {tuple(e) for e in d.maintained_edges.tolist()}
-    removed = next(tuple(sorted(e["removed"])) for e in d.events if e["kind"] == "auction" and e["group"] == 0)
-    assert removed in {(0, 1), (0, 2), (1, 2)}
+    auction = next(e for e in d.events if e["kind"] == "auction" and e["group"] == 0)
+    removed = tuple(sorted((auction["winner"], auction["choices"][str(auction["winner"])])))
+    assert tuple(sorted(auction["removed"])) == removed and removed in {(0, 1), (0, 2), (1, 2)}
     assert edges == {(0, 1), (0, 2), (1, 2), (3, 4)} - {removed}
     assert d.leaders.tolist() == [-1] * 5
     assert set(d.columns) == {"temp_goal_x", "temp_goal_y"}
