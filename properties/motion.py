@@ -59,10 +59,14 @@ def _window(trace, seconds: float) -> int:
     return max(1, int(np.ceil(seconds / float(np.median(w)) - 1e-9)))
 
 
+def _goal_distances(trace) -> np.ndarray:
+    """(K+1, N): each agent's distance to its current goal at each sample (m)."""
+    return np.linalg.norm(trace.poses[..., :2] - trace.goals, axis=-1)
+
+
 def _away(trace, options: Options) -> np.ndarray:
     """(K+1, N): agent farther than the goal tolerance from its current goal at each sample."""
-    d = np.linalg.norm(trace.poses[..., :2] - trace.goals, axis=-1)
-    return d > goal_tolerance(trace, options)
+    return _goal_distances(trace) > goal_tolerance(trace, options)
 
 
 def _graded_windows(s: np.ndarray, win: int, peak: np.ndarray, threshold: float) -> np.ndarray:
@@ -119,8 +123,7 @@ def check_no_deadlock(trace, options: Options | None = None) -> Verdict:
     values = np.where(qualifies, peak - opts.deadlock_speed, np.inf)
     worst = int(np.argmin(values))
     margin = float(values[worst])
-    en_route = _en_route_speed(s, np.linalg.norm(trace.poses[..., :2] - trace.goals, axis=-1), opts,
-                               _window(trace, opts.search_speed_window))
+    en_route = _en_route_speed(s, _goal_distances(trace), opts, _window(trace, opts.search_speed_window))
     robustness = (en_route - opts.deadlock_speed if not math.isnan(en_route)
                   else float(np.where(qualifies, _graded_windows(s, win, peak, opts.deadlock_speed), np.inf).min()))
 
@@ -164,7 +167,7 @@ def check_no_livelock(trace, options: Options | None = None) -> Verdict:
                                            f"({opts.livelock_window:g} s)", "m", **details)
     s = mean_speeds(trace, opts.speed_source)
     away = _away(trace, opts).any(axis=1)
-    dist = np.linalg.norm(trace.poses[..., :2] - trace.goals, axis=-1).mean(axis=1)  # (K+1,)
+    dist = _goal_distances(trace).mean(axis=1)  # (K+1,)
     mean_speed = sliding_window_view(s, win).mean(axis=1)
     qualifies = sliding_window_view(away, win + 1).all(axis=1) & (mean_speed >= moving_speed)
     progress = dist[:-win] - dist[win:]

@@ -21,9 +21,12 @@ as the other optimizers restart.
 from __future__ import annotations
 
 import importlib.util
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .optimizers import SearchProblem
 
 __all__ = ["PEERS", "available", "PsyTaliroOptimizer"]
 
@@ -50,7 +53,7 @@ class PsyTaliroOptimizer:
 
         return UniformRandom() if self.kind == "random" else DualAnnealing()
 
-    def run(self, problem, rng: np.random.Generator) -> None:
+    def run(self, problem: SearchProblem, rng: np.random.Generator) -> None:
         import staliro
 
         names = [f"x{i}" for i in range(problem.dim)]
