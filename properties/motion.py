@@ -111,7 +111,8 @@ def check_no_deadlock(trace, options: Options | None = None) -> Verdict:
         return Verdict.not_applicable(pid, f"the trace has {k} steps, fewer than the {win}-step deadlock window "
                                            f"({opts.deadlock_window:g} s)", "m/s", **details)
     s = mean_speeds(trace, opts.speed_source)
-    away = _away(trace, opts)
+    distances = _goal_distances(trace)
+    away = distances > goal_tolerance(trace, opts)
     someone = away.any(axis=1)
     peak = sliding_window_view(s, win).max(axis=1)  # window j: periods j..j+win-1
     qualifies = sliding_window_view(someone, win + 1).all(axis=1)  # samples j..j+win
@@ -123,7 +124,7 @@ def check_no_deadlock(trace, options: Options | None = None) -> Verdict:
     values = np.where(qualifies, peak - opts.deadlock_speed, np.inf)
     worst = int(np.argmin(values))
     margin = float(values[worst])
-    en_route = _en_route_speed(s, _goal_distances(trace), opts, _window(trace, opts.search_speed_window))
+    en_route = _en_route_speed(s, distances, opts, _window(trace, opts.search_speed_window))
     robustness = (en_route - opts.deadlock_speed if not math.isnan(en_route)
                   else float(np.where(qualifies, _graded_windows(s, win, peak, opts.deadlock_speed), np.inf).min()))
 
@@ -166,7 +167,8 @@ def check_no_livelock(trace, options: Options | None = None) -> Verdict:
         return Verdict.not_applicable(pid, f"the trace has {k} steps, fewer than the {win}-step livelock window "
                                            f"({opts.livelock_window:g} s)", "m", **details)
     s = mean_speeds(trace, opts.speed_source)
-    away = _away(trace, opts).any(axis=1)
+    away_agents = _away(trace, opts)  # (K+1, N)
+    away = away_agents.any(axis=1)
     dist = _goal_distances(trace).mean(axis=1)  # (K+1,)
     mean_speed = sliding_window_view(s, win).mean(axis=1)
     qualifies = sliding_window_view(away, win + 1).all(axis=1) & (mean_speed >= moving_speed)
@@ -180,7 +182,7 @@ def check_no_livelock(trace, options: Options | None = None) -> Verdict:
     worst = int(np.argmin(values))
 
     def witness(j: int, note: str) -> Witness:
-        return Witness(step=j, t=float(t[j]), agents=tuple(np.flatnonzero(_away(trace, opts)[j]).tolist()),
+        return Witness(step=j, t=float(t[j]), agents=tuple(np.flatnonzero(away_agents[j]).tolist()),
                        value=float(progress[j]), semantics=Semantics.WINDOW, note=note)
 
     live = np.flatnonzero(values < 0)

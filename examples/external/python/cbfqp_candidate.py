@@ -305,7 +305,7 @@ class CBFQP:
             norm_q = math.hypot(dx, dy)
             eps = wrap(pose[2] - math.atan2(-dy, -dx)) if norm_q > 0 else 0.0
             gx, gy = (-dy / (norm_q * rho), dx / (norm_q * rho)) if norm_q > 0 and math.isfinite(rho) else (0.0, 0.0)
-            if norm_q <= HEADING_RADIUS:                    # (3c) within the heading radius (A38)
+            if norm_q <= HEADING_RADIUS:                         # (3c) within the heading radius (A38)
                 program.row(-eps * (gx * ex + gy * ey), eps, 0.5 * eps * eps - 0.5 * thr * thr, 0.0,
                             self.w_alpha, alpha)
         group = self.agents[i].get("group", 0)
@@ -319,7 +319,7 @@ class CBFQP:
             eps, gx, gy = heading_error(pose, other)
             g_e = gx * ex + gy * ey
             program.row(d_e, 0.0, 0.5 * (dx * dx + dy * dy) - 2.0 * self.d_m ** 2, 0.0, self.w_alpha, alpha)
-            if math.hypot(dx, dy) <= HEADING_RADIUS:        # (3e) within the heading radius (A38)
+            if math.hypot(dx, dy) <= HEADING_RADIUS:             # (3e) within the heading radius (A38)
                 program.row(-eps * g_e, eps, 0.5 * eps * eps - 0.5 * thr * thr, 0.0, self.w_alpha, alpha)
             if self.agents[j].get("group", 0) == group:                                      # (3f), (3g)
                 program.row(-d_e, 0.0, 0.5 * self.connect_radius ** 2 - 0.5 * (dx * dx + dy * dy), 0.0,
