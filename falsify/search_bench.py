@@ -18,7 +18,7 @@ optimizer engine (``random`` is the baseline), and ``hypothesis``: the
 hypothesis engine drawing the same perturbations and targeting the same
 graded robustness.
 
-The suite (:func:`problems`) is fixed: six problems over no-deadlock,
+The suite (:func:`problems`) is fixed: seven problems over no-deadlock,
 connectivity, safety and continuity, for the CBF-QP and the hierarchical
 controller (the OSQP build); docs/search-bench.md gives each one's origin.
 """
@@ -100,6 +100,11 @@ def problems() -> tuple[BenchProblem, ...]:
                                                  Agent((0.0, 0.5, 0.0), (2.5, 0.5), 0)),
                               (Box((1.0, 0.1), (1.4, 0.4)),)),
                      note="the readings that break obstacle safety (A11 neighbour velocity, A7 free alphas)"),
+        BenchProblem("literal-groups-safety", "safety.agents", hier_previous, Scenario("crossing-groups", p150, (
+            Agent((0.0, 0.0, 0.0), (2.4, 0.0), 0), Agent((0.0, 0.4, 0.0), (2.4, 0.4), 0),
+            Agent((2.4, 0.69, math.pi), (0.0, 0.69), 1), Agent((2.4, 1.09, math.pi), (0.0, 1.09), 1))),
+            note="two groups of two pass each other, their nearest members 29 cm apart; under A11 previous "
+                 "the leader-follower formation can push a pair into contact"),
     )
 
 

@@ -26,7 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.epilog = "Problems: " + "; ".join(f"{p.name} ({p.property_id}, {p.controller.kind}): {p.note}"
                                              for p in problems()) + ". Exit codes: 0 done, 2 bad usage."
     parser.add_argument("--problem", action="append", metavar="NAME", choices=names,
-                        help=f"a problem (repeatable; default all six: {', '.join(names)})")
+                        help=f"a problem (repeatable; default all {len(names)}: {', '.join(names)})")
     parser.add_argument("--engine", action="append", metavar="E", choices=list(BENCH_ENGINES),
                         help=f"an engine (repeatable; default all: {', '.join(BENCH_ENGINES)}; random is the baseline "
                              "and is always run)")

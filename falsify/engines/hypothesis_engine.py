@@ -13,11 +13,16 @@ The search runs in passes, so that its result depends on the seed and the
 evaluations only -- never on how fast the machine is (hypothesis ends its
 generation phase 10 s after a first bug when it reports several):
 
-1. *generation*: ``max_examples`` scenarios, the test never fails; the
-   smallest violating scenario of each property (fewest agents, then fewest
-   obstacles, then the earliest) is noted;
-2. *one shrink pass per violated property*: the same seeded generation,
-   which replays the first pass exactly (the evaluator answers repeated
+1. *generation*: ``max_examples`` scenarios, the test never fails, in
+   *rounds*: seeded hypothesis runs of ``ROUND_EXAMPLES`` examples each
+   (the first seeded ``seed_value``), until the budget is spent.  Below
+   1000 examples hypothesis runs its one targeting pass (its hill climbing
+   on ``target()``) at half of ``max_examples``: a single run of the whole
+   budget would sample blind for half of it, and a round climbs from its
+   10th example.  The smallest violating scenario of each property (fewest
+   agents, then fewest obstacles, then the earliest) is noted with its round;
+2. *one shrink pass per violated property*: that round's seeded run,
+   which replays it exactly (the evaluator answers repeated
    scenarios from its cache) until that scenario, which now fails the test;
    hypothesis then shrinks it to a minimal scenario (fewer agents, fewer
    obstacles, rounder numbers), a failure counting only when it is no
@@ -32,8 +37,11 @@ not what ends it.
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Callable, Sequence
+
+import numpy as np
 
 import reference
 
@@ -41,11 +49,23 @@ from ..evaluate import Evaluation
 from ..seeded import without_local_constants
 from .result import Evaluator, Failure, RunPhase, SearchResult
 
-__all__ = ["PropertyViolation", "hypothesis_search", "MAX_SHRINK_RUNS"]
+__all__ = ["PropertyViolation", "hypothesis_search", "MAX_SHRINK_RUNS", "ROUND_EXAMPLES"]
 
 _TARGET_CLIP = 1e6
 MAX_SHRINK_RUNS = 60
 """Calls of one shrink pass after its failure is found (per property and shard)."""
+ROUND_EXAMPLES = 20
+"""Examples per round of the generation (module docstring).  In the falsification benchmark
+(docs/search-bench.md) one run of 150 found literal-agent-safety in 8 of 10 seeds at a median of
+79.5 simulations; rounds of 20 find it in 10 of 10 at a median of 15.5."""
+
+
+def _round_seed(seed_value: int, round_index: int) -> int:
+    """The hypothesis seed of a round: ``seed_value`` for the first, so that a budget of one round
+    draws what a single run did; derived ones after it, distinct from other searches' first rounds."""
+    if round_index == 0:
+        return seed_value
+    return int(np.random.SeedSequence([seed_value, round_index]).generate_state(1)[0])
 
 
 class PropertyViolation(Exception):
@@ -146,6 +166,7 @@ def hypothesis_search(
     shrink: bool = True,
     max_shrink_runs: int = MAX_SHRINK_RUNS,
     stop_at: str | None = None,
+    round_examples: int = ROUND_EXAMPLES,
 ) -> SearchResult:
     """Generate ``max_examples`` scenarios, then shrink each violated property's smallest failure.
 
@@ -167,6 +188,8 @@ def hypothesis_search(
     max_shrink_runs : int
     stop_at : str, optional
         End generation at the first violation of this property.
+    round_examples : int
+        Examples per round of the generation (module docstring).
 
     Returns
     -------
@@ -176,9 +199,13 @@ def hypothesis_search(
     from ..shard import scenario_key  # shard imports the engines
 
     priority = list(property_ids)
-    smallest: dict[str, Failure] = {}
+    smallest: dict[str, tuple[Failure, int]] = {}  # with the round that found it
     seen: set[str] = set()
     first: list[int] = []
+    # hypothesis sizes its examples by its progress through a run's max_examples: a larger setting cut
+    # short would draw other (smaller) scenarios than a round of this size
+    round_size = min(round_examples, max_examples)
+    round_index = 0
 
     def generate(scenario: reference.Scenario) -> None:
         key = scenario_key(scenario)
@@ -188,23 +215,28 @@ def hypothesis_search(
         evaluation = evaluate(scenario, RunPhase.GENERATE)
         _target(evaluation, priority)
         for pid in priority:
-            if pid in evaluation.violated and (pid not in smallest or _size(scenario) < _size(smallest[pid].scenario)):
-                smallest[pid] = Failure(pid, scenario, evaluation)
+            if pid in evaluation.violated and (pid not in smallest or _size(scenario) < _size(smallest[pid][0].scenario)):
+                smallest[pid] = (Failure(pid, scenario, evaluation), round_index)
         if stop_at is not None and stop_at in evaluation.violated:
             first.append(len(seen))
             raise _GenerationOver
 
+    note = ""
     try:
-        # hypothesis sizes its examples by its progress through max_examples: a larger setting cut
-        # short would draw other (smaller) scenarios than a search of this budget
-        note = _run_hypothesis(strategy, generate, max_examples=max_examples, seed_value=seed_value, shrink=False)
+        for round_index in itertools.count():
+            before = len(seen)
+            note = _run_hypothesis(strategy, generate, max_examples=round_size,
+                                   seed_value=_round_seed(seed_value, round_index), shrink=False)
+            if note or len(seen) == before or len(seen) >= max_examples:
+                break  # unsatisfiable, or nothing new to draw, or the budget spent
     except _GenerationOver:
         note = ""
     failures = []
     for pid in (p for p in priority if p in smallest):
+        found, found_round = smallest[pid]
         shrunk = None
         if shrink:
-            shrunk = _shrink(strategy, evaluate, smallest[pid], priority, max_examples=max_examples,
-                             seed_value=seed_value, max_shrink_runs=max_shrink_runs)
-        failures.append(shrunk or smallest[pid])
+            shrunk = _shrink(strategy, evaluate, found, priority, max_examples=round_size,
+                             seed_value=_round_seed(seed_value, found_round), max_shrink_runs=max_shrink_runs)
+        failures.append(shrunk or found)
     return SearchResult(tuple(failures), note, len(seen), first[0] if first else None)

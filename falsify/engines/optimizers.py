@@ -16,22 +16,27 @@ Optimizers:
     uniform random sampling (the baseline every result is compared to);
 ``de``
     differential evolution (rand/1/bin, F = 0.7, CR = 0.9, a population of
-    ``max(5, min(dim + 1, 10))``), restarted from a fresh population (the
-    best point kept) when the population's values or points have converged;
+    ``max(5, min(dim + 1, 10))``), its first population the best points of
+    the uniform initial design, restarted from a fresh population (the best
+    point kept) when the population's values or points have converged;
 ``cma``
     CMA-ES of the ``cma`` package (N. Hansen's ``cma.CMAEvolutionStrategy``,
-    ask/tell with box bounds, sigma0 = 0.3), started from the best point of a
-    uniform initial design of ``INITIAL_DESIGN`` points (the very points
-    ``random`` draws first with the same generator) and restarted from a random
-    mean whenever its own termination criteria fire;
+    ask/tell with box bounds, sigma0 = 0.3), started from the best point of
+    the uniform initial design and restarted from a random mean whenever its
+    own termination criteria fire;
 ``annealing``
     dual annealing of SciPy (``scipy.optimize.dual_annealing``, with its
     L-BFGS-B local search on finite differences, as psy-taliro runs it:
-    every difference is a simulation and counts), restarted from a random
-    point when it ends its iterations;
+    every difference is a simulation and counts), started from the best
+    point of the uniform initial design and restarted from a random point
+    when it ends its iterations;
 ``staliro-random``, ``staliro-annealing``
     psy-taliro's optimizers (:mod:`.staliro_peers`), registered only when
     psy-taliro is installed.
+
+The *uniform initial design* is the first ``INITIAL_DESIGN`` points (at
+least a population, for ``de``) that ``random`` draws with the same
+generator: every optimizer sees random's first points before it climbs.
 """
 
 from __future__ import annotations
@@ -49,9 +54,9 @@ _REJECTION_TRIES = 1000
 """Uniform draws before random sampling falls back on a repaired point (a nearly void valid set)."""
 
 INITIAL_DESIGN = 10
-"""Uniform points CMA-ES evaluates before it starts from the best of them.
+"""Points of the uniform initial design (module docstring) the optimizers evaluate before they climb.
 
-Started at the base scenario (the centre of the cube), its first generations
+Started at the base scenario (the centre of the cube), CMA-ES's first generations
 stay near a point that does not violate, where uniform sampling reaches the
 corners at once; in the falsification benchmark that made it slower than
 random on the problems random solves in a few simulations
@@ -89,6 +94,21 @@ def _uniform_valid(problem: SearchProblem, rng: np.random.Generator) -> np.ndarr
     return x
 
 
+def _uniform_design(problem: SearchProblem, rng: np.random.Generator, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """``size`` valid uniform points (the very points ``random`` draws first with the same generator)
+    and their values, best first.
+
+    Returns
+    -------
+    points : ndarray, shape (size, dim)
+    values : ndarray, shape (size,)
+    """
+    points = np.array([_uniform_valid(problem, rng) for _ in range(size)])
+    values = np.array([problem.objective(x) for x in points])
+    order = np.argsort(values, kind="stable")
+    return points[order], values[order]
+
+
 class UniformRandom:
     """Uniform samples of the valid part of the cube (rejection before simulation)."""
 
@@ -117,11 +137,13 @@ class DifferentialEvolution:
         dim = problem.dim
         size = max(5, min(dim + 1, 10))
         best: tuple[float, np.ndarray] | None = None
+        design, design_values = _uniform_design(problem, rng, max(size, INITIAL_DESIGN))
+        pop, values = design[:size].copy(), design_values[:size].copy()
         while True:
-            pop = rng.uniform(size=(size, dim))
             if best is not None:
+                pop = rng.uniform(size=(size, dim))
                 pop[0] = best[1]  # a restart keeps the best point (already evaluated: answered from the cache)
-            values = np.array([problem.objective(x) for x in pop])
+                values = np.array([problem.objective(x) for x in pop])
             while not self._converged(pop, values):
                 for i in range(size):
                     a, b, c = pop[rng.choice([k for k in range(size) if k != i], 3, replace=False)]
@@ -149,13 +171,7 @@ class CMAES:
         import cma
 
         dim = problem.dim
-        x0 = np.full(dim, 0.5)
-        best = np.inf
-        for _ in range(self.design):
-            x = _uniform_valid(problem, rng)
-            value = problem.objective(x)
-            if value < best:
-                best, x0 = value, x
+        x0 = _uniform_design(problem, rng, self.design)[0][0]
         while True:
             # cma seeds numpy's global generator from its 'seed' option: drawn from ours, so runs repeat
             options = {"bounds": [0.0, 1.0], "seed": int(rng.integers(1, 2**31 - 1)), "verbose": -9,
@@ -178,7 +194,7 @@ class DualAnnealing:
         from scipy.optimize import dual_annealing
 
         dim = problem.dim
-        x0 = np.full(dim, 0.5)
+        x0 = _uniform_design(problem, rng, INITIAL_DESIGN)[0][0]
         while True:
             dual_annealing(lambda x: problem.objective(np.clip(x, 0.0, 1.0)), [(0.0, 1.0)] * dim, x0=x0,
                            seed=np.random.default_rng(int(rng.integers(2**32))))

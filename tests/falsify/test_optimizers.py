@@ -81,15 +81,28 @@ def test_each_optimizer_climbs_faster_than_random_sampling(name: str) -> None:
     assert np.median([calls("random", seed) for seed in range(5)]) == 10**9  # random does not get there
 
 
-def test_cma_begins_with_the_points_random_sampling_draws_first_and_climbs_from_the_best() -> None:
-    # only x[0] < 0.5 is valid: both reject the same invalid draws, so the designs are equal point for point
-    def half(x):
-        return x[0] < 0.5
+def _half(x) -> bool:
+    return x[0] < 0.5
 
-    cma = _run("cma", _Problem(4, 60, centre=np.full(4, 0.3), valid=half), seed=7).points
-    uniform = _run("random", _Problem(4, 60, centre=np.full(4, 0.3), valid=half), seed=7).points
-    np.testing.assert_array_equal(np.array(cma[:INITIAL_DESIGN]), np.array(uniform[:INITIAL_DESIGN]))
-    assert all(half(x) for x in cma[:INITIAL_DESIGN])
+
+@pytest.mark.parametrize("name", ["cma", "de", "annealing"])
+def test_an_optimizer_begins_with_the_points_random_sampling_draws_first(name: str) -> None:
+    # only x[0] < 0.5 is valid: both reject the same invalid draws, so the designs are equal point for point
+    points = _run(name, _Problem(4, 60, centre=np.full(4, 0.3), valid=_half), seed=7).points
+    uniform = _run("random", _Problem(4, 60, centre=np.full(4, 0.3), valid=_half), seed=7).points
+    np.testing.assert_array_equal(np.array(points[:INITIAL_DESIGN]), np.array(uniform[:INITIAL_DESIGN]))
+    assert all(_half(x) for x in points[:INITIAL_DESIGN])
+    assert not np.array_equal(points[INITIAL_DESIGN], uniform[INITIAL_DESIGN])  # then it climbs its own way
+
+
+def test_annealing_starts_from_the_best_point_of_the_design() -> None:
+    points = _run("annealing", _Problem(4, 60, centre=np.full(4, 0.3)), seed=7).points
+    best = min(points[:INITIAL_DESIGN], key=lambda x: float(np.linalg.norm(np.asarray(x) - 0.3)))
+    np.testing.assert_array_equal(points[INITIAL_DESIGN], best)
+
+
+def test_cma_climbs_from_the_best_point_of_the_design() -> None:
+    cma = _run("cma", _Problem(4, 60, centre=np.full(4, 0.3), valid=_half), seed=7).points
     # the first generation after the design is drawn around the design's best point, not the cube's centre
     distance = lambda x: float(np.linalg.norm(np.asarray(x) - 0.3))
     best = min(cma[:INITIAL_DESIGN], key=distance)

@@ -21,9 +21,9 @@ from reference import Agent, Box, Params, Scenario
 FALSIFY = [sys.executable, "-m", "falsify"]
 
 
-def test_the_suite_has_six_valid_problems_over_four_property_families_and_both_controllers() -> None:
+def test_the_suite_has_seven_valid_problems_over_four_property_families_and_both_controllers() -> None:
     suite = problems()
-    assert len(suite) == 6 and len({p.name for p in suite}) == 6
+    assert len(suite) == 7 and len({p.name for p in suite}) == 7
     assert {p.property_id.split(".")[0] for p in suite} == {"no-deadlock", "connectivity", "safety", "continuity"}
     assert {p.controller.kind for p in suite} == {"cbfqp", "hierarchical"}
     for problem in suite:

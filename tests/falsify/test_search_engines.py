@@ -173,3 +173,26 @@ def test_the_hypothesis_engine_stops_at_the_first_violation_of_its_target() -> N
     last = next(s for key, _, s in box.asked if key == keys[-1])
     assert last.n_agents >= 3 and result.failures[0].scenario.n_agents >= 3
     assert math.isfinite(result.failures[0].evaluation.robustness[PID])
+
+
+def test_the_hypothesis_engine_climbs_from_the_first_round_where_one_run_samples_blind_for_half_its_budget() -> None:
+    """Hypothesis runs its targeting pass at half of a run's max_examples: in rounds of 20 the climb starts
+    at the 10th example.  The black box: a pair 0.5 m apart laterally that violates when the perturbation
+    closes the gap to under 0.33 m (about 1 % of uniform samples), its robustness the gap's excess."""
+    from falsify.controllers import ControllerSpec
+    from falsify.search_bench import BenchProblem, perturbations
+
+    base = Scenario("pair", P, (Agent((0.0, 0.0, 0.0), (2.0, 0.0), 0), Agent((2.0, 0.5, math.pi), (0.0, 0.5), 1)))
+    problem = BenchProblem("pair", PID, ControllerSpec("cbfqp", "osqp"), base)
+
+    def gap(scenario: Scenario, phase: RunPhase) -> Evaluation:
+        return _evaluation(float(scenario.starts[1, 1] - scenario.starts[0, 1]) - 0.33)
+
+    def firsts(round_examples: int) -> list[float]:
+        return [hypothesis_search(perturbations(problem), gap, max_examples=150, seed_value=seed, property_ids=[PID],
+                                  shrink=False, stop_at=PID, round_examples=round_examples).first_violation or math.inf
+                for seed in range(10)]
+
+    rounds, one_run = firsts(20), firsts(150)
+    assert sum(math.isfinite(f) for f in rounds) >= 8 and float(np.median(rounds)) <= 40, rounds
+    assert sum(math.isfinite(f) for f in one_run) <= 5, one_run
