@@ -11,7 +11,8 @@ are wall-clock (``time.perf_counter``) and summarized by median and p90:
   agents (sensing, every QP of the step, planner and auction included).
 
 The scaling run times the cbfqp controller with the OSQP build on generated
-scenarios of N agents at a fixed density (:func:`grid_scenario`).
+scenarios of N agents at a fixed density (:func:`grid_scenario`).  The
+records are printed as text tables by :func:`reports.bench_text.render_bench`.
 """
 
 from __future__ import annotations
@@ -33,8 +34,8 @@ if TYPE_CHECKING:  # the QP stack is imported where it runs, not by `falsify ben
     from reference.qp.problem import LocalProblem, LocalSolution
 
 __all__ = [
-    "BENCH_SOLVERS", "KERNEL_SOLVERS", "THROUGHPUT_SOLVERS", "PAPER_TABLE_I", "TimingSolver", "NaiveOSQPSolver", "QPTiming", "LoopResult",
-    "ScalingResult", "BenchResult", "machine", "grid_scenario", "run_loop", "run_scaling", "run_bench", "render",
+    "BENCH_SOLVERS", "KERNEL_SOLVERS", "THROUGHPUT_SOLVERS", "PAPER_TABLE_I", "TimingSolver", "QPTiming", "LoopResult",
+    "ScalingResult", "BenchResult", "machine", "grid_scenario", "run_loop", "run_scaling", "run_bench",
 ]
 
 PAPER_TABLE_I = {
@@ -46,47 +47,26 @@ PAPER_TABLE_I = {
 """Table I of the paper: average time per agent per step (s)."""
 
 
-class NaiveOSQPSolver:
-    """OSQP as a straightforward implementation uses it: matrices built and
-    ``setup`` called for every problem, no warm start, OSQP's status trusted."""
+def _naive() -> Any:
+    from reference.qp.osqp_naive import NaiveOSQPSolver
 
-    name = "osqp-naive"
-
-    def solve(self, problem: LocalProblem) -> LocalSolution:
-        import osqp
-
-        from reference.qp.osqp_assembly import Padding, assemble
-        from reference.qp.problem import LocalSolution, SolveStatus
-
-        began = time.perf_counter()
-        bounded = math.isfinite(problem.params.alpha_min) or math.isfinite(problem.params.alpha_max)
-        batch = assemble([problem], Padding(problem.n_obstacles, problem.n_neighbours, problem.n_connected, bounded))
-        pat = batch.pattern
-        solver = osqp.OSQP()
-        solver.setup(pat.P_matrix(batch.P[0]), batch.q[0], pat.A_matrix(batch.A[0]), batch.l[0], batch.u[0],
-                     verbose=False, eps_abs=1e-6, eps_rel=1e-6, polishing=True)
-        res = solver.solve(raise_error=False)
-        ok = res.info.status_val == 1
-        z = np.asarray(res.x, float)
-        return LocalSolution(u=z[:2].copy() if ok else np.full(2, np.nan),
-                             status=SolveStatus.OPTIMAL if ok else SolveStatus.INACCURATE,
-                             objective=float(batch.objective(z[None])[0]) if ok else math.nan,
-                             z=z if ok else None, solve_time=time.perf_counter() - began)
+    return NaiveOSQPSolver()
 
 
 BENCH_SOLVERS: dict[str, Callable[[], Any]] = {
     "cvxpy": lambda: reference.make_solver("cvxpy"),
-    "osqp-naive": NaiveOSQPSolver,
+    "osqp-naive": _naive,
     "osqp": lambda: reference.make_solver("osqp"),
     "osqp-numpy": lambda: reference.make_solver("osqp-numpy"),
     "osqp-block": lambda: _build(mode="block"),
     "daqp": lambda: reference.make_solver("daqp"),
     "exact": lambda: reference.make_solver("exact"),
 }
-"""The solvers ``falsify bench`` compares: the cvxpy reference, naive OSQP,
-the OSQP build (per-agent workspaces with the compiled kernel, the default;
-the same with the NumPy hot start; block-diagonal), the exact DAQP arbiter,
-and the exact path on the compiled kernel."""
+"""The solvers ``falsify bench`` compares: the cvxpy reference, naive OSQP
+(:mod:`reference.qp.osqp_naive`), the OSQP build (per-agent workspaces with
+the compiled kernel, the default; the same with the NumPy hot start;
+block-diagonal), the exact DAQP arbiter, and the exact path on the compiled
+kernel."""
 
 KERNEL_SOLVERS = frozenset({"osqp", "exact"})
 """Bench solvers that run the compiled kernel (compiled, or loaded from the cache, before the loops)."""
@@ -358,68 +338,3 @@ def run_bench(*, scenarios: Sequence[str], controllers: Sequence[str], solvers: 
     if progress:
         progress(total, total, "done")
     return BenchResult(machine(), tuple(loops), tuple(runs), dict(readings or {}), compile_seconds, tuple(rates))
-
-
-def _us(x: float) -> str:
-    return "-" if not math.isfinite(x) else (f"{x * 1e6:8.0f}" if x * 1e6 >= 10 else f"{x * 1e6:8.1f}")
-
-
-def render(result: BenchResult) -> str:
-    """The benchmark as text tables: per-QP and per-agent-step times (wall
-    and CPU), ratios to the cvxpy reference of the same run, Table I, and
-    the scaling run."""
-    m = result.machine
-    out = [f"machine: {m['nproc']} cores, {m['cpu']}, load average {m.get('load_average')}, Python {m['python']}, "
-           + ", ".join(f"{k} {v}" for k, v in m["versions"].items() if v)]
-    out.append("times in microseconds, median (p90 in the JSON); wall = perf_counter, cpu = this thread's CPU time "
-               "(robust to other load on the machine); ratio = cvxpy median / this median, same run")
-    if result.compile_seconds is not None:
-        out.append(f"compiled kernel ready in {result.compile_seconds:.1f} s before the loops (a first compile on "
-                   "this machine, or a load from numba's on-disk cache)")
-    by = {(r.scenario, r.controller, r.solver): r for r in result.loops}
-    order = list(PAPER_TABLE_I)
-    combos = sorted({(r.scenario, r.controller) for r in result.loops},
-                    key=lambda t: (order.index(t[0]) if t[0] in order else len(order), t[1]))
-    for scen, ctrl in combos:
-        rows = [r for r in result.loops if r.scenario == scen and r.controller == ctrl]
-        ref = by.get((scen, ctrl, "cvxpy"))
-        agents, proposed, cbfqp = PAPER_TABLE_I.get(scen, (rows[0].agents, math.nan, math.nan))
-        paper = cbfqp if ctrl == "cbfqp" else proposed
-        out.append("")
-        out.append(f"{scen} ({agents} agents), controller {ctrl}; paper Table I: {paper * 1e6:.0f} us per agent-step "
-                   f"({'CBF-QP' if ctrl == 'cbfqp' else 'proposed method'})")
-        out.append(f"  {'solver':<11} {'steps':>5} {'QP wall':>8} {'p90':>8} {'QP cpu':>8} {'ratio':>7} "
-                   f"{'stp wall':>8} {'stp cpu':>8} {'ratio':>7} {'paper/x':>7}  statuses")
-        for r in rows:
-            def ratio(a: float, b: float) -> float:
-                return a / b if math.isfinite(a) and b > 0 else math.nan
-            q_ratio = ratio(ref.per_qp_cpu.median, r.per_qp_cpu.median) if ref else math.nan
-            s_ratio = ratio(ref.per_agent_step_cpu.median, r.per_agent_step_cpu.median) if ref else math.nan
-            st = ", ".join(f"{k} {v}" for k, v in sorted(r.statuses.items()))
-            if r.hot_started:
-                st += f" (hot-started {r.hot_started})"
-            if r.recovered:
-                st += f" (recovered {r.recovered})"
-            out.append(f"  {r.solver:<11} {r.steps:>5} {_us(r.per_qp.median)} {_us(r.per_qp.p90)} {_us(r.per_qp_cpu.median)} "
-                       f"{q_ratio:7.1f} {_us(r.per_agent_step.median)} {_us(r.per_agent_step_cpu.median)} {s_ratio:7.1f} "
-                       f"{ratio(paper, r.per_agent_step.median):7.1f}  {st}")
-    if result.scaling:
-        out.append("")
-        out.append("scaling: cbfqp + OSQP build on generated grids (fixed density: 1 agent per 0.36 m^2)")
-        out.append(f"  {'N':>5} {'obstacles':>9} {'steps':>5} {'nbrs':>5} {'QP wall':>8} {'stp wall':>8} {'p90':>8} "
-                   f"{'stp cpu':>8} {'cpu/N0':>6}")
-        base = result.scaling[0].per_agent_step_cpu.median
-        for r in result.scaling:
-            out.append(f"  {r.agents:>5} {r.obstacles:>9} {r.steps:>5} {r.mean_neighbours:5.1f} {_us(r.per_qp.median)} "
-                       f"{_us(r.per_agent_step.median)} {_us(r.per_agent_step.p90)} {_us(r.per_agent_step_cpu.median)} "
-                       f"{r.per_agent_step_cpu.median / base:6.2f}")
-    if result.throughput:
-        out.append("")
-        c = CAMPAIGN
-        out.append(f"campaign throughput: {c.controller}, {c.agents}-agent grids, {c.steps} steps, default properties, "
-                   "no shrinking; scenarios per CPU minute")
-        base = result.throughput[-1].per_minute
-        for t in result.throughput:
-            out.append(f"  {t.solver:<11} {t.scenarios:>3} scenarios {t.steps:>6} steps {t.cpu_seconds:8.1f} s cpu "
-                       f"{t.per_minute:8.1f} per minute  x{t.per_minute / base:.2f}")
-    return "\n".join(out)

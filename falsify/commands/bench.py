@@ -53,7 +53,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from reports.bench_text import render_bench
+
     from .. import bench
+    from ..throughput import CAMPAIGN
 
     preset = QUICK if args.quick else FULL
     steps = preset["steps"] if args.steps is None else args.steps
@@ -93,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
                                  throughput=throughput)
     finally:
         bar.close()
-    print(bench.render(result))
+    print(render_bench(result, paper_table=bench.PAPER_TABLE_I, campaign=CAMPAIGN))
     if args.json:
         args.json.write_text(json.dumps(result.to_json(), indent=2, allow_nan=True))
         print(f"figures written to {args.json}")

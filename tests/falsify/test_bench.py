@@ -7,7 +7,6 @@ import json
 
 import pytest
 
-import reference
 from falsify import bench, throughput
 from falsify.cli import main
 
@@ -59,18 +58,6 @@ def test_the_campaign_throughput_counts_scenarios_per_cpu_minute():
     assert 0 < run.cpu_seconds and run.per_minute == pytest.approx(120.0 / run.cpu_seconds)
 
 
-def test_the_throughput_lines_compare_each_path_with_the_numpy_one():
-    rates = (throughput.Throughput("osqp", 6, 30.0, 31.0, 1800), throughput.Throughput("osqp-numpy", 6, 60.0, 61.0, 1800))
-    text = bench.render(bench.BenchResult(bench.machine(), (), (), throughput=rates, compile_seconds=2.25))
-    assert "compiled kernel ready in 2.2 s before the loops" in text
-    lines = text.splitlines()
-    at = next(k for k, line in enumerate(lines) if line.startswith("campaign throughput: hierarchical, 10-agent grids, "
-                                                                       "300 steps"))
-    assert lines[at + 1].split() == ["osqp", "6", "scenarios", "1800", "steps", "30.0", "s", "cpu", "12.0", "per",
-                                     "minute", "x2.00"]
-    assert lines[at + 2].split()[-4:] == ["6.0", "per", "minute", "x1.00"]
-
-
 @pytest.mark.parametrize("n", [24, 100, 1000])
 def test_generated_scenarios_are_valid_at_fixed_density(n):
     s = bench.grid_scenario(n)
@@ -78,12 +65,3 @@ def test_generated_scenarios_are_valid_at_fixed_density(n):
     span = s.starts[:, :2].max(axis=0) - s.starts[:, :2].min(axis=0)
     density = n / ((span[0] + 0.6) * (span[1] + 0.6))
     assert 2.0 < density < 3.5
-
-
-def test_naive_osqp_agrees_with_the_build():
-    from tests.reference.qp_cases import head_on
-
-    naive = bench.NaiveOSQPSolver().solve(head_on())
-    build = reference.make_solver("osqp").solve(head_on())
-    assert naive.status.ok and build.status.ok
-    assert abs(naive.u[0] - build.u[0]) < 1e-6
