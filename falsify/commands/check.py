@@ -83,9 +83,10 @@ def _copy(source: Path, out: Path, force: bool) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import properties
+    from reports.verdict_table import render_table
 
     from ..horizon import bounded_violations, cut_short
-    from ..verdicts import merged_summary_fields, render_table
+    from ..verdicts import merged_summary_fields
 
     required = register_spec(spec_requirements(args.spec))
     ids = (*_selected(args.properties, ""), *required)

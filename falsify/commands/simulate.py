@@ -57,6 +57,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import properties
+    from reports.verdict_table import render_run
 
     from ..controllers import ControllerSpec
     from ..evaluate import simulate_spec
@@ -92,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
     summary = {**trace.summary, **verdicts.summary_fields(), "bounded_horizon": list(bounded)}
     trace = reference.Trace(**{**trace.__dict__, "summary": summary})
     reference.write_trace(trace, out, force=args.force)
-    print(verdicts.render(trace.summary))
+    print(render_run(verdicts, trace.summary))
     if bounded:
         print(f"bounded horizon: --steps {args.steps} ended the run away from the goals; {', '.join(bounded)} "
               "not counted (--count-bounded counts them)")
