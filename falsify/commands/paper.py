@@ -116,10 +116,12 @@ def build_config(args: argparse.Namespace) -> PaperConfig:
 
 
 def run(args: argparse.Namespace) -> int:
+    from reports.paper_figure import paper_figure_png
+    from reports.paper_text import markdown_table
+
     from ..outcomes import Outcome
     from ..paper import run_paper
-    from ..paper_figures import plot_scenario
-    from ..paper_report import markdown_table, write_report
+    from ..paper_report import write_report
 
     config = build_config(args)
     out: Path = args.out
@@ -151,7 +153,9 @@ def run(args: argparse.Namespace) -> int:
         for name in config.scenarios:
             mine = [r for r in results if r.scenario == name]
             if mine:
-                plot_scenario(reference.builtin_scenario(name), mine, out / f"paper_{name}.png")
+                path = out / f"paper_{name}.png"
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_bytes(paper_figure_png(reference.builtin_scenario(name), mine))
     wall = time.perf_counter() - began
     write_report(results, config, out, wall_time=wall)
     print(markdown_table(results))

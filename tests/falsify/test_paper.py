@@ -16,7 +16,7 @@ import reference
 from falsify.commands import paper as paper_command
 from falsify.outcomes import Margins, Outcome, classify, margins, stalled_steps
 from falsify.paper import METHODS, RESULT_COLUMNS, TABLE_I, Budget, Method, quick_config, run_one
-from falsify.paper_report import TABLE_COLUMNS
+from reports.paper_text import TABLE_COLUMNS
 
 FALSIFY = [sys.executable, "-m", "falsify"]
 

@@ -1,35 +1,38 @@
-"""Trajectory figures like the paper's Figs. 3-5 (matplotlib, Agg backend).
+"""Trajectory figures like the paper's Figs. 3-5 (``falsify paper``), drawn on the Agg canvas of :mod:`reports.canvas`.
 
-One PNG per scenario, one panel per method: obstacles filled, each agent's
-path coloured by its group, starts (circles), goals (crosses) and final
-positions (filled dots) marked, axes in metres.
+One figure per scenario, one panel per method: obstacles filled, each
+agent's path coloured by its group, starts (circles), goals (crosses) and
+final positions (filled dots) marked, axes in metres.  Rendering only: the
+runs are ``falsify.paper.RunResult`` records (their traces included).
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
-import matplotlib
+from matplotlib import colormaps
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle as CirclePatch
+from matplotlib.patches import Polygon as PolygonPatch
+from matplotlib.patches import Rectangle
 
-matplotlib.use("Agg")
+import reference
 
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.patches import Circle as CirclePatch  # noqa: E402
-from matplotlib.patches import Polygon as PolygonPatch  # noqa: E402
-from matplotlib.patches import Rectangle  # noqa: E402
+from .canvas import _png
 
-import reference  # noqa: E402
+__all__ = ["PAPER_DPI", "draw_obstacles", "paper_figure_png"]
 
-from .outcomes import Outcome  # noqa: E402
-from .paper import RunResult  # noqa: E402
+PAPER_DPI = 110
+"""Resolution of the paper figures (dots per inch)."""
 
-__all__ = ["plot_scenario", "draw_obstacles"]
+_NOT_RUN = ("unavailable", "error")
+"""Outcomes (``falsify.outcomes.Outcome`` values) of a run that has no trace to draw; its note is shown instead."""
 
 
-def draw_obstacles(ax: plt.Axes, scenario: reference.Scenario) -> None:
-    """Fill every obstacle of ``scenario`` on ``ax``."""
+def draw_obstacles(ax: Any, scenario: reference.Scenario) -> None:
+    """Fill every obstacle of ``scenario`` on ``ax`` (matplotlib axes)."""
     style = dict(facecolor="0.55", edgecolor="0.25", linewidth=0.6, zorder=1)
     for o in scenario.obstacles:
         if isinstance(o, reference.Circle):
@@ -51,13 +54,29 @@ def _limits(scenario: reference.Scenario) -> tuple[float, float, float, float]:
     return min(xs) - pad, max(xs) + pad, min(ys) - pad, max(ys) + pad
 
 
-def plot_scenario(scenario: reference.Scenario, results: Sequence[RunResult], path: Path) -> Path:
-    """Save the trajectories of ``results`` (all on ``scenario``) to ``path`` (PNG)."""
+def paper_figure_png(scenario: reference.Scenario, results: Sequence[Any], *, dpi: int = PAPER_DPI) -> bytes:
+    """PNG of the trajectories of ``results`` (all on ``scenario``), one panel per run, two panels a row.
+
+    Parameters
+    ----------
+    scenario : reference.Scenario
+    results : sequence of falsify.paper.RunResult
+        Each panel shows ``label`` and ``outcome``; the path of ``trace``
+        when there is one, else the ``note`` of an unavailable or failed run.
+    dpi : int, optional
+
+    Returns
+    -------
+    bytes
+        The PNG image.
+    """
     n = max(len(results), 1)
     cols = min(n, 2)
     rows = (n + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 5.0 * rows), squeeze=False)
-    colours = plt.get_cmap("tab10")
+    fig = Figure(figsize=(5.2 * cols, 5.0 * rows))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(rows, cols, squeeze=False)
+    colours = colormaps["tab10"]
     groups = scenario.group_ids
     x0, x1, y0, y1 = _limits(scenario)
     for ax, r in zip(axes.ravel(), results):
@@ -70,7 +89,7 @@ def plot_scenario(scenario: reference.Scenario, results: Sequence[RunResult], pa
                 c = colours(groups.index(int(scenario.groups[i])) % 10)
                 ax.plot(pos[:, i, 0], pos[:, i, 1], color=c, linewidth=1.0, zorder=2)
                 ax.plot(*pos[-1, i], "o", color=c, markersize=4, zorder=4)
-        elif r.outcome in (Outcome.UNAVAILABLE, Outcome.ERROR):
+        elif r.outcome.value in _NOT_RUN:
             ax.text(0.5, 0.5, r.note, transform=ax.transAxes, ha="center", va="center", wrap=True, fontsize=8)
         for i in range(scenario.n_agents):
             c = colours(groups.index(int(scenario.groups[i])) % 10)
@@ -94,7 +113,4 @@ def plot_scenario(scenario: reference.Scenario, results: Sequence[RunResult], pa
     fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 8), fontsize=8, frameon=False)
     fig.suptitle(f"{scenario.name}: closed-loop trajectories", fontsize=12)
     fig.tight_layout(rect=(0, 0.05, 1, 0.97))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _png(fig, dpi)
