@@ -32,8 +32,9 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from reference.atomic import write_json_atomic, write_text_atomic
-from reference.readings import LITERAL, format_value, reading
-from reports.reading_figure import outcome_grid_png
+from reference.readings import LITERAL
+from reports.reading_figure import sweep_grid_png
+from reports.text import reading_text
 
 from .reading_sweep import Combination, SweepConfig, family_of, load_run
 
@@ -190,11 +191,6 @@ def _charitable_of(table: Sequence[Row], config: SweepConfig) -> Row | None:
     return charitable(table) if any(s in FIGURES for s in config.scenarios) else None
 
 
-def _value(name: str, value: Any) -> str:
-    r = reading(name)
-    return format_value(value, r.numeric.units if r.numeric else "")
-
-
 def _share(row: Row, scenario: str) -> str:
     at = row.at_goal.get(scenario)
     return f" {at[0]}/{at[1]}" if at else ""
@@ -208,7 +204,7 @@ def markdown(table: Sequence[Row], config: SweepConfig) -> str:
     head = ["#", *names, *(f"{s} (H / C)" for s in config.scenarios), "claims", "figures"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row in sorted(table, key=_rank):
-        cells = [str(row.index), *(_value(n, row.varied[n]) if n in row.varied else "" for n in names)]
+        cells = [str(row.index), *(reading_text(n, row.varied[n]) if n in row.varied else "" for n in names)]
         cells += [f"{_SHORT.get(row.outcomes.get((s, 'hierarchical'), 'missing'), '?')}{_share(row, s)} / "
                   f"{_SHORT.get(row.outcomes.get((s, 'cbfqp'), 'missing'), '?')}" for s in config.scenarios]
         cells += [f"{row.score}/{row.possible}", ", ".join(row.figures) or "-"]
@@ -231,13 +227,13 @@ def markdown(table: Sequence[Row], config: SweepConfig) -> str:
     for group in dict.fromkeys(_group(s) for s in config.scenarios):
         members = [s for s in config.scenarios if _group(s) == group]
         good = [r for r in table if group in r.reproduced]
-        listed = "; ".join(", ".join(f"{n}={_value(n, v)}" for n, v in r.varied.items()) or "base set" for r in good)
+        listed = "; ".join(", ".join(f"{n}={reading_text(n, v)}" for n, v in r.varied.items()) or "base set" for r in good)
         where = group if members == [group] else f"{group}, all of {', '.join(members)}"
         text.append(f"- {figure_of(members[0])} ({where}): {len(good)} of {len(table)}" + (f": {listed}" if good else ""))
     best = _charitable_of(table, config)
     if best is not None:
         text += ["", "## The charitable combination", "",
-                 f"#{best.index}: " + (", ".join(f"{n}={_value(n, v)}" for n, v in best.varied.items()) or "base set")
+                 f"#{best.index}: " + (", ".join(f"{n}={reading_text(n, v)}" for n, v in best.varied.items()) or "base set")
                  + f" -- reproduces {best.paper_figures} of Figs. 3-5 ({', '.join(best.figures) or 'none'}), holds "
                  f"{best.score} of {best.possible} claims, brings {best.goal_share:.0%} of the agents of the paper's "
                  f"scenarios to their goals, {literalness(best)} of {len(best.varied)} varied readings at their "
@@ -261,13 +257,7 @@ def write_report(out: Path, config: SweepConfig, combos: Sequence[Combination]) 
     write_json_atomic(paths["json"], {"schema": "reading-sweep/1", "config": config.to_json(),
                                       "charitable": None if best is None else best.index,
                                       "rows": [r.to_json() for r in table]})
-    labels = [f"{row.index}: " + (" / ".join(_value(n, v) for n, v in row.varied.items()) or "base set")
-              for row in table]
-    columns = [f"{s}\n{k[0].upper()}" for s in config.scenarios for k in ("hierarchical", "cbfqp")]
-    cells = [[row.outcomes.get((s, k), "missing") for s in config.scenarios for k in ("hierarchical", "cbfqp")]
-             for row in table]
-    png = outcome_grid_png(labels, columns, cells, title=f"Outcome per reading ({config.name}): "
-                                                          f"{' / '.join(config.vary)}")
+    png = sweep_grid_png(table, config)
     tmp = paths["figure"].with_suffix(".png.tmp")
     tmp.write_bytes(png)
     tmp.replace(paths["figure"])

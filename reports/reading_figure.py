@@ -1,17 +1,23 @@
-"""The outcome grid of a readings sweep (``falsify readings``), drawn with
-matplotlib's Agg canvas into PNG bytes (no pyplot state)."""
+"""The outcome grid of a readings sweep (``falsify readings``), drawn on the
+Agg canvas of :mod:`reports.canvas` into PNG bytes (no pyplot state).
+
+Rendering only: :func:`sweep_grid_png` draws the rows of a sweep
+(``falsify.reading_report.Row``) as they were scored.
+"""
 
 from __future__ import annotations
 
-import io
-from typing import Sequence
+from typing import Any, Sequence
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-__all__ = ["OUTCOME_COLORS", "outcome_grid_png"]
+from .canvas import _png
+from .text import reading_text
+
+__all__ = ["OUTCOME_COLORS", "SWEEP_CONTROLLERS", "outcome_grid_png", "sweep_grid_png"]
 
 OUTCOME_COLORS = {
     "completed": "#2ca02c", "deadlocked": "#ff7f0e", "capped": "#bcbd22", "timed out": "#8c564b",
@@ -55,6 +61,35 @@ def outcome_grid_png(rows: Sequence[str], columns: Sequence[str], cells: Sequenc
     present = sorted({c for row in known for c in row}, key=names.index)
     ax.legend(handles=[Patch(facecolor=OUTCOME_COLORS[n], edgecolor="0.5", label=n) for n in present],
               loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=dpi)
-    return buffer.getvalue()
+    return _png(fig, dpi)
+
+
+SWEEP_CONTROLLERS = ("hierarchical", "cbfqp")
+"""The two runs of a sweep on each scenario: the hierarchical controller (H) and the CBF-QP baseline (C)."""
+
+
+def sweep_grid_png(table: Sequence[Any], config: Any, *, dpi: int = 90) -> bytes:
+    """The outcome grid of a readings sweep: one row per combination, one column per (scenario, controller).
+
+    Parameters
+    ----------
+    table : sequence of falsify.reading_report.Row
+        Each row's ``index``, ``varied`` readings (the row label) and
+        ``outcomes`` per (scenario, controller); a missing run is ``"missing"``.
+    config : falsify.reading_sweep.SweepConfig
+        Its ``scenarios`` (the columns, each with H and C), ``name`` and
+        ``vary`` (the title).
+    dpi : int, optional
+
+    Returns
+    -------
+    bytes
+        The PNG image (:func:`outcome_grid_png`).
+    """
+    labels = [f"{row.index}: " + (" / ".join(reading_text(n, v) for n, v in row.varied.items()) or "base set")
+              for row in table]
+    columns = [f"{s}\n{k[0].upper()}" for s in config.scenarios for k in SWEEP_CONTROLLERS]
+    cells = [[row.outcomes.get((s, k), "missing") for s in config.scenarios for k in SWEEP_CONTROLLERS]
+             for row in table]
+    return outcome_grid_png(labels, columns, cells, title=f"Outcome per reading ({config.name}): "
+                                                          f"{' / '.join(config.vary)}", dpi=dpi)

@@ -6,8 +6,10 @@ from __future__ import annotations
 import math
 from typing import Any, Iterable
 
+from reference.readings import format_value, reading
+
 __all__ = ["number", "fmt_number", "fmt_margin", "fmt_seconds", "semantics_text", "agents_text", "label_text",
-           "compact_ints", "where_text"]
+           "compact_ints", "where_text", "reading_text"]
 
 _SEMANTICS = {
     "sample": "at a sample",
@@ -94,3 +96,9 @@ def where_text(step: Any, t: Any, semantics: str | None) -> str:
     if semantics:
         parts.append(semantics_text(semantics))
     return ", ".join(parts) if parts else "n/a"
+
+
+def reading_text(name: str, value: Any) -> str:
+    """A value of the reading ``name`` of the paper with its units (``reference.readings``): ``0.5 m``, ``radius``."""
+    r = reading(name)
+    return format_value(value, r.numeric.units if r.numeric else "")
