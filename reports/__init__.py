@@ -23,7 +23,7 @@ from .plots import Mark, timeseries_png, trajectory_png
 from .render import render_directory, write_report
 from .results import SCHEMA, report_from_json, report_to_json
 from .series import TraceSeries, trace_series
-from .solution_map import solution_map, solution_map_png
+from .solution_map import solution_map_png
 from .tracedirs import TraceLoader
 
 # Detection order: the most specific first (register_loader puts new ones ahead).
@@ -37,5 +37,5 @@ __all__ = [
     "ReportError", "ReportFigures", "ReportPaths", "ResultFormatError", "SCHEMA", "SummaryLoader", "TableRow",
     "TraceLoader", "TraceSeries", "Violation", "find_loader", "load_directory", "loaders", "property_info",
     "register_loader", "render_directory", "render_html", "render_junit", "render_markdown", "report_figures",
-    "report_from_json", "report_to_json", "solution_map", "solution_map_png", "timeseries_png", "trace_series", "trajectory_png", "write_report",
+    "report_from_json", "report_to_json", "solution_map_png", "timeseries_png", "trace_series", "trajectory_png", "write_report",
 ]

@@ -2,35 +2,24 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-import pytest
 
-import reference
+from falsify.solution_map import SolutionMap, solution_map
 from reference.qp.arbiter import DAQPArbiter
-from reports import solution_map, solution_map_png
+from reports import solution_map_png
+from tests.falsify.test_solution_map import turn_around_trace
+
+PNG = b"\x89PNG\r\n\x1a\n"
 
 
-def _turn_around_trace() -> reference.Trace:
-    s = reference.Scenario("turn", reference.Params(max_steps=5),
-                           (reference.Agent((0.0, 0.0, math.pi), (1.0, 0.0), 0),), ())
-    return reference.simulate(s, reference.make_controller("cbfqp", s), steps=3)
+def test_png_of_a_computed_map():
+    png = solution_map_png(solution_map(turn_around_trace(), 0, 0, (0, 1, 0), DAQPArbiter(), half_width=1e-3,
+                                        samples=11))
+    assert png[:8] == PNG
 
 
-def test_the_map_crosses_the_jump_and_is_smooth_elsewhere():
-    trace = _turn_around_trace()
-    s, u = solution_map(trace, 0, 0, (0.0, 1.0, 0.0), DAQPArbiter(), half_width=1e-3, samples=41)
-    assert s.shape == (41,) and u.shape == (41, 2) and np.isfinite(u).all()
-    left, right = u[s < 0, 1], u[s > 0, 1]
-    assert np.sign(left).max() == np.sign(left).min() != np.sign(right).min() == np.sign(right).max()
-    assert np.abs(np.diff(left)).max() < 0.01 and np.abs(np.diff(right)).max() < 0.01   # continuous on each side
-    assert abs(right.mean() - left.mean()) > 1.0
-
-
-def test_png_and_bad_direction():
-    trace = _turn_around_trace()
-    png = solution_map_png(trace, 0, 0, (0, 1, 0), DAQPArbiter(), half_width=1e-3, samples=11)
-    assert png[:8] == b"\x89PNG\r\n\x1a\n"
-    with pytest.raises(ValueError, match="direction"):
-        solution_map(trace, 0, 0, (0, 0, 0), DAQPArbiter(), half_width=1e-3)
+def test_failed_solves_are_gaps_and_the_title_is_the_callers():
+    offsets = np.linspace(-1.0, 1.0, 5)
+    u = np.array([[0.1, 0.2], [np.nan, np.nan], [0.0, 0.0], [0.1, -0.2], [0.2, -0.4]])
+    record = SolutionMap(3, 1, np.array([1.0, 0.0, 0.0]), offsets, u, 0.2, 1.0)
+    assert solution_map_png(record, title="a jump", dpi=40)[:8] == PNG
