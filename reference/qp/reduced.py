@@ -175,6 +175,178 @@ def _feasible(u: np.ndarray, lines: list[tuple[np.ndarray, float]], tol: float) 
                for n, b in lines)
 
 
+@dataclass(frozen=True)
+class _Reduced:
+    """QP (3) in the reduced space of u: the soft rows, the hard lines and the maps back."""
+
+    W: np.ndarray
+    u0: np.ndarray
+    xs: np.ndarray
+    rows: _Rows
+    hard: list[tuple[np.ndarray, float]]
+    hard_src: list[tuple[str, int]]
+    sign: np.ndarray
+    soft_idx: list[int]
+    col_of_row: np.ndarray
+    slack_rows: list[np.ndarray]
+
+
+def _slack_columns(G: np.ndarray) -> tuple[list[np.ndarray], np.ndarray] | None:
+    """The row of each slack column and the slack column of each row (-1: none); None if a slack is shared."""
+    n_rows, nz = G.shape
+    slack_rows = [np.flatnonzero(G[:, j]) for j in range(2, nz)]
+    if any(len(r) > 1 for r in slack_rows):
+        return None
+    col_of_row = -np.ones(n_rows, dtype=int)
+    for j, r in enumerate(slack_rows):
+        if len(r):
+            col_of_row[r[0]] = j + 2
+    return slack_rows, col_of_row
+
+
+def _box_lines(zlo: np.ndarray, zhi: np.ndarray, hard: list[tuple[np.ndarray, float]],
+               hard_src: list[tuple[str, int]]) -> None:
+    """Append the input box (3j) to the hard lines."""
+    for i in range(2):
+        if math.isfinite(zlo[i]):
+            n = np.zeros(2); n[i] = 1.0
+            hard.append((n, float(zlo[i]))); hard_src.append(("lower", i))
+        if math.isfinite(zhi[i]):
+            n = np.zeros(2); n[i] = -1.0
+            hard.append((n, float(-zhi[i]))); hard_src.append(("upper", i))
+
+
+def _reduce(H: np.ndarray, f: np.ndarray, G: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+            zlo: np.ndarray, zhi: np.ndarray, hard_ratio: float) -> _Reduced | None:
+    """Eliminate every slack: the soft rows of f(u) and the hard lines of P; None if a row is two-sided."""
+    n_rows, nz = G.shape
+    columns = _slack_columns(G)
+    if columns is None:
+        return None
+    slack_rows, col_of_row = columns
+    W, u0 = H[:2], -f[:2] / H[:2]
+    # Slack values when their row does not bind.
+    xs = np.clip(-f / H, zlo, zhi)
+    soft_a, soft_c, soft_k, soft_l, soft_idx = [], [], [], [], []
+    hard: list[tuple[np.ndarray, float]] = []
+    hard_src: list[tuple[str, int]] = []
+    sign = np.zeros(n_rows)
+    for r in range(n_rows):
+        if math.isfinite(lo[r]) and math.isfinite(hi[r]):
+            return None
+        s = 1.0 if math.isfinite(lo[r]) else (-1.0 if math.isfinite(hi[r]) else 0.0)
+        sign[r] = s
+        if s == 0.0:
+            continue
+        a = s * G[r, :2]
+        b = s * (lo[r] if s > 0 else hi[r])
+        j = col_of_row[r]
+        B = s * G[r, j] if j >= 0 else 0.0
+        if abs(B) <= hard_ratio * float(np.abs(a).max()):
+            # A barrier at (or within rounding of) zero: the row is hard, its
+            # slack stays at its free value (exact up to |B y|).
+            hard.append((a, b - B * (xs[j] if j >= 0 else 0.0)))
+            hard_src.append(("row", r))
+            continue
+        wj, fj, ab = H[j], f[j], xs[j]
+        soft_a.append(a)
+        soft_c.append(b - B * ab)
+        soft_k.append(wj / (B * B))
+        soft_l.append((wj * ab + fj) / B)
+        soft_idx.append(r)
+        limit = zhi[j] if B > 0 else zlo[j]          # a . u >= b - B * limit
+        if math.isfinite(limit):
+            hard.append((a, b - B * limit))
+            hard_src.append(("limit", r))
+    _box_lines(zlo, zhi, hard, hard_src)
+    rows = _Rows(np.array(soft_a).reshape(-1, 2), np.array(soft_c), np.array(soft_k), np.array(soft_l))
+    return _Reduced(W, u0, xs, rows, hard, hard_src, sign, soft_idx, col_of_row, slack_rows)
+
+
+def _minimize(red: _Reduced, tol: float) -> np.ndarray | None:
+    """The best feasible candidate: the free minimizer, then the line minima on P's edges and the kinks."""
+    rows, W, u0, hard = red.rows, red.W, red.u0, red.hard
+    cands: list[np.ndarray] = []
+    u_free = _newton(rows, W, u0)
+    smooth = not np.any(rows.l)
+    if _feasible(u_free, hard, tol):
+        cands.append(u_free)
+    lines = list(hard) if not (cands and smooth) else []
+    kinks = [(rows.a[i], float(rows.c[i])) for i in np.flatnonzero(rows.l != 0)] if lines or not smooth else []
+    for idx, (n, b) in enumerate(lines + kinks):
+        seg = _segment(n, b, hard, idx if idx < len(lines) else -1, tol)
+        if seg is None:
+            continue
+        p, d, t0, t1 = seg
+        if not (math.isfinite(t0) or math.isfinite(t1)) and not hard:
+            continue
+        t = _line_min(rows, W, u0, p, d, t0, t1)
+        if math.isfinite(t):
+            cands.append(p + t * d)
+    cands = [u for u in cands if np.isfinite(u).all() and _feasible(u, hard, 1e3 * tol)]
+    if not cands:
+        return None
+    return min(cands, key=lambda c: rows.f(c, W, u0))
+
+
+def _soft_slacks(red: _Reduced, u: np.ndarray, H: np.ndarray, f: np.ndarray, G: np.ndarray,
+                 zlo: np.ndarray, zhi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The slacks at u and the multipliers (>= 0) of the soft rows in >= form."""
+    rows, sign, col_of_row = red.rows, red.sign, red.col_of_row
+    x = red.xs.copy()
+    x[:2] = u
+    lam = np.zeros(G.shape[0])          # >= 0, multipliers of the rows in >= form
+    for i, r in enumerate(red.soft_idx):
+        j = col_of_row[r]
+        s = float(rows.c[i] - rows.a[i] @ u)
+        if s > 0:
+            B = sign[r] * G[r, j]
+            x[j] = red.xs[j] + s / B
+            x[j] = min(max(x[j], zlo[j]), zhi[j])
+            lam[r] = max((H[j] * x[j] + f[j]) / B, 0.0)
+    return x, lam
+
+
+def _hard_multipliers(red: _Reduced, u: np.ndarray, lam: np.ndarray, G: np.ndarray,
+                      tol: float) -> np.ndarray:
+    """Multipliers of the hard constraints active at u: sum mu_h n_h = g (nnls)."""
+    hard = red.hard
+    g = red.W * (u - red.u0) - lam @ (red.sign[:, None] * G[:, :2])
+    active = [h for h, (n, b) in enumerate(hard) if abs(float(n @ u) - b) <= 1e3 * tol * max(1.0, abs(b))]
+    mu = np.zeros(len(hard))
+    if active and np.any(g):
+        from scipy.optimize import nnls
+
+        N = np.array([hard[h][0] for h in active]).T
+        sol, _ = nnls(N, g)
+        mu[active] = sol
+    return mu
+
+
+def _hard_duals(red: _Reduced, mu: np.ndarray, lam: np.ndarray, x: np.ndarray, G: np.ndarray,
+                zlo: np.ndarray, zhi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Row and bound multipliers (OSQP signs) from mu; a binding slack limit sets its slack in x."""
+    sign, col_of_row = red.sign, red.col_of_row
+    y_rows = -sign * lam
+    y_bounds = np.zeros(G.shape[1])
+    for h, (kind, i) in enumerate(red.hard_src):
+        if mu[h] == 0:
+            continue
+        if kind == "row":
+            y_rows[i] += -sign[i] * mu[h]
+        elif kind == "lower":
+            y_bounds[i] -= mu[h]
+        elif kind == "upper":
+            y_bounds[i] += mu[h]
+        else:                                  # the bound of the row's slack binds
+            r = i
+            j = col_of_row[r]
+            B = sign[r] * G[r, j]
+            y_rows[r] += -sign[r] * mu[h]
+            x[j] = zhi[j] if B > 0 else zlo[j]
+    return y_rows, y_bounds
+
+
 def solve_reduced(H: np.ndarray, f: np.ndarray, G: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                   zlo: np.ndarray, zhi: np.ndarray, *, tol: float = 1e-11, hard_ratio: float = 0.0) -> ReducedResult:
     """Solve ``min 1/2 z^T diag(H) z + f^T z  s.t.  lo <= G z <= hi, zlo <= z <= zhi`` exactly.
@@ -204,121 +376,22 @@ def solve_reduced(H: np.ndarray, f: np.ndarray, G: np.ndarray, lo: np.ndarray, h
         ``"unsupported"`` when the matrices do not have the structure above.
     """
     H, f, G = np.asarray(H, float), np.asarray(f, float), np.asarray(G, float)
-    n_rows, nz = G.shape
+    nz = G.shape[1]
     if nz < 2 or np.any(H <= 0):
         return ReducedResult("unsupported")
-    slack_rows = [np.flatnonzero(G[:, j]) for j in range(2, nz)]
-    if any(len(r) > 1 for r in slack_rows):
+    red = _reduce(H, f, G, lo, hi, zlo, zhi, hard_ratio)
+    if red is None:
         return ReducedResult("unsupported")
-    col_of_row = -np.ones(n_rows, dtype=int)
-    for j, r in enumerate(slack_rows):
-        if len(r):
-            col_of_row[r[0]] = j + 2
-    W, u0 = H[:2], -f[:2] / H[:2]
-    # Slack values when their row does not bind.
-    xs = np.clip(-f / H, zlo, zhi)
-    soft_a, soft_c, soft_k, soft_l, soft_idx = [], [], [], [], []
-    hard: list[tuple[np.ndarray, float]] = []
-    hard_src: list[tuple[str, int]] = []
-    sign = np.zeros(n_rows)
-    for r in range(n_rows):
-        if math.isfinite(lo[r]) and math.isfinite(hi[r]):
-            return ReducedResult("unsupported")
-        s = 1.0 if math.isfinite(lo[r]) else (-1.0 if math.isfinite(hi[r]) else 0.0)
-        sign[r] = s
-        if s == 0.0:
-            continue
-        a = s * G[r, :2]
-        b = s * (lo[r] if s > 0 else hi[r])
-        j = col_of_row[r]
-        B = s * G[r, j] if j >= 0 else 0.0
-        if abs(B) <= hard_ratio * float(np.abs(a).max()):
-            # A barrier at (or within rounding of) zero: the row is hard, its
-            # slack stays at its free value (exact up to |B y|).
-            hard.append((a, b - B * (xs[j] if j >= 0 else 0.0)))
-            hard_src.append(("row", r))
-            continue
-        wj, fj, ab = H[j], f[j], xs[j]
-        soft_a.append(a)
-        soft_c.append(b - B * ab)
-        soft_k.append(wj / (B * B))
-        soft_l.append((wj * ab + fj) / B)
-        soft_idx.append(r)
-        limit = zhi[j] if B > 0 else zlo[j]          # a . u >= b - B * limit
-        if math.isfinite(limit):
-            hard.append((a, b - B * limit))
-            hard_src.append(("limit", r))
-    for i in range(2):
-        if math.isfinite(zlo[i]):
-            n = np.zeros(2); n[i] = 1.0
-            hard.append((n, float(zlo[i]))); hard_src.append(("lower", i))
-        if math.isfinite(zhi[i]):
-            n = np.zeros(2); n[i] = -1.0
-            hard.append((n, float(-zhi[i]))); hard_src.append(("upper", i))
-    rows = _Rows(np.array(soft_a).reshape(-1, 2), np.array(soft_c), np.array(soft_k), np.array(soft_l))
-    cands: list[np.ndarray] = []
-    u_free = _newton(rows, W, u0)
-    smooth = not np.any(rows.l)
-    if _feasible(u_free, hard, tol):
-        cands.append(u_free)
-    lines = list(hard) if not (cands and smooth) else []
-    kinks = [(rows.a[i], float(rows.c[i])) for i in np.flatnonzero(rows.l != 0)] if lines or not smooth else []
-    for idx, (n, b) in enumerate(lines + kinks):
-        seg = _segment(n, b, hard, idx if idx < len(lines) else -1, tol)
-        if seg is None:
-            continue
-        p, d, t0, t1 = seg
-        if not (math.isfinite(t0) or math.isfinite(t1)) and not hard:
-            continue
-        t = _line_min(rows, W, u0, p, d, t0, t1)
-        if math.isfinite(t):
-            cands.append(p + t * d)
-    cands = [u for u in cands if np.isfinite(u).all() and _feasible(u, hard, 1e3 * tol)]
-    if not cands:
+    u = _minimize(red, tol)
+    if u is None:
         return ReducedResult("infeasible")
-    u = min(cands, key=lambda c: rows.f(c, W, u0))
     # Recover the slacks and the multipliers.
-    x = xs.copy()
-    x[:2] = u
-    lam = np.zeros(n_rows)              # >= 0, multipliers of the rows in >= form
-    for i, r in enumerate(soft_idx):
-        j = col_of_row[r]
-        s = float(rows.c[i] - rows.a[i] @ u)
-        if s > 0:
-            B = sign[r] * G[r, j]
-            x[j] = xs[j] + s / B
-            x[j] = min(max(x[j], zlo[j]), zhi[j])
-            lam[r] = max((H[j] * x[j] + f[j]) / B, 0.0)
-    # Multipliers of the hard constraints active at u: sum mu_h n_h = g (nnls).
-    g = W * (u - u0) - lam @ (sign[:, None] * G[:, :2])
-    active = [h for h, (n, b) in enumerate(hard) if abs(float(n @ u) - b) <= 1e3 * tol * max(1.0, abs(b))]
-    mu = np.zeros(len(hard))
-    if active and np.any(g):
-        from scipy.optimize import nnls
-
-        N = np.array([hard[h][0] for h in active]).T
-        sol, _ = nnls(N, g)
-        mu[active] = sol
-    y_rows = -sign * lam
-    y_bounds = np.zeros(nz)
-    for h, (kind, i) in enumerate(hard_src):
-        if mu[h] == 0:
-            continue
-        if kind == "row":
-            y_rows[i] += -sign[i] * mu[h]
-        elif kind == "lower":
-            y_bounds[i] -= mu[h]
-        elif kind == "upper":
-            y_bounds[i] += mu[h]
-        else:                                  # the bound of the row's slack binds
-            r = i
-            j = col_of_row[r]
-            B = sign[r] * G[r, j]
-            y_rows[r] += -sign[r] * mu[h]
-            x[j] = zhi[j] if B > 0 else zlo[j]
+    x, lam = _soft_slacks(red, u, H, f, G, zlo, zhi)
+    mu = _hard_multipliers(red, u, lam, G, tol)
+    y_rows, y_bounds = _hard_duals(red, mu, lam, x, G, zlo, zhi)
     # Slack bound multipliers from stationarity of the slacks: w x + f + G_rj y_r + yb_j = 0.
     for j in range(2, nz):
-        rr = slack_rows[j - 2]
+        rr = red.slack_rows[j - 2]
         rest = H[j] * x[j] + f[j] + (G[rr[0], j] * y_rows[rr[0]] if len(rr) else 0.0)
         at_bound = (x[j] <= zlo[j]) or (x[j] >= zhi[j])
         if at_bound:
