@@ -173,11 +173,7 @@ def write_trace(trace: Trace, out: str | Path, *, force: bool = False) -> Path:
 def update_summary(directory: str | Path, updates: Mapping[str, Any]) -> dict[str, Any]:
     """Merge ``updates`` into ``directory/summary.json`` atomically; returns the result."""
     path = Path(directory) / "summary.json"
-    summary: dict[str, Any] = {}
-    if path.exists():
-        summary = _read_json(path)
-        if not isinstance(summary, dict):
-            raise TraceError(f"{path}: expected a JSON object")
+    summary = _read_summary(path)
     summary.update(updates)
     write_json_atomic(path, summary)
     return summary
@@ -213,33 +209,54 @@ def _numeric(frame: pd.DataFrame, path: Path, column: str, *, finite: bool = Tru
     return values
 
 
-def read_trace(directory: str | Path) -> Trace:
-    """Read and validate a trace directory written by any implementation.
+@dataclass(frozen=True)
+class _States:
+    """What ``states.csv`` holds, validated (see :class:`Trace`)."""
 
-    Raises
-    ------
-    TraceError
-        Naming the file, the column and the row of the first problem.
-    """
-    directory = Path(directory)
+    t: np.ndarray
+    poses: np.ndarray
+    controls: np.ndarray
+    goals: np.ndarray
+    columns: dict[str, np.ndarray]
+
+
+def _read_summary(path: Path) -> dict[str, Any]:
+    """``summary.json`` as a dict; empty when absent."""
+    summary: dict[str, Any] = {}
+    if path.exists():
+        summary = _read_json(path)
+        if not isinstance(summary, dict):
+            raise TraceError(f"{path}: expected a JSON object")
+    return summary
+
+
+def _read_scenario(directory: Path) -> Scenario:
+    """The trace directory's ``scenario.json``."""
     if not directory.is_dir():
         raise TraceError(f"{directory}: not a directory")
     scenario_path = directory / "scenario.json"
     if not scenario_path.exists():
         raise TraceError(f"{scenario_path}: missing (every trace directory holds its scenario)")
     try:
-        scenario = scenario_from_json(_read_json(scenario_path), str(scenario_path))
+        return scenario_from_json(_read_json(scenario_path), str(scenario_path))
     except ScenarioError as exc:
         raise TraceError(str(exc)) from None
-    n = scenario.n_agents
 
-    states_path = directory / "states.csv"
+
+def _read_table(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
+    """A CSV file of the trace that has each of ``columns``."""
+    frame = _read_csv(path)
+    missing = [c for c in columns if c not in frame.columns]
+    if missing:
+        raise TraceError(f"{path}: missing column(s) {', '.join(missing)}")
+    return frame
+
+
+def _states_frame(states_path: Path, n: int) -> pd.DataFrame:
+    """``states.csv`` sorted by step and agent, each of the n agents once on every step 0, 1, 2, ..."""
     if not states_path.exists():
         raise TraceError(f"{states_path}: missing")
-    frame = _read_csv(states_path)
-    missing = [c for c in STATE_COLUMNS if c not in frame.columns]
-    if missing:
-        raise TraceError(f"{states_path}: missing column(s) {', '.join(missing)}")
+    frame = _read_table(states_path, STATE_COLUMNS)
     if frame.empty:
         raise TraceError(f"{states_path}: no rows")
     for column in ("step", "agent"):
@@ -250,7 +267,6 @@ def read_trace(directory: str | Path) -> Trace:
         frame[column] = values.astype(int)
     frame = frame.sort_values(["step", "agent"], kind="stable").reset_index(drop=True)
     steps = np.unique(frame["step"].to_numpy())
-    k1 = len(steps)
     if steps[0] != 0 or np.any(np.diff(steps) != 1):
         raise TraceError(f"{states_path}: steps must run 0, 1, 2, ... without gaps (found {steps[:5].tolist()}...)")
     counts = frame.groupby("step")["agent"].apply(lambda a: tuple(a)).to_dict()
@@ -261,6 +277,14 @@ def read_trace(directory: str | Path) -> Trace:
                 f"{states_path}: step {k} lists agents {list(counts[k])[:10]}, expected each of 0..{n - 1} once "
                 f"(scenario.json has {n} agents)"
             )
+    return frame
+
+
+def _read_states(states_path: Path, n: int) -> _States:
+    """The sampling instants, poses, controls, goals and extra columns of ``states.csv``."""
+    frame = _states_frame(states_path, n)
+    k1 = len(np.unique(frame["step"].to_numpy()))
+
     def grid(column: str, finite: bool = True) -> np.ndarray:
         return _numeric(frame, states_path, column, finite=finite).reshape(k1, n)
 
@@ -283,51 +307,59 @@ def read_trace(directory: str | Path) -> Trace:
         values = pd.to_numeric(frame[column], errors="coerce")
         if values.notna().all() or values.notna().sum() == frame[column].notna().sum():
             extra[column] = values.to_numpy(dtype=float).reshape(k1, n)
+    return _States(t=t, poses=poses, controls=controls, goals=goals, columns=extra)
 
-    edges = None
-    edges_path = directory / "edges.csv"
-    if edges_path.exists():
-        ef = _read_csv(edges_path)
-        missing = [c for c in ("step", "i", "j") if c not in ef.columns]
-        if missing:
-            raise TraceError(f"{edges_path}: missing column(s) {', '.join(missing)}")
-        cols = {c: _numeric(ef, edges_path, c) for c in ("step", "i", "j")}
-        for c, values in cols.items():
-            if np.any(values != np.round(values)):
-                raise TraceError(f"{edges_path}: column {c!r} must hold integers")
-        s, i, j = (cols[c].astype(int) for c in ("step", "i", "j"))
-        bad = np.flatnonzero((i < 0) | (i >= n) | (j < 0) | (j >= n) | (i == j))
-        if bad.size:
-            raise TraceError(f"{edges_path}: row {bad[0] + 2}: edge ({i[bad[0]]}, {j[bad[0]]}) is not between two distinct agents of 0..{n - 1}")
-        bad = np.flatnonzero((s < 0) | (s >= max(k1 - 1, 1)))
-        if bad.size:
-            raise TraceError(f"{edges_path}: row {bad[0] + 2}: step {s[bad[0]]} outside 0..{k1 - 2}")
-        pairs = np.column_stack((np.minimum(i, j), np.maximum(i, j)))
-        edges = tuple(np.unique(pairs[s == k], axis=0).reshape(-1, 2) for k in range(k1 - 1))
 
-    qp = None
-    qp_path = directory / "qp.csv"
-    if qp_path.exists():
-        qp = _read_csv(qp_path)
-        missing = [c for c in ("step", "agent", "status") if c not in qp.columns]
-        if missing:
-            raise TraceError(f"{qp_path}: missing column(s) {', '.join(missing)}")
+def _read_edges(edges_path: Path, n: int, k1: int) -> tuple[np.ndarray, ...] | None:
+    """The maintained graph of each step from ``edges.csv``; None when absent."""
+    if not edges_path.exists():
+        return None
+    ef = _read_table(edges_path, ("step", "i", "j"))
+    cols = {c: _numeric(ef, edges_path, c) for c in ("step", "i", "j")}
+    for c, values in cols.items():
+        if np.any(values != np.round(values)):
+            raise TraceError(f"{edges_path}: column {c!r} must hold integers")
+    s, i, j = (cols[c].astype(int) for c in ("step", "i", "j"))
+    bad = np.flatnonzero((i < 0) | (i >= n) | (j < 0) | (j >= n) | (i == j))
+    if bad.size:
+        raise TraceError(f"{edges_path}: row {bad[0] + 2}: edge ({i[bad[0]]}, {j[bad[0]]}) is not between two distinct agents of 0..{n - 1}")
+    bad = np.flatnonzero((s < 0) | (s >= max(k1 - 1, 1)))
+    if bad.size:
+        raise TraceError(f"{edges_path}: row {bad[0] + 2}: step {s[bad[0]]} outside 0..{k1 - 2}")
+    pairs = np.column_stack((np.minimum(i, j), np.maximum(i, j)))
+    return tuple(np.unique(pairs[s == k], axis=0).reshape(-1, 2) for k in range(k1 - 1))
 
+
+def _read_qp(qp_path: Path) -> pd.DataFrame | None:
+    """The QP records of ``qp.csv``; None when absent."""
+    if not qp_path.exists():
+        return None
+    return _read_table(qp_path, ("step", "agent", "status"))
+
+
+def read_trace(directory: str | Path) -> Trace:
+    """Read and validate a trace directory written by any implementation.
+
+    Raises
+    ------
+    TraceError
+        Naming the file, the column and the row of the first problem.
+    """
+    directory = Path(directory)
+    scenario = _read_scenario(directory)
+    n = scenario.n_agents
+    states = _read_states(directory / "states.csv", n)
+    k1 = states.t.shape[0]
+    edges = _read_edges(directory / "edges.csv", n, k1)
+    qp = _read_qp(directory / "qp.csv")
     events = _read_jsonl(directory / "events.jsonl")
     decisions = _read_jsonl(directory / "decisions.jsonl")
     if decisions is not None:
         _check_decisions(directory / "decisions.jsonl", decisions, k1 - 1)
-
-    summary: dict[str, Any] = {}
-    summary_path = directory / "summary.json"
-    if summary_path.exists():
-        summary = _read_json(summary_path)
-        if not isinstance(summary, dict):
-            raise TraceError(f"{summary_path}: expected a JSON object")
-
+    summary = _read_summary(directory / "summary.json")
     return Trace(
-        scenario=scenario, t=t, poses=poses, controls=controls, goals=goals,
-        edges=edges, qp=qp, events=events, decisions=decisions, columns=extra, summary=summary,
+        scenario=scenario, t=states.t, poses=states.poses, controls=states.controls, goals=states.goals,
+        edges=edges, qp=qp, events=events, decisions=decisions, columns=states.columns, summary=summary,
     )
 
 
