@@ -215,6 +215,106 @@ def connectivity_edges(scenario: Scenario, mode: str) -> np.ndarray:
     return np.array(sorted(out), dtype=int).reshape(-1, 2)
 
 
+def _layout(scenario: Scenario, options: MPCOptions) -> MPCLayout:
+    """The block sizes of the scenario's NLP."""
+    n = scenario.n_agents
+    return MPCLayout(
+        n_agents=n,
+        horizon=options.horizon,
+        pairs=np.array(list(itertools.combinations(range(n), 2)), dtype=int).reshape(-1, 2),
+        circles=tuple(k for k, o in enumerate(scenario.obstacles) if not is_polygonal(o)),
+        polygons=tuple(k for k, o in enumerate(scenario.obstacles) if is_polygonal(o)),
+        edges=connectivity_edges(scenario, options.connectivity),
+    )
+
+
+def _nlp(scenario: Scenario, options: MPCOptions, lay: MPCLayout) -> dict[str, ca.SX]:
+    """The NLP's decision vector, parameters, cost and constraints (the module docstring's blocks)."""
+    n, horizon = lay.n_agents, lay.horizon
+    n_poly = len(lay.polygons)
+    w = ca.SX.sym("w", horizon * lay.n_var_step)
+    par = ca.SX.sym("p", 5 * n + horizon * n_poly * n * 3)
+    x_prev = [par[0:n], par[n : 2 * n], par[2 * n : 3 * n]]
+    gx, gy = par[3 * n : 4 * n], par[4 * n : 5 * n]
+    hp0 = 5 * n
+    dt = scenario.params.dt
+    cost = 0
+    rows = []
+    pi_, pj_ = lay.pairs[:, 0].tolist(), lay.pairs[:, 1].tolist()
+    ei, ej = lay.edges[:, 0].tolist(), lay.edges[:, 1].tolist()
+    for k in range(horizon):
+        base = k * lay.n_var_step
+        v, om = w[base : base + n], w[base + n : base + 2 * n]
+        x, y, th = w[base + 2 * n : base + 3 * n], w[base + 3 * n : base + 4 * n], w[base + 4 * n : base + 5 * n]
+        half = om * (dt / 2)
+        chord = v * dt * safe_sinc(half)
+        heading = x_prev[2] + half
+        rows.append(x - (x_prev[0] + chord * ca.cos(heading)))
+        rows.append(y - (x_prev[1] + chord * ca.sin(heading)))
+        rows.append(th - (x_prev[2] + om * dt))
+        if len(pi_):
+            rows.append((x[pi_] - x[pj_]) ** 2 + (y[pi_] - y[pj_]) ** 2)
+        for m in lay.circles:
+            cx, cy = scenario.obstacles[m].center
+            rows.append((x - cx) ** 2 + (y - cy) ** 2)
+        for q in range(n_poly):
+            off = hp0 + ((k * n_poly + q) * n) * 3
+            hp = ca.reshape(par[off : off + 3 * n], 3, n).T  # rows: agents; columns: n_x, n_y, b
+            rows.append(hp[:, 0] * x + hp[:, 1] * y - hp[:, 2])
+        if len(ei):
+            rows.append((x[ei] - x[ej]) ** 2 + (y[ei] - y[ej]) ** 2)
+        dist2 = ca.sumsqr(x - gx) + ca.sumsqr(y - gy)
+        cost += options.weight_goal * dist2 + options.weight_v * ca.sumsqr(v) + options.weight_omega * ca.sumsqr(om)
+        if k == horizon - 1:
+            cost += options.weight_terminal * dist2
+        x_prev = [x, y, th]
+    return {"x": w, "p": par, "f": cost, "g": ca.vertcat(*rows)}
+
+
+def _ipopt_options(options: MPCOptions) -> dict[str, object]:
+    """IPOPT's options, the warm-start ones included when ``options.warm_start``."""
+    ipopt = {
+        "print_level": 0,
+        "sb": "yes",
+        "max_iter": options.max_iter,
+        "max_cpu_time": float(options.time_limit),
+        "tol": options.tol,
+        "acceptable_tol": max(options.tol, 1e-4),
+        "acceptable_iter": 5,
+    }
+    if options.warm_start:
+        ipopt.update({
+            "warm_start_init_point": "yes",
+            "warm_start_bound_push": 1e-6,
+            "warm_start_slack_bound_push": 1e-6,
+            "warm_start_mult_bound_push": 1e-6,
+            "mu_init": 1e-4,
+            "mu_strategy": "adaptive",
+        })
+    return ipopt
+
+
+def _constraint_bounds(scenario: Scenario, options: MPCOptions, lay: MPCLayout) -> tuple[np.ndarray, np.ndarray]:
+    """The bound templates ``lbg``, ``ubg`` of the constraints, shape (T, n_con_step)."""
+    p = scenario.params
+    margin = options.safety_margin
+    d_m = p.safety_distance
+    lbg = np.empty((lay.horizon, lay.n_con_step))
+    ubg = np.empty((lay.horizon, lay.n_con_step))
+    lbg[:, lay.block("dynamics")] = 0.0
+    ubg[:, lay.block("dynamics")] = 0.0
+    lbg[:, lay.block("pairs")] = (2 * d_m + margin) ** 2
+    ubg[:, lay.block("pairs")] = _INF
+    radii = np.repeat([scenario.obstacles[m].radius for m in lay.circles], lay.n_agents) if lay.circles else np.empty(0)
+    lbg[:, lay.block("circles")] = (radii + d_m + margin) ** 2
+    ubg[:, lay.block("circles")] = _INF
+    lbg[:, lay.block("polygons")] = d_m + margin
+    ubg[:, lay.block("polygons")] = _INF
+    lbg[:, lay.block("edges")] = -_INF
+    ubg[:, lay.block("edges")] = (p.sensing_radius - margin) ** 2
+    return lbg, ubg
+
+
 class MPCProblem:
     """The parametric NLP of the MPC baseline and its IPOPT solver, built once.
 
@@ -229,95 +329,18 @@ class MPCProblem:
         self.options = options
         p = scenario.params
         n, horizon = scenario.n_agents, options.horizon
-        self.layout = MPCLayout(
-            n_agents=n,
-            horizon=horizon,
-            pairs=np.array(list(itertools.combinations(range(n), 2)), dtype=int).reshape(-1, 2),
-            circles=tuple(k for k, o in enumerate(scenario.obstacles) if not is_polygonal(o)),
-            polygons=tuple(k for k, o in enumerate(scenario.obstacles) if is_polygonal(o)),
-            edges=connectivity_edges(scenario, options.connectivity),
-        )
+        self.layout = _layout(scenario, options)
         lay = self.layout
-        n_poly = len(lay.polygons)
-        w = ca.SX.sym("w", horizon * lay.n_var_step)
-        par = ca.SX.sym("p", 5 * n + horizon * n_poly * n * 3)
-        x_prev = [par[0:n], par[n : 2 * n], par[2 * n : 3 * n]]
-        gx, gy = par[3 * n : 4 * n], par[4 * n : 5 * n]
-        hp0 = 5 * n
-        dt = p.dt
-        cost = 0
-        rows = []
-        pi_, pj_ = lay.pairs[:, 0].tolist(), lay.pairs[:, 1].tolist()
-        ei, ej = lay.edges[:, 0].tolist(), lay.edges[:, 1].tolist()
-        for k in range(horizon):
-            base = k * lay.n_var_step
-            v, om = w[base : base + n], w[base + n : base + 2 * n]
-            x, y, th = w[base + 2 * n : base + 3 * n], w[base + 3 * n : base + 4 * n], w[base + 4 * n : base + 5 * n]
-            half = om * (dt / 2)
-            chord = v * dt * safe_sinc(half)
-            heading = x_prev[2] + half
-            rows.append(x - (x_prev[0] + chord * ca.cos(heading)))
-            rows.append(y - (x_prev[1] + chord * ca.sin(heading)))
-            rows.append(th - (x_prev[2] + om * dt))
-            if len(pi_):
-                rows.append((x[pi_] - x[pj_]) ** 2 + (y[pi_] - y[pj_]) ** 2)
-            for m in lay.circles:
-                cx, cy = scenario.obstacles[m].center
-                rows.append((x - cx) ** 2 + (y - cy) ** 2)
-            for q in range(n_poly):
-                off = hp0 + ((k * n_poly + q) * n) * 3
-                hp = ca.reshape(par[off : off + 3 * n], 3, n).T  # rows: agents; columns: n_x, n_y, b
-                rows.append(hp[:, 0] * x + hp[:, 1] * y - hp[:, 2])
-            if len(ei):
-                rows.append((x[ei] - x[ej]) ** 2 + (y[ei] - y[ej]) ** 2)
-            dist2 = ca.sumsqr(x - gx) + ca.sumsqr(y - gy)
-            cost += options.weight_goal * dist2 + options.weight_v * ca.sumsqr(v) + options.weight_omega * ca.sumsqr(om)
-            if k == horizon - 1:
-                cost += options.weight_terminal * dist2
-            x_prev = [x, y, th]
-        g = ca.vertcat(*rows)
-        ipopt = {
-            "print_level": 0,
-            "sb": "yes",
-            "max_iter": options.max_iter,
-            "max_cpu_time": float(options.time_limit),
-            "tol": options.tol,
-            "acceptable_tol": max(options.tol, 1e-4),
-            "acceptable_iter": 5,
-        }
-        if options.warm_start:
-            ipopt.update({
-                "warm_start_init_point": "yes",
-                "warm_start_bound_push": 1e-6,
-                "warm_start_slack_bound_push": 1e-6,
-                "warm_start_mult_bound_push": 1e-6,
-                "mu_init": 1e-4,
-                "mu_strategy": "adaptive",
-            })
+        nlp = _nlp(scenario, options, lay)
+        ipopt = _ipopt_options(options)
         self._solver_warm: ca.Function | None = None
-        nlp = {"x": w, "p": par, "f": cost, "g": g}
         base_opts = {"print_time": False, "record_time": True, "error_on_fail": False}
         self._solver = ca.nlpsol("mpc_cold", "ipopt", nlp, {**base_opts, "ipopt": {k: v for k, v in ipopt.items()
                                                                                    if not k.startswith(("warm_start", "mu_"))}})
         if options.warm_start:
             self._solver_warm = ca.nlpsol("mpc_warm", "ipopt", nlp, {**base_opts, "ipopt": ipopt})
         # Bound templates.
-        margin = options.safety_margin
-        d_m = p.safety_distance
-        lbg = np.empty((horizon, lay.n_con_step))
-        ubg = np.empty((horizon, lay.n_con_step))
-        lbg[:, lay.block("dynamics")] = 0.0
-        ubg[:, lay.block("dynamics")] = 0.0
-        lbg[:, lay.block("pairs")] = (2 * d_m + margin) ** 2
-        ubg[:, lay.block("pairs")] = _INF
-        radii = np.repeat([scenario.obstacles[m].radius for m in lay.circles], n) if lay.circles else np.empty(0)
-        lbg[:, lay.block("circles")] = (radii + d_m + margin) ** 2
-        ubg[:, lay.block("circles")] = _INF
-        lbg[:, lay.block("polygons")] = d_m + margin
-        ubg[:, lay.block("polygons")] = _INF
-        lbg[:, lay.block("edges")] = -_INF
-        ubg[:, lay.block("edges")] = (p.sensing_radius - margin) ** 2
-        self.lbg, self.ubg = lbg, ubg
+        self.lbg, self.ubg = _constraint_bounds(scenario, options, lay)
         lbx = np.full((horizon, 5, n), -_INF)
         ubx = np.full((horizon, 5, n), _INF)
         lbx[:, 0], ubx[:, 0] = -p.v_max, p.v_max
