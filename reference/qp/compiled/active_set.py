@@ -235,6 +235,75 @@ def _most_violated(data: np.ndarray, l: np.ndarray, u: np.ndarray, row_mask: np.
 
 
 @jit
+def _direction(normals: np.ndarray, m: int, p_inv: np.ndarray, n_p: np.ndarray, G: np.ndarray,
+               r_vec: np.ndarray, step: np.ndarray) -> bool:
+    """``r = (N P^-1 N^T)^-1 N P^-1 n_p`` and the primal direction ``P^-1 (n_p - N^T r)``; False if N is singular."""
+    nz = p_inv.shape[0]
+    for c in range(nz):
+        step[c] = p_inv[c] * n_p[c]
+    if m:
+        _schur(normals, m, p_inv, G)
+        if not _cholesky(G, m):
+            return False
+        for i in range(m):
+            s = 0.0
+            for c in range(nz):
+                s += normals[i, c] * p_inv[c] * n_p[c]
+            r_vec[i] = s
+        _cholesky_solve(G, m, r_vec)
+        for i in range(m):
+            for c in range(nz):
+                step[c] -= p_inv[c] * normals[i, c] * r_vec[i]
+    return True
+
+
+@jit
+def _dual_step(mult: np.ndarray, r_vec: np.ndarray, m: int) -> tuple[float, int]:
+    """The dual step length, the first working multiplier to reach 0, and that multiplier's position (-1: none)."""
+    t_dual, drop = math.inf, -1
+    for i in range(m):
+        if r_vec[i] > 0.0 and mult[i] / r_vec[i] < t_dual:
+            t_dual, drop = mult[i] / r_vec[i], i
+    return t_dual, drop
+
+
+@jit
+def _primal_step(n_p: np.ndarray, step: np.ndarray, p_inv: np.ndarray, z: np.ndarray, b_p: float) -> float:
+    """The primal step length, the step that satisfies constraint ``n_p . z >= b_p`` (inf: none)."""
+    curvature = 0.0
+    scale = 0.0
+    slack = -b_p
+    for c in range(p_inv.shape[0]):
+        curvature += n_p[c] * step[c]
+        scale += n_p[c] * p_inv[c] * n_p[c]
+        slack += n_p[c] * z[c]
+    # a constraint (nearly) dependent on the working set takes no primal step (Goldfarb-Idnani's
+    # z = 0 case), by the same share of independence as the working-set factorization
+    return -slack / curvature if curvature > DEPENDENT * scale else math.inf
+
+
+@jit
+def _drop_working(rows: np.ndarray, mult: np.ndarray, normals: np.ndarray, side: np.ndarray, drop: int,
+                  m: int) -> int:
+    """In place: working row ``drop`` left out of the working set; the new size of the set."""
+    side[rows[drop]] = 0
+    for i in range(drop, m - 1):
+        rows[i] = rows[i + 1]
+        mult[i] = mult[i + 1]
+        normals[i, :] = normals[i + 1, :]
+    return m - 1
+
+
+@jit
+def _working_signs(rows: np.ndarray, side: np.ndarray, m: int, n_con: int) -> np.ndarray:
+    """The bound each row holds in the working set, as :func:`solve_on_working_set` takes it."""
+    signs = np.zeros(n_con, np.int8)
+    for i in range(m):
+        signs[rows[i]] = side[rows[i]]
+    return signs
+
+
+@jit
 def dual_active_set(P: np.ndarray, q: np.ndarray, data: np.ndarray, l: np.ndarray, u: np.ndarray,
                     row_mask: np.ndarray, row_pos: np.ndarray, row_col: np.ndarray, z: np.ndarray,
                     y: np.ndarray, held: np.ndarray, tol: float, max_iter: int) -> int:
@@ -272,40 +341,12 @@ def dual_active_set(P: np.ndarray, q: np.ndarray, data: np.ndarray, l: np.ndarra
         added = False
         while not added and iterations < max_iter:
             iterations += 1
-            # r = (N P^-1 N^T)^-1 N P^-1 n_p and the primal direction P^-1 (n_p - N^T r)
-            for c in range(nz):
-                step[c] = p_inv[c] * n_p[c]
-            if m:
-                _schur(normals, m, p_inv, G)
-                if not _cholesky(G, m):
-                    status = ActiveSetStatus.SINGULAR
-                    iterations = max_iter
-                    break
-                for i in range(m):
-                    s = 0.0
-                    for c in range(nz):
-                        s += normals[i, c] * p_inv[c] * n_p[c]
-                    r_vec[i] = s
-                _cholesky_solve(G, m, r_vec)
-                for i in range(m):
-                    for c in range(nz):
-                        step[c] -= p_inv[c] * normals[i, c] * r_vec[i]
-            # the dual step length: the first working multiplier to reach 0
-            t_dual, drop = math.inf, -1
-            for i in range(m):
-                if r_vec[i] > 0.0 and mult[i] / r_vec[i] < t_dual:
-                    t_dual, drop = mult[i] / r_vec[i], i
-            # the primal step length: the step that satisfies constraint p
-            curvature = 0.0
-            scale = 0.0
-            slack = -b_p
-            for c in range(nz):
-                curvature += n_p[c] * step[c]
-                scale += n_p[c] * p_inv[c] * n_p[c]
-                slack += n_p[c] * z[c]
-            # a constraint (nearly) dependent on the working set takes no primal step (Goldfarb-Idnani's
-            # z = 0 case), by the same share of independence as the working-set factorization
-            t_primal = -slack / curvature if curvature > DEPENDENT * scale else math.inf
+            if not _direction(normals, m, p_inv, n_p, G, r_vec, step):
+                status = ActiveSetStatus.SINGULAR
+                iterations = max_iter
+                break
+            t_dual, drop = _dual_step(mult, r_vec, m)
+            t_primal = _primal_step(n_p, step, p_inv, z, b_p)
             t = min(t_dual, t_primal)
             if t == math.inf:
                 status = ActiveSetStatus.INFEASIBLE
@@ -325,17 +366,10 @@ def dual_active_set(P: np.ndarray, q: np.ndarray, data: np.ndarray, l: np.ndarra
                 m += 1
                 added = True
             else:                             # drop the blocking constraint, keep p's multiplier
-                side[rows[drop]] = 0
-                for i in range(drop, m - 1):
-                    rows[i] = rows[i + 1]
-                    mult[i] = mult[i + 1]
-                    normals[i, :] = normals[i + 1, :]
-                m -= 1
+                m = _drop_working(rows, mult, normals, side, drop, m)
         if status != ActiveSetStatus.MAX_ITER:
             break
-    signs = np.zeros(n_con, np.int8)
-    for i in range(m):
-        signs[rows[i]] = side[rows[i]]
+    signs = _working_signs(rows, side, m, n_con)
     if not solve_on_working_set(P, q, data, l, u, row_mask, row_pos, row_col, signs, z, y, held):
         return ActiveSetStatus.SINGULAR
     return status
