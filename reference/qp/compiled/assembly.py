@@ -40,13 +40,12 @@ from typing import Sequence
 
 import numpy as np
 
-from ..osqp_assembly import GOAL_RESOLUTION, Padding, QPBatch, pattern_for
+from ..osqp_assembly import Padding, QPBatch, pattern_for
 from ..problem import LocalProblem
 from ._jit import jit
+from .slots import AV, AW, BB, LO, block_slots
 
 __all__ = ["assemble_compiled", "PARAM_COLUMNS"]
-
-_TWO_PI = 2.0 * math.pi
 
 #: The QPParams fields in the order of the columns of the kernel's parameter array.
 PARAM_COLUMNS = (
@@ -61,18 +60,8 @@ _param_row = attrgetter(*PARAM_COLUMNS)
 # Status codes of the kernel.
 _OK, _DOES_NOT_FIT, _RAGGED, _NO_SLOT = 0, 1, 2, 3
 
-# Columns of the per-slot terms: v coefficient, omega coefficient, alpha
-# coefficient (before the constant of the row kind) and lower bound of a row.
-_AV, _AW, _BB, _LO = 0, 1, 2, 3
-
 
 # -- compiled helpers -------------------------------------------------------------------------
-
-@jit
-def _wrap(a):
-    """Angle ``a`` (rad) wrapped to [-pi, pi) (A15), as ``(a + pi) mod 2 pi - pi``."""
-    return (a + math.pi) % _TWO_PI - math.pi
-
 
 @jit
 def _square(x, by_pow, two):
@@ -121,136 +110,6 @@ def _param_constants(params, two):
 
 
 @jit
-def _slot_terms(out, s, S, qx, qy, scale, is_point, is_goal, theta, cos_t, sin_t, pdx, pdy):
-    """Fill the position part ``out[s]`` and heading part ``out[S + s]`` of one slot.
-
-    The slot's target is at ``q = target - p_i`` (m) from the agent (so
-    ``d = -q``); with ``eps = wrap(theta_i - atan2(q))`` (rad) and
-    ``g = perp(q) / (||q|| r)`` (1/m), ``r = rho`` for an obstacle (A4) and
-    ``||q||`` for a point, the rows of the slot take (``assemble``'s table)
-
-    ============ ============ ============== ============== ===============
-    part         v coeff.     omega coeff.   alpha coeff.   lower bound
-    ============ ============ ============== ============== ===============
-    position     d.e          0              1/2 |d|^2      d.pdot_j
-    heading      -eps g.e     eps            1/2 eps^2      -eps g.pdot_j
-    ============ ============ ============== ============== ===============
-
-    ``eps := 0`` and ``g := 0`` where q = 0 (for the goal slot: ||q|| <=
-    1e-8, A8); ``g := 0`` also where ``||q|| r`` is 0, not finite, or so
-    small (subnormal) that its inverse overflows; rho may be 0 or inf (the
-    agent on a flat face: ``0 * inf`` is NaN).
-
-    Parameters
-    ----------
-    out : ndarray, shape (2 S, 4)
-        Columns ``_AV, _AW, _BB, _LO``.
-    s, S : int
-        Slot index and number of slots.
-    qx, qy : float
-        q (m).
-    scale : float
-        rho (m) of an obstacle slot; ignored for a point.
-    is_point, is_goal : bool
-    theta, cos_t, sin_t : float
-        theta_i (rad) and its cosine and sine (e_i).
-    pdx, pdy : float
-        pdot_j (m/s) of a neighbour slot, else 0 (A11).
-
-    Returns
-    -------
-    qq, eps : float
-        ||q||^2 (m^2) and eps (rad).
-    """
-    qq = qx * qx + qy * qy
-    norm = math.sqrt(qq)
-    zero = norm <= GOAL_RESOLUTION if is_goal else norm == 0.0
-    eps = 0.0 if zero else _wrap(theta - math.atan2(qy, qx))
-    den = norm * (norm if is_point else scale)
-    inv = 1.0 / den
-    if zero or not (den > 0.0 and math.isfinite(inv)):
-        inv = 0.0
-    gx, gy = qy * inv, -qx * inv                 # g = perp(q) / (||q|| s)
-    ge = gx * cos_t + gy * sin_t                 # g . e_i
-    out[s, _AV] = -(qx * cos_t + qy * sin_t)     # d . e_i
-    out[s, _AW] = 0.0
-    out[s, _BB] = 0.5 * qq
-    out[s, _LO] = -(qx * pdx + qy * pdy)         # d . pdot_j
-    out[S + s, _AV] = -eps * ge
-    out[S + s, _AW] = eps
-    out[S + s, _BB] = 0.5 * eps * eps
-    out[S + s, _LO] = -eps * (gx * pdx + gy * pdy)
-    return qq, eps
-
-
-@jit
-def _block_slots(out, x, y, theta, goal_x, goal_y, points, curvature, o0, m, nb_poses, nb_controls, n0, n,
-                 c, Mp, Np):
-    """The terms of every slot of one block: obstacles, neighbours, goal.
-
-    Slots ``0..Mp`` hold the obstacles' closest points p_o (A2, A4),
-    ``Mp..Mp+Np`` the neighbours p_j with pdot_j = v_j (cos theta_j,
-    sin theta_j) (A11), slot ``S - 1`` the goal p_g (A8).  Unused slots
-    feed only inactive rows and are zero -- except when c > n, where
-    connectivity rows read unused slots: then every slot is computed as the
-    NumPy assembly does, with the target at the origin.
-
-    Parameters
-    ----------
-    out : ndarray, shape (2 S, 4)
-        See :func:`_slot_terms`.
-    x, y, theta : float
-        Pose of the agent (m, m, rad).
-    goal_x, goal_y : float
-        p_g (m).
-    points, curvature : ndarray, shape (M, 2), (M,)
-        Closest points (m) and curvature scales rho (m) of all problems; this
-        block's are rows ``o0 .. o0 + m``.
-    nb_poses, nb_controls : ndarray, shape (N, 3), (N, 2)
-        Neighbour poses and controls of all problems; this block's are rows
-        ``n0 .. n0 + n``.
-    c : int
-        Connected neighbours of the block.
-    Mp, Np : int
-        Obstacle and neighbour slots of the padding.
-
-    Returns
-    -------
-    qq_goal, eps_goal : float
-        ||p_i - p_g||^2 (m^2) and eps_g (rad) of the goal slot.
-    """
-    S = Mp + Np + 1
-    qq_goal = eps_goal = 0.0
-    cos_t, sin_t = math.cos(theta), math.sin(theta)
-    every = c > n
-    for s in range(S):
-        tx = ty = scale = pdx = pdy = 0.0
-        if s < Mp:
-            if s < m:
-                tx, ty, scale = points[o0 + s, 0], points[o0 + s, 1], curvature[o0 + s]
-            elif not every:
-                out[s, :] = 0.0
-                out[S + s, :] = 0.0
-                continue
-        elif s < S - 1:
-            j = s - Mp
-            if j < n:
-                tx, ty = nb_poses[n0 + j, 0], nb_poses[n0 + j, 1]
-                speed, heading = nb_controls[n0 + j, 0], nb_poses[n0 + j, 2]
-                pdx, pdy = speed * math.cos(heading), speed * math.sin(heading)
-            elif not every:
-                out[s, :] = 0.0
-                out[S + s, :] = 0.0
-                continue
-        else:
-            tx, ty = goal_x, goal_y
-        qq, eps = _slot_terms(out, s, S, tx - x, ty - y, scale, s >= Mp, s == S - 1, theta, cos_t, sin_t, pdx, pdy)
-        if s == S - 1:
-            qq_goal, eps_goal = qq, eps
-    return qq_goal, eps_goal
-
-
-@jit
 def _check(counts, Mp, Np, Cp, n_points, n_curvature, n_poses, n_controls, n_obstacle_masks, n_agent_masks,
            row_slot):
     """Whether the kernel can fill the blocks (it reads only what this admits).
@@ -275,6 +134,68 @@ def _check(counts, Mp, Np, Cp, n_points, n_curvature, n_poses, n_controls, n_obs
         if not 0 <= row_slot[r] < 2 * (Mp + Np + 1):
             return _NO_SLOT
     return _OK
+
+
+@jit
+def _cbf_rows(A_k, lo_k, hi_k, var_mask_k, row_mask_k, terms, prm, consts, counts_k, obstacle_active, agent_active,
+              o0, n0, nc, R, alpha_bounds, pos_v, pos_alpha, omega_pos, row_slot, row_sign, row_kind, row_local,
+              row_count):
+    """CBF rows (3b)-(3g) of one block, a signed gather of slot terms, and their alpha bounds (A7).
+
+    Inactive rows and heading rows out of scope (A38) have zero coefficients and no bounds.
+    """
+    for r in range(nc):
+        t, sign, kind = row_slot[r], row_sign[r], row_kind[r]
+        act = row_local[r] < counts_k[row_count[r]]
+        bounded = act
+        if kind == 1:                # (3c)
+            bounded = act and obstacle_active[o0 + row_local[r]]
+        elif kind == 3:              # (3e)
+            bounded = act and agent_active[n0 + row_local[r]]
+        if bounded:
+            A_k[pos_v[r]] = terms[t, AV] * sign
+            A_k[pos_alpha[r]] = terms[t, BB] * sign + consts[kind]
+            lo_k[r] = terms[t, LO] * sign
+        else:
+            A_k[pos_v[r]] = 0.0
+            A_k[pos_alpha[r]] = 0.0
+            lo_k[r] = -np.inf
+        if omega_pos[r] >= 0:
+            A_k[omega_pos[r]] = terms[t, AW] * sign if bounded else 0.0
+        hi_k[r] = np.inf
+        var_mask_k[2 + r] = act
+        row_mask_k[r] = act
+        if alpha_bounds:             # (A7)
+            lo_k[R + 2 + r] = prm[_ALPHA_MIN] if act else -np.inf
+            hi_k[R + 2 + r] = prm[_ALPHA_MAX] if act else np.inf
+            row_mask_k[R + 2 + r] = act
+
+
+@jit
+def _clf_rows(A_k, lo_k, hi_k, terms, prm, consts, qq_goal, eps_goal, nc, R, pos_v, omega_pos, row_slot, row_sign):
+    """CLF rows (3h), (3i) of one block (A8): V_p = 1/2 ||p - p_g||^2, V_theta = 1/2 eps_g^2 - 1/2 thr_g^2."""
+    for r in range(nc, R):
+        t, sign = row_slot[r], row_sign[r]
+        A_k[pos_v[r]] = terms[t, AV] * sign
+        if omega_pos[r] >= 0:
+            A_k[omega_pos[r]] = terms[t, AW] * sign
+        lo_k[r] = -np.inf
+    hi_k[nc] = -prm[_LAMBDA_P] * 0.5 * qq_goal
+    hi_k[nc + 1] = -prm[_LAMBDA_THETA] * (0.5 * (eps_goal * eps_goal) - consts[6])
+
+
+@jit
+def _objective(P_k, q_k, prm, var_mask_k, v_prev, omega_prev, R):
+    """Objective (3a) of one block (A9): Q = diag(w_v, w_omega, w_alpha.., w_delta, w_delta),
+    F = (-w_v v_prev, -w_omega omega_prev, -1 per active alpha (0 at the others), +1, +1)."""
+    P_k[0], P_k[1] = prm[_W_V], prm[_W_OMEGA]
+    q_k[0], q_k[1] = -P_k[0] * v_prev, -P_k[1] * omega_prev
+    for i in range(2, R):
+        P_k[i] = prm[_W_ALPHA]
+        q_k[i] = -1.0 if var_mask_k[i] else 0.0
+    for i in range(R, P_k.shape[0]):
+        P_k[i] = prm[_W_DELTA]
+        q_k[i] = 1.0
 
 
 @jit
@@ -348,63 +269,19 @@ def _assemble_blocks(head, params, two, counts, points, curvature, nb_poses, nb_
         row = k if params.shape[0] > 1 else 0
         prm, consts = params[row], constants[row]
         m, n = counts[k, 0], counts[k, 1]
-        qq_goal, eps_goal = _block_slots(terms, head[k, 0], head[k, 1], head[k, 2], head[k, 3], head[k, 4],
-                                         points, curvature, o0, m, nb_poses, nb_controls, n0, n,
-                                         counts[k, 2], Mp, Np)
+        qq_goal, eps_goal = block_slots(terms, head[k, 0], head[k, 1], head[k, 2], head[k, 3], head[k, 4],
+                                        points, curvature, o0, m, nb_poses, nb_controls, n0, n,
+                                        counts[k, 2], Mp, Np)
         A[k, :] = template               # box (3j), alpha bound and delta entries
-
-        # CBF rows (3b)-(3g): a signed gather of slot terms.  Inactive rows and
-        # heading rows out of scope (A38) have zero coefficients and no bounds.
-        for r in range(nc):
-            t, sign, kind = row_slot[r], row_sign[r], row_kind[r]
-            act = row_local[r] < counts[k, row_count[r]]
-            bounded = act
-            if kind == 1:                # (3c)
-                bounded = act and obstacle_active[o0 + row_local[r]]
-            elif kind == 3:              # (3e)
-                bounded = act and agent_active[n0 + row_local[r]]
-            if bounded:
-                A[k, pos_v[r]] = terms[t, _AV] * sign
-                A[k, pos_alpha[r]] = terms[t, _BB] * sign + consts[kind]
-                lo[k, r] = terms[t, _LO] * sign
-            else:
-                A[k, pos_v[r]] = 0.0
-                A[k, pos_alpha[r]] = 0.0
-                lo[k, r] = -np.inf
-            if omega_pos[r] >= 0:
-                A[k, omega_pos[r]] = terms[t, _AW] * sign if bounded else 0.0
-            hi[k, r] = np.inf
-            var_mask[k, 2 + r] = act
-            row_mask[k, r] = act
-            if alpha_bounds:             # (A7)
-                lo[k, R + 2 + r] = prm[_ALPHA_MIN] if act else -np.inf
-                hi[k, R + 2 + r] = prm[_ALPHA_MAX] if act else np.inf
-                row_mask[k, R + 2 + r] = act
-
-        # CLF rows (3h), (3i) (A8): V_p = 1/2 ||p - p_g||^2, V_theta = 1/2 eps_g^2 - 1/2 thr_g^2.
-        for r in range(nc, R):
-            t, sign = row_slot[r], row_sign[r]
-            A[k, pos_v[r]] = terms[t, _AV] * sign
-            if omega_pos[r] >= 0:
-                A[k, omega_pos[r]] = terms[t, _AW] * sign
-            lo[k, r] = -np.inf
-        hi[k, nc] = -prm[_LAMBDA_P] * 0.5 * qq_goal
-        hi[k, nc + 1] = -prm[_LAMBDA_THETA] * (0.5 * (eps_goal * eps_goal) - consts[6])
-
+        _cbf_rows(A[k], lo[k], hi[k], var_mask[k], row_mask[k], terms, prm, consts, counts[k], obstacle_active,
+                  agent_active, o0, n0, nc, R, alpha_bounds, pos_v, pos_alpha, omega_pos, row_slot, row_sign,
+                  row_kind, row_local, row_count)
+        _clf_rows(A[k], lo[k], hi[k], terms, prm, consts, qq_goal, eps_goal, nc, R, pos_v, omega_pos, row_slot,
+                  row_sign)
         # input box (3j) (A10)
         lo[k, R], hi[k, R] = prm[_V_MIN], prm[_V_MAX]
         lo[k, R + 1], hi[k, R + 1] = -prm[_OMEGA_MAX], prm[_OMEGA_MAX]
-
-        # objective (3a) (A9): Q = diag(w_v, w_omega, w_alpha.., w_delta, w_delta),
-        # F = (-w_v v_prev, -w_omega omega_prev, -1 per active alpha (0 at the others), +1, +1)
-        P[k, 0], P[k, 1] = prm[_W_V], prm[_W_OMEGA]
-        q[k, 0], q[k, 1] = -P[k, 0] * head[k, 5], -P[k, 1] * head[k, 6]
-        for i in range(2, R):
-            P[k, i] = prm[_W_ALPHA]
-            q[k, i] = -1.0 if var_mask[k, i] else 0.0
-        for i in range(R, nz):
-            P[k, i] = prm[_W_DELTA]
-            q[k, i] = 1.0
+        _objective(P[k], q[k], prm, var_mask[k], head[k, 5], head[k, 6], R)
         o0 += m
         n0 += n
     return status, P, q, A, lo, hi, var_mask, row_mask
