@@ -43,7 +43,7 @@ from .engines.result import Evaluator, RunPhase
 from .errors import FalsifyError
 
 __all__ = ["BENCH_ENGINES", "BenchProblem", "BenchRun", "EngineSummary", "problems", "perturbations", "run_one",
-           "run_bench", "summarise", "render"]
+           "run_bench", "summarise"]
 
 BENCH_ENGINES = (*OPTIMIZERS, "hypothesis")
 SCHEMA = "search-bench-run/1"
@@ -317,19 +317,3 @@ def summarise(runs: Sequence[BenchRun]) -> list[EngineSummary]:
                                  max(r.budget for r in group)))
     return out
 
-
-def render(rows: Sequence[EngineSummary]) -> str:
-    """A plain-text table; ratios are to ``random`` on the same problem (lower is better)."""
-    baseline = {r.problem: r.median_first for r in rows if r.engine == "random"}
-    lines = [f"{'problem':<26} {'engine':<10} {'found':>7} {'median sims':>12} {'vs random':>10} "
-             f"{'shrunk agents':>14} {'shrink runs':>12} {'1-minimal':>10} {'wall s':>8}"]
-    for r in rows:
-        first = f"> {r.budget}" if math.isinf(r.median_first) else f"{r.median_first:g}"
-        base = baseline.get(r.problem, math.nan)
-        ratio = "-" if r.engine == "random" or not (math.isfinite(base) and math.isfinite(r.median_first)) \
-            else f"{r.median_first / base:.2f}"
-        agents = "-" if math.isnan(r.median_agents) else f"{r.median_agents:g}"
-        runs = "-" if math.isnan(r.median_shrink_runs) else f"{r.median_shrink_runs:g}"
-        lines.append(f"{r.problem:<26} {r.engine:<10} {r.successes:>3}/{r.seeds:<3} {first:>12} {ratio:>10} "
-                     f"{agents:>14} {runs:>12} {r.minimal:>4}/{r.successes:<5} {r.median_wall:>8.1f}")
-    return "\n".join(lines)

@@ -43,6 +43,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from reports.search_bench_text import render_search_bench
+
     from .. import search_bench
 
     preset = QUICK if args.quick else FULL
@@ -64,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
     finally:
         bar.close()
     rows = search_bench.summarise(runs)
-    print(search_bench.render(rows))
+    print(render_search_bench(rows))
     if args.out is not None:
         summary = {"schema": "search-bench/1", "budget": budget, "seeds": seeds,
                    "rows": [r.__dict__ for r in rows]}

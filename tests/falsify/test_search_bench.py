@@ -15,7 +15,8 @@ from falsify import search_bench
 from falsify.evaluate import Evaluation
 from falsify.premises import PREMISE_MARGIN, least_slack
 from falsify.controllers import ControllerSpec
-from falsify.search_bench import BenchProblem, BenchRun, problems, render, run_bench, run_one, summarise
+from falsify.search_bench import BenchProblem, BenchRun, problems, run_bench, run_one, summarise
+from reports.search_bench_text import render_search_bench
 from reference import Agent, Box, Params, Scenario
 
 FALSIFY = [sys.executable, "-m", "falsify"]
@@ -120,7 +121,7 @@ def test_the_summary_takes_medians_with_missed_seeds_as_never() -> None:
     random, de = summarise(runs)
     assert (random.successes, random.seeds, random.median_first) == (1, 3, math.inf)
     assert (de.successes, de.median_first, de.median_agents, de.median_shrink_runs, de.minimal) == (3, 20, 2, 6, 2)
-    table = render([random, de])
+    table = render_search_bench([random, de])
     assert "> 100" in table.splitlines()[1] and "1/3" in table.splitlines()[1]
     assert "3/3" in table.splitlines()[2] and "2/3" in table.splitlines()[2]
 
