@@ -45,7 +45,9 @@ def _printed(program: str, *packages: str) -> list[str]:
 
 def test_the_search_draws_the_same_scenarios_after_unrelated_imports() -> None:
     alone = _printed(PROGRAM)
-    assert len(alone) == 40 and len(set(alone)) > 30
+    # 40 distinct scenarios; a round of the generation begins with hypothesis's simplest example, a repeat
+    # the evaluators answer from their cache
+    assert len(set(alone)) == 40 and len(alone) < 60
     assert _printed(PROGRAM, "reference", "reports") == alone
     assert _printed(PROGRAM, "falsify") == alone
 
