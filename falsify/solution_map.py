@@ -3,7 +3,8 @@
 Theorem 1 claims that the solution ``z*`` of QP (3) is continuous in the
 agent's state; a ``continuity`` violation says where it is not.
 :func:`solution_map` solves one agent's QP, rebuilt from a trace exactly as
-the property's probes rebuild it (:meth:`properties.Continuity.problem_factory`),
+the property's probes rebuild it (:meth:`properties.Continuity.problem_factory`, with the
+reference's QP (3), :mod:`falsify.continuity_qp`),
 as the agent's pose moves along a direction in (x, y, theta) through the
 recorded state, and returns a :class:`SolutionMap`;
 :func:`reports.solution_map.solution_map_png` draws it.
@@ -19,6 +20,8 @@ import numpy as np
 import properties
 import reference
 from properties.continuity import solver_function
+
+from .continuity_qp import continuity
 
 __all__ = ["SolutionMap", "solution_map"]
 
@@ -83,7 +86,7 @@ def solution_map(trace: reference.Trace, step: int, agent: int, direction: Seque
         raise ValueError(f"direction must be 3 finite numbers, not all zero; got {direction!r}")
     d = d / np.linalg.norm(d)
     solve = solver_function(solve)
-    make = properties.Continuity.problem_factory(trace, properties.Options.from_mapping(options), step)
+    make = continuity().problem_factory(trace, properties.Options.from_mapping(options), step)
     offsets = np.linspace(-half_width, half_width, samples)
     u = np.full((samples, 2), np.nan)
     for n, s in enumerate(offsets):

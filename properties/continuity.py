@@ -7,11 +7,12 @@ safe set.  This property probes that claim on a trace, with any solver of
 the QP plug-in protocol (``solve(problem) -> LocalSolution``):
 
 1. at a seeded sample of (step, agent) points, the agent's local problem is
-   rebuilt from the trace (``reference.qp.build.local_problems`` with the
-   recorded poses, the previous controls as neighbour controls and u_prev,
-   the goals in force -- the temporary goal when ``states.csv`` records one
-   -- and the maintained graph the step's QPs ran on: ``edges.csv`` of the
-   step plus the edge its auction removed);
+   rebuilt from the trace by the caller's :class:`ProblemBuilder` (the
+   controller's own problem description) with the recorded poses, the
+   previous controls as neighbour controls and u_prev, the goals in force
+   -- the temporary goal when ``states.csv`` records one -- and the
+   maintained graph the step's QPs ran on: ``edges.csv`` of the step plus
+   the edge its auction removed;
 2. the agent's pose is moved by ``continuity_radius`` along each of the six
    signed axes of (x, y, theta) and a few random directions; where u moves
    by more than ``max(continuity_jump, continuity_factor * L * radius)``,
@@ -21,18 +22,26 @@ the QP plug-in protocol (``solve(problem) -> LocalSolution``):
 3. a change of u that stays above ``max(continuity_jump, continuity_factor
    * L * width)`` over a segment of width <= ``continuity_resolution`` is a
    jump: a finding, reported with whether strict complementarity held on
-   either side (from the solver's duals and the constraint rows, when they
-   can be had; "unknown" otherwise) -- unless it lies where Theorem 1 makes
-   no claim: on a segment through the agent's goal, or where the two sides
-   have different neighbour or obstacle sets (counted in ``details`` as
-   ``jumps_at_goal`` and ``jumps_at_neighbour_change``).
+   either side (from the solver's duals and the caller's
+   :class:`ConstraintRows`, when they can be had; "unknown" otherwise) --
+   unless it lies where Theorem 1 makes no claim: on a segment through the
+   agent's goal, or where the two sides have different neighbour or
+   obstacle sets (counted in ``details`` as ``jumps_at_goal`` and
+   ``jumps_at_neighbour_change``).
 
 The sample always holds step 0, the state a scenario generator places
 exactly (a jump there is reproducible from the scenario alone).
 
 Margin (dimensionless): ``1 - max over probes of (change / threshold)``;
 negative exactly when a jump is found.  Cheap by design (a few hundred
-solves); NOT_APPLICABLE without a solver.
+solves).
+
+The property knows QP (3) only through what its caller injects (a
+:class:`ProbeQP`: the problem builder, the constraint rows, the reader of
+the heading-barrier scope a trace records), so that it stays independent of
+the controller's QP code; ``falsify`` injects the reference's.
+NOT_APPLICABLE without a solver, without a problem builder, or when the
+trace records a heading-barrier scope (A38) and no reader of it was given.
 """
 
 from __future__ import annotations
@@ -40,18 +49,65 @@ from __future__ import annotations
 import math
 
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, Mapping, Protocol, Sequence
 
 import numpy as np
 
-from .errors import OptionError
+from .errors import OptionError, PropertyError
 from .events import parse_events
 from .options import Options
 from .verdict import Semantics, Status, Verdict, Witness
 
-__all__ = ["Continuity", "strict_complementarity", "solver_function"]
+__all__ = ["ConstraintRows", "Continuity", "HeadingScopeReader", "ProbeQP", "ProblemBuilder", "strict_complementarity",
+           "solver_function"]
 
-Rows = Callable[[Any], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+class ProblemBuilder(Protocol):
+    """Every agent's local QP (3) at one step, from the poses and controls a trace records."""
+
+    def __call__(self, scenario: Any, poses: np.ndarray, neighbour_controls: np.ndarray, u_prev: np.ndarray,
+                 goals: np.ndarray, *, connected_edges: np.ndarray | None, neighbour_velocity: str,
+                 heading_scope: Any) -> Sequence[Any]:  # pragma: no cover - protocol
+        """One problem per agent, in agent order (each with ``pose``, ``goal`` and the neighbour and obstacle sets)."""
+        ...
+
+
+class ConstraintRows(Protocol):
+    """The constraint rows of a problem's QP, in the order of its solver's duals."""
+
+    def __call__(self, problem: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:  # pragma: no cover
+        """``(A, lower, upper)``, or None when they cannot be had."""
+        ...
+
+
+class HeadingScopeReader(Protocol):
+    """The heading-barrier scope (A38) that readings in force name, for the problem builder."""
+
+    def __call__(self, readings: Mapping[str, Any]) -> Any:  # pragma: no cover - protocol
+        """The scope, or None when ``readings`` name none; ValueError or TypeError for one it does not know."""
+        ...
+
+
+
+@dataclass(frozen=True)
+class ProbeQP:
+    """What the probes need of QP (3) besides a solver, injected by the caller.
+
+    Attributes
+    ----------
+    problems : ProblemBuilder or None
+        Rebuilds the local problems; None makes the property NOT_APPLICABLE.
+    rows : ConstraintRows or None
+        For the strict-complementarity report; None reports it "unknown".
+    heading_scope : HeadingScopeReader or None
+        Reads the scope the trace's readings record; None makes the property
+        NOT_APPLICABLE on a trace that records one (``options.heading_scope``
+        unset).
+    """
+
+    problems: ProblemBuilder | None = None
+    rows: ConstraintRows | None = None
+    heading_scope: HeadingScopeReader | None = None
 
 
 def solver_function(solver: Any) -> Callable[[Any], Any]:
@@ -64,20 +120,7 @@ def solver_function(solver: Any) -> Callable[[Any], Any]:
     raise OptionError(f"qp_solver: expected solve(problem) or an object with .solve, got {type(solver).__name__}")
 
 
-def _default_rows(problem: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """Constraint rows (A, lower, upper) from the reference certificate, if available."""
-    try:
-        from reference.qp.certificate import dense_qp  # the checker's own assembly of QP (3)
-    except Exception:  # noqa: BLE001 - optional: a missing or broken module means "unknown"
-        return None
-    try:
-        qp = dense_qp(problem)
-        return np.asarray(qp.A, float), np.asarray(qp.lower, float), np.asarray(qp.upper, float)
-    except Exception:  # noqa: BLE001
-        return None
-
-
-def strict_complementarity(problem: Any, solution: Any, rows: Rows | None = None,
+def strict_complementarity(problem: Any, solution: Any, rows: ConstraintRows | None = None,
                            active_tol: float = 1e-6, dual_tol: float = 1e-7) -> tuple[bool | None, tuple[int, ...]]:
     """Whether strict complementary slackness holds at ``solution``.
 
@@ -94,7 +137,7 @@ def strict_complementarity(problem: Any, solution: Any, rows: Rows | None = None
     z, y = getattr(solution, "z", None), getattr(solution, "duals", None)
     if z is None or y is None:
         return None, ()
-    got = rows(problem) if rows is not None else _default_rows(problem)
+    got = rows(problem) if rows is not None else None   # no rows: unknown
     if got is None:
         return None, ()
     a, lower, upper = got
@@ -165,10 +208,12 @@ class Continuity:
     ----------
     solve : callable or LocalQPSolver, optional
         The QP solver; ``options.qp_solver`` is used when not given here.
-    rows : callable(problem) -> (A, lower, upper), optional
+    rows : ConstraintRows, optional
         Constraint rows of QP (3) in the order of the solver's duals, for the
-        strict-complementarity report; by default the reference certificate's
-        assembly when it is importable.
+        strict-complementarity report; ``qp.rows`` when not given here.
+    qp : ProbeQP, optional
+        The problem builder, the rows and the heading-scope reader (by
+        default none of them: NOT_APPLICABLE once a solver is given).
     """
 
     id = "continuity"
@@ -176,9 +221,10 @@ class Continuity:
     source = "Theorem 1"
     units = "1"
 
-    def __init__(self, solve: Any = None, rows: Rows | None = None) -> None:
+    def __init__(self, solve: Any = None, rows: ConstraintRows | None = None, *, qp: ProbeQP | None = None) -> None:
         self._solve = None if solve is None else solver_function(solve)
-        self._rows = rows
+        self.qp = qp if qp is not None else ProbeQP()
+        self._rows = rows if rows is not None else self.qp.rows
 
     def __call__(self, trace, options: Options | None = None) -> Verdict:
         return self.check(trace, options)
@@ -189,6 +235,9 @@ class Continuity:
         solve = self._solve or (solver_function(opts.qp_solver) if opts.qp_solver is not None else None)
         if solve is None:
             return Verdict.not_applicable(pid, "no QP solver given (falsify check --solver NAME)", "1")
+        missing = self._missing(trace, opts)
+        if missing is not None:
+            return Verdict.not_applicable(pid, missing, "1")
         k_steps, n = trace.n_steps, trace.n_agents
         if k_steps == 0:
             return Verdict.not_applicable(pid, "the trace has no control period", "1")
@@ -234,6 +283,16 @@ class Continuity:
 
     # -- helpers -----------------------------------------------------------------
 
+    def _missing(self, trace, opts: Options) -> str | None:
+        """What the probes need and were not given, or None."""
+        if self.qp.problems is None:
+            return "no QP problem builder given (the caller injects one: ProbeQP.problems)"
+        recorded = _recorded_readings(trace).get("heading_scope")
+        if opts.heading_scope is None and recorded is not None and self.qp.heading_scope is None:
+            return (f"the trace records heading_scope={recorded!r} and no reader of it was given "
+                    f"(ProbeQP.heading_scope, or option heading_scope)")
+        return None
+
     @staticmethod
     def _points(trace, opts: Options) -> list[tuple[int, int]]:
         k_steps, n = trace.n_steps, trace.n_agents
@@ -253,16 +312,21 @@ class Continuity:
                 out.append((int(k), int(i)))
         return out
 
-    @staticmethod
-    def problem_factory(trace, opts: Options, k: int) -> Callable[[np.ndarray, int], Any]:
+    def problem_factory(self, trace, opts: Options, k: int) -> Callable[[np.ndarray, int], Any]:
         """``make(delta, i)``: agent i's local QP (3) at step k with its pose moved by ``delta`` (x, y, theta).
 
         Rebuilt from the trace as the probes do (module docstring): recorded
         poses, previous controls, the temporary goal when recorded, the
         maintained graph before the step's auction.
-        """
-        from reference.qp.build import local_problems  # problem description, shared by every QP implementation
 
+        Raises
+        ------
+        PropertyError
+            When the property was given no problem builder (``qp.problems``).
+        """
+        local_problems = self.qp.problems
+        if local_problems is None:
+            raise PropertyError("continuity: no QP problem builder given (ProbeQP.problems)")
         n = trace.n_agents
         prev = np.asarray(trace.controls[k - 1], float) if k > 0 else np.zeros((n, 2))
         goals = np.asarray(trace.goals[k], float).copy()
@@ -287,8 +351,19 @@ class Continuity:
             return local_problems(trace.scenario, poses, prev, prev, goals, connected_edges=edges,
                                   neighbour_velocity=opts.neighbour_velocity, heading_scope=heading)[i]
 
-        heading = opts.heading_scope if opts.heading_scope is not None else _recorded_heading_scope(trace)
+        heading = opts.heading_scope if opts.heading_scope is not None else self._recorded_heading_scope(trace)
         return make
+
+    def _recorded_heading_scope(self, trace) -> Any:
+        """The heading-barrier scope (A38) the trace's ``summary.json`` records
+        among its readings, or None (the problem builder's default) when it has none."""
+        readings = _recorded_readings(trace)
+        if readings.get("heading_scope") is None or self.qp.heading_scope is None:
+            return None
+        try:
+            return self.qp.heading_scope(readings)
+        except (ValueError, TypeError):   # "custom" or a value this version does not know: the default
+            return None
 
     def _probe_point(self, trace, opts: Options, solve, k: int, i: int, probes: list[_Probe], stats: dict) -> None:
         make = self.problem_factory(trace, opts, k)
@@ -356,13 +431,7 @@ class Continuity:
 
 
 
-def _recorded_heading_scope(trace) -> Any:
-    """The heading-barrier scope (A38) the trace's ``summary.json`` records
-    among its readings, or None (``local_problems``' default) when it has none."""
-    from reference.qp.heading_scope import HeadingScopeRule
-
+def _recorded_readings(trace) -> Mapping[str, Any]:
+    """The readings in force the trace's ``summary.json`` records (empty when none)."""
     readings = (trace.summary or {}).get("readings") or {}
-    try:
-        return HeadingScopeRule.from_values(readings)
-    except (ValueError, TypeError):   # "custom" or a value this version does not know: the default
-        return None
+    return readings if isinstance(readings, Mapping) else {}

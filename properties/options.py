@@ -107,10 +107,11 @@ class Options:
         estimate times the width (default 100).
     neighbour_velocity : {"previous", "zero"}
         A11 for the reconstructed local problems (default "zero", as the controllers).
-    heading_scope : reference.qp.heading_scope.HeadingScopeRule or None
-        A38 for the reconstructed local problems (default None: the scope the
-        trace's ``summary.json`` records among its readings, else the
-        default reading's, ``heading_scope=radius``).
+    heading_scope : object or None
+        A38 for the reconstructed local problems, handed as it is to the
+        problem builder injected into ``continuity`` (default None: the scope
+        the trace's ``summary.json`` records among its readings, else the
+        builder's default, the default reading's ``heading_scope=radius``).
     seed : int
         Seed of the continuity sample (default 0).
     """

@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 
 import reference
+from falsify.continuity_qp import continuity, reference_rows
 from properties import Continuity, Options, Semantics, Status, check_trace, strict_complementarity
-from properties.continuity import _default_rows, _excluded_jump, _through_goal
+from properties.continuity import _excluded_jump, _through_goal
 from reference.qp import LocalSolution, SolveStatus
 
 from .builders import scenario, trace
@@ -48,7 +49,7 @@ def test_not_applicable_without_a_solver():
 
 def test_smooth_solution_map_holds():
     solver = Smooth()
-    v = Continuity(solver).check(small_trace(), Options(continuity_points=((1, 0), (2, 1))))
+    v = continuity(solver).check(small_trace(), Options(continuity_points=((1, 0), (2, 1))))
     assert v.status is Status.HOLDS and 0 < v.margin <= 1
     assert v.details["points"] == 2 and v.details["jumps"] == 0 and solver.calls == v.details["solves"]
 
@@ -56,7 +57,7 @@ def test_smooth_solution_map_holds():
 def test_planted_discontinuity_is_found_and_localised():
     tr = small_trace()
     x_agent = tr.poses[1, 0, 0]  # agent 0 at step 1
-    v = Continuity(jump_at(x_agent + 4e-4)).check(tr, Options(continuity_points=((1, 0),)))
+    v = continuity(jump_at(x_agent + 4e-4)).check(tr, Options(continuity_points=((1, 0),)))
     assert v.status is Status.VIOLATED and v.margin < 0
     w = v.witness
     assert w.step == 1 and w.agents == (0,) and w.value == pytest.approx(0.2)
@@ -71,7 +72,7 @@ def test_planted_discontinuity_is_found_and_localised():
 
 def test_jump_outside_the_probe_radius_is_not_seen():
     tr = small_trace()
-    v = Continuity(jump_at(tr.poses[1, 0, 0] + 0.01)).check(tr, Options(continuity_points=((1, 0),)))
+    v = continuity(jump_at(tr.poses[1, 0, 0] + 0.01)).check(tr, Options(continuity_points=((1, 0),)))
     assert v.status is Status.HOLDS
 
 
@@ -82,7 +83,7 @@ def test_solver_via_options_and_bad_points():
     from properties import OptionError
 
     with pytest.raises(OptionError):
-        Continuity(Smooth()).check(tr, Options(continuity_points=((9, 0),)))
+        continuity(Smooth()).check(tr, Options(continuity_points=((9, 0),)))
 
 
 def test_strict_complementarity_from_rows():
@@ -101,7 +102,7 @@ def test_real_solver_on_a_cbfqp_trace(name, reproduction):
         pytest.skip(f"the {name} solver is not registered")
     s = reference.builtin_scenario("apartment")
     tr = reference.simulate(s, reference.make_controller("cbfqp", s, solver=name), steps=4)
-    v = Continuity(reference.make_solver(name)).check(tr, Options(continuity_points=((3, 0),),
+    v = continuity(reference.make_solver(name)).check(tr, Options(continuity_points=((3, 0),),
                                                                    continuity_random_directions=0))
     assert v.status is Status.HOLDS and v.details["base_failures"] == 0
     assert v.details["max_reproduction_error"] < reproduction  # the rebuilt problem is the one the controller solved
@@ -186,21 +187,24 @@ def test_a_solver_may_state_strict_complementarity_itself():
     assert strict_complementarity(None, not_a_bool, lambda p: ROWS) == (None, ())
 
 
-def test_the_default_rows_are_the_certificates_assembly_of_qp3():
+def test_the_injected_rows_are_the_certificates_assembly_of_qp3():
     from reference.qp.certificate import dense_qp
     from tests.reference.qp_cases import head_on
 
     problem = head_on()
-    a, lower, upper = _default_rows(problem)
+    a, lower, upper = reference_rows(problem)
     qp = dense_qp(problem)
     assert a.shape == qp.A.shape and np.array_equal(a, qp.A)
     assert np.array_equal(lower, qp.lower) and np.array_equal(upper, qp.upper)
-    assert _default_rows(object()) is None
-    # the certificate's rows are what strict_complementarity uses without explicit rows
+    assert reference_rows(object()) is None
+    # the certificate's rows are what the reference's continuity property reports strict complementarity on
+    assert continuity()._rows is reference_rows and Continuity()._rows is None
     z = np.zeros(qp.A.shape[1])
     z[0] = 0.3  # v = v_max: the (3j) row of v is active, with a zero multiplier
-    verdict, weak = strict_complementarity(problem, SimpleNamespace(z=z, duals=np.zeros(qp.A.shape[0])))
+    solution = SimpleNamespace(z=z, duals=np.zeros(qp.A.shape[0]))
+    verdict, weak = strict_complementarity(problem, solution, reference_rows)
     assert verdict is False and qp.labels.index("3j[v]") in weak
+    assert strict_complementarity(problem, solution) == (None, ())   # no rows given: unknown
 
 
 def _at(x, y, goal=(0.0, 0.0)):
@@ -229,8 +233,8 @@ def test_sides_that_do_not_describe_their_sets_are_not_excluded():
 def test_calling_the_property_is_checking_it_with_the_options():
     tr = small_trace()
     opts = Options(continuity_points=((1, 0),), continuity_random_directions=0)
-    called = Continuity(Smooth())(tr, opts)
-    checked = Continuity(Smooth()).check(tr, opts)
+    called = continuity(Smooth())(tr, opts)
+    checked = continuity(Smooth()).check(tr, opts)
     assert called.details["points"] == checked.details["points"] == 1
     assert called.margin == checked.margin and called.details["solves"] == checked.details["solves"]
 
@@ -248,16 +252,16 @@ def pair_trace(n_steps=3, columns=None, edges=None, events=None):
 
 def test_the_problem_is_rebuilt_from_the_trace_as_documented():
     tr = pair_trace()
-    make = Continuity.problem_factory(tr, Options(), 0)
+    make = continuity().problem_factory(tr, Options(), 0)
     p = make(np.zeros(3), 1)
     assert p.agent == 1 and np.array_equal(p.pose, tr.poses[0, 1]) and p.goal.tolist() == [7.0, 4.0]
     assert p.u_prev.tolist() == [0.0, 0.0]  # nothing was applied before step 0
-    assert Continuity.problem_factory(tr, Options(), 1)(np.zeros(3), 1).u_prev.tolist() == [0.2, 0.05]
-    later = Continuity.problem_factory(tr, Options(neighbour_velocity="previous"), 2)(np.array([0.5, -0.25, 0.125]), 0)
+    assert continuity().problem_factory(tr, Options(), 1)(np.zeros(3), 1).u_prev.tolist() == [0.2, 0.05]
+    later = continuity().problem_factory(tr, Options(neighbour_velocity="previous"), 2)(np.array([0.5, -0.25, 0.125]), 0)
     assert later.u_prev.tolist() == [0.1, 0.0]  # the control of step 1
     assert np.allclose(later.pose, tr.poses[2, 0] + [0.5, -0.25, 0.125])
     assert later.neighbour_ids.tolist() == [1] and later.neighbour_controls.tolist() == [[0.2, 0.05]]
-    zero = Continuity.problem_factory(tr, Options(), 2)(np.zeros(3), 0)
+    zero = continuity().problem_factory(tr, Options(), 2)(np.zeros(3), 0)
     assert zero.neighbour_controls.tolist() == [[0.0, 0.0]]
 
 
@@ -265,21 +269,21 @@ def test_the_recorded_temporary_goal_replaces_the_goal_where_it_is_given():
     nan = np.nan
     cols = {"temp_goal_x": np.array([[5.0, nan]] * 4), "temp_goal_y": np.array([[2.5, 1.0]] * 4)}
     tr = pair_trace(columns=cols)
-    make = Continuity.problem_factory(tr, Options(), 1)
+    make = continuity().problem_factory(tr, Options(), 1)
     assert make(np.zeros(3), 0).goal.tolist() == [5.0, 2.5]
     assert make(np.zeros(3), 1).goal.tolist() == [7.0, 4.0]  # agent 1's temporary goal is incomplete
     only_x = pair_trace(columns={"temp_goal_x": cols["temp_goal_x"]})
-    assert Continuity.problem_factory(only_x, Options(), 1)(np.zeros(3), 0).goal.tolist() == [7.0, 3.0]
+    assert continuity().problem_factory(only_x, Options(), 1)(np.zeros(3), 0).goal.tolist() == [7.0, 3.0]
 
 
 def test_the_maintained_graph_is_the_one_before_the_steps_auction():
     ev = [{"step": 1, "kind": "auction", "group": 0, "safe_sets": {}, "choices": {}, "bids": {}, "rounds": 1,
            "winner": 0, "removed": [0, 1]}]
     tr = pair_trace(edges=[[(0, 1)], [], []], events=ev)
-    conn = [Continuity.problem_factory(tr, Options(), k)(np.zeros(3), 0).n_connected for k in range(3)]
+    conn = [continuity().problem_factory(tr, Options(), k)(np.zeros(3), 0).n_connected for k in range(3)]
     assert conn == [1, 1, 0]  # step 1's QPs still had the edge its auction removed
-    assert Continuity.problem_factory(pair_trace(edges=[[], [], []]), Options(), 1)(np.zeros(3), 0).n_connected == 0
-    assert Continuity.problem_factory(pair_trace(), Options(), 1)(np.zeros(3), 0).n_connected == 1  # no edges.csv
+    assert continuity().problem_factory(pair_trace(edges=[[], [], []]), Options(), 1)(np.zeros(3), 0).n_connected == 0
+    assert continuity().problem_factory(pair_trace(), Options(), 1)(np.zeros(3), 0).n_connected == 1  # no edges.csv
 
 
 def _quadratic(base_y):
@@ -296,7 +300,7 @@ def _quadratic(base_y):
 
 def test_a_smooth_map_is_accounted_probe_by_probe():
     tr = pair_trace()
-    v = Continuity(_quadratic(3.0)).check(tr, Options(continuity_points=((0, 0), (2, 0)), **ONE_POINT))
+    v = continuity(_quadratic(3.0)).check(tr, Options(continuity_points=((0, 0), (2, 0)), **ONE_POINT))
     assert v.status is Status.HOLDS and v.count == 0 and v.units == "1" and v.property_id == "continuity"
     # per point: 1 base solve, 6 slopes at the resolution, 6 probes at the radius; slopes [0.5, 0.5, 2, 2, 0.3,
     # 0.3] have the median 0.5, so the threshold is 100 x 0.5 x 1e-3 = 0.05; the worst probe is +y (agent 0
@@ -320,22 +324,22 @@ def test_failed_solves_are_counted_and_skipped():
             return LocalSolution(u=np.zeros(2), status=SolveStatus.ERROR)
         return _quadratic(3.0)(problem)
 
-    v = Continuity(fails_on_plus_theta).check(base, Options(continuity_points=((0, 0), (1, 0)), **ONE_POINT))
+    v = continuity(fails_on_plus_theta).check(base, Options(continuity_points=((0, 0), (1, 0)), **ONE_POINT))
     assert v.details["failed_solves"] == 2 and v.details["probes"] == 10 and v.details["base_failures"] == 0
 
     def always_fails(problem):
         return LocalSolution(u=np.zeros(2), status=SolveStatus.ERROR)
 
-    na = Continuity(always_fails).check(base, Options(continuity_points=((0, 0), (1, 1)), **ONE_POINT))
+    na = continuity(always_fails).check(base, Options(continuity_points=((0, 0), (1, 1)), **ONE_POINT))
     assert na.status is Status.NOT_APPLICABLE and na.units == "1" and "2 base solves failed" in na.message
     assert na.details["base_failures"] == 2 and na.details["failed_solves"] == 2 and na.details["solves"] == 2
 
 
 def test_not_applicable_without_a_period_and_applicable_with_one():
     s = scenario([(4.0, 3.0, 0.0), (4.6, 3.0, 0.0)], goals=[(7, 3), (7, 4)])
-    none = Continuity(_quadratic(3.0)).check(trace(s, poses=np.array([s.starts])))
+    none = continuity(_quadratic(3.0)).check(trace(s, poses=np.array([s.starts])))
     assert none.status is Status.NOT_APPLICABLE and none.units == "1" and "no control period" in none.message
-    one = Continuity(_quadratic(3.0)).check(pair_trace(n_steps=1), Options(**ONE_POINT))
+    one = continuity(_quadratic(3.0)).check(pair_trace(n_steps=1), Options(**ONE_POINT))
     assert one.status is Status.HOLDS and one.details["points"] == 2  # step 0, both agents
     solverless = Continuity().check(pair_trace())
     assert solverless.units == "1" and "no QP solver" in solverless.message
@@ -355,10 +359,10 @@ def test_a_jump_is_a_change_above_the_threshold_not_at_it():
     tr = pair_trace()
     x = tr.poses[1, 0, 0]
     opts = Options(continuity_points=((1, 0),), continuity_jump=2.0**-10, **ONE_POINT)
-    at = Continuity(_step(x + 4e-4, 2.0**-10)).check(tr, opts)
+    at = continuity(_step(x + 4e-4, 2.0**-10)).check(tr, opts)
     assert at.status is Status.HOLDS and at.details["jumps"] == 0 and at.margin == 0.0
     assert "over 0.001 along direction (1, 0, 0)" in at.witness.note  # not bisected: the change is not above it
-    above = Continuity(_step(x + 4e-4, 1.5 * 2.0**-10)).check(tr, opts)
+    above = continuity(_step(x + 4e-4, 1.5 * 2.0**-10)).check(tr, opts)
     assert above.status is Status.VIOLATED and above.count == 1 and above.margin == pytest.approx(-0.5)
     assert above.details["first_jump"]["width"] <= 1e-8 and above.details["first_jump"]["direction"] == [1.0, 0.0, 0.0]
     assert above.witness.t == pytest.approx(0.1) and above.witness.semantics is Semantics.SAMPLE
@@ -375,7 +379,7 @@ def test_the_first_jump_is_the_earliest_point_whatever_the_order_of_the_points()
         x0 = tr.poses[k, problem.agent, 0] + 4e-4
         return _step(x0, 0.25)(problem)
 
-    v = Continuity(jumps_near_both).check(tr, Options(continuity_points=((2, 1), (1, 0)), **ONE_POINT))
+    v = continuity(jumps_near_both).check(tr, Options(continuity_points=((2, 1), (1, 0)), **ONE_POINT))
     assert v.count == 2 and (v.witness.step, v.witness.agents) == (1, (0,))
 
 
@@ -392,11 +396,11 @@ def test_strict_complementarity_of_the_two_sides_of_a_jump_is_reported():
         return solve
 
     opts = Options(continuity_points=((1, 0),), **ONE_POINT)
-    strict = Continuity(with_duals(-1.0), rows=rows).check(tr, opts)
+    strict = continuity(with_duals(-1.0), rows=rows).check(tr, opts)
     assert strict.details["jumps_with_strict_complementarity"] == 1
     assert strict.details["first_jump"]["strict_complementarity"] == [True, True]
     assert "unknown" not in strict.message and "holds, holds" in strict.witness.note
-    weak = Continuity(with_duals(0.0), rows=rows).check(tr, opts)
+    weak = continuity(with_duals(0.0), rows=rows).check(tr, opts)
     assert weak.details["jumps_with_strict_complementarity"] == 0 and "fails, fails" in weak.witness.note
     assert weak.details["first_jump"]["strict_complementarity"] == [False, False]
     assert weak.details["first_jump"]["change"] == 0.25
@@ -409,7 +413,7 @@ def test_jumps_at_the_goal_or_at_a_neighbour_change_are_counted_apart():
     goals = np.array(tr.goals, float)
     goals[1, 1] = tr.poses[1, 1, :2] + [4e-4, 0.0]
     at_goal = trace(tr.scenario, tr.controls, goals=goals)
-    v = Continuity(_step(x + 4e-4, 0.25)).check(at_goal, Options(continuity_points=((1, 1),), **ONE_POINT))
+    v = continuity(_step(x + 4e-4, 0.25)).check(at_goal, Options(continuity_points=((1, 1),), **ONE_POINT))
     assert v.status is Status.HOLDS and v.details["jumps_at_goal"] == 1 and "jumps_at_neighbour_change" not in v.details
     assert "; 1 on lines through the agent's goal -- outside Theorem 1's claim" in v.message
     # agent 1 moved so that agent 0 is 4e-4 m inside R_s behind it: the +x probe loses the neighbour
@@ -420,7 +424,7 @@ def test_jumps_at_the_goal_or_at_a_neighbour_change_are_counted_apart():
     def by_neighbours(problem):
         return LocalSolution(u=np.array([0.5 + 0.25 * len(problem.neighbour_ids), 0.0]), status=SolveStatus.OPTIMAL)
 
-    v = Continuity(by_neighbours).check(away, Options(continuity_points=((1, 1),), **ONE_POINT))
+    v = continuity(by_neighbours).check(away, Options(continuity_points=((1, 1),), **ONE_POINT))
     assert v.status is Status.HOLDS and v.details["jumps_at_neighbour_change"] == 1
     assert "; 1 where the neighbour or obstacle set changes -- outside" in v.message
 
@@ -431,7 +435,7 @@ def test_bisection_stops_at_the_resolution_and_keeps_the_side_with_the_larger_ch
     # binary radius and resolution: twenty halvings reach the resolution exactly
     opts = Options(continuity_points=((1, 0),), continuity_radius=2.0**-10, continuity_resolution=2.0**-30,
                    **ONE_POINT)
-    v = Continuity(_step(x + 2.0**-12, 0.25)).check(tr, opts)
+    v = continuity(_step(x + 2.0**-12, 0.25)).check(tr, opts)
     assert v.details["first_jump"]["width"] == 2.0**-30
     assert v.details["first_jump"]["offset"] <= 2.0**-12 <= v.details["first_jump"]["offset"] + 2.0**-30
 
@@ -441,7 +445,7 @@ def test_bisection_stops_at_the_resolution_and_keeps_the_side_with_the_larger_ch
         return LocalSolution(u=np.array([0.5 + 0.25 * (dx >= 2e-4) + 0.25 * (dx >= 7e-4), 0.0]),
                              status=SolveStatus.OPTIMAL)
 
-    v = Continuity(staircase).check(tr, Options(continuity_points=((1, 0),), **ONE_POINT))
+    v = continuity(staircase).check(tr, Options(continuity_points=((1, 0),), **ONE_POINT))
     jump = v.details["first_jump"]
     assert jump["direction"] == [1.0, 0.0, 0.0] and jump["offset"] <= 2e-4 <= jump["offset"] + jump["width"]
 
@@ -456,5 +460,5 @@ def test_without_any_slope_the_threshold_is_the_jump_size():
             return LocalSolution(u=np.zeros(2), status=SolveStatus.ERROR)
         return _step(base[0] + 4e-4, 0.05)(problem)
 
-    v = Continuity(no_slopes).check(tr, Options(continuity_points=((1, 0),), **ONE_POINT))
+    v = continuity(no_slopes).check(tr, Options(continuity_points=((1, 0),), **ONE_POINT))
     assert v.details["failed_solves"] == 6 and v.count == 1 and v.margin == pytest.approx(1 - 0.05 / 1e-3)

@@ -15,7 +15,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from properties import Continuity, Options, Semantics, Status
+from falsify.continuity_qp import continuity
+from properties import Options, Semantics, Status
 from reference.qp import LocalSolution, SolveStatus
 
 from .builders import scenario, still, trace
@@ -49,7 +50,7 @@ def test_a_solve_failing_inside_a_bisection_drops_that_direction_only():
             return LocalSolution(u=np.zeros(2), status=SolveStatus.ERROR)
         return plain(problem)
 
-    v = Continuity(solve).check(resting(), Options(continuity_points=((2, 0), (2, 1)), **BINARY))
+    v = continuity(solve).check(resting(), Options(continuity_points=((2, 0), (2, 1)), **BINARY))
     assert v.status is Status.HOLDS and v.margin == 1.0 and v.count == 0
     assert dict(v.details) == {"points": 2, "solves": 27, "failed_solves": 1, "base_failures": 0,
                                "max_reproduction_error": 0.5, "probes": 11, "jumps": 0}
@@ -62,7 +63,7 @@ def test_a_jump_on_a_sloped_map_is_judged_against_the_slope_over_the_final_width
     is far above max(1e-3, 100 L 2^-30) = 1e-3: ratio 31.25 + 2^-32 / 1e-3."""
     p = 3 * 2.0**-12
     solve = by_offset(lambda i, dx, dy, dth: 0.5 + 0.25 * (dx + dy + dth) + 2.0**-5 * (dx >= p))
-    v = Continuity(solve).check(resting(), Options(continuity_points=((2, 0),), **BINARY))
+    v = continuity(solve).check(resting(), Options(continuity_points=((2, 0),), **BINARY))
     change = 2.0**-5 + 2.0**-32
     assert v.status is Status.VIOLATED and v.count == 1 and v.details["jumps"] == 1 and v.details["probes"] == 6
     assert v.margin == pytest.approx(1 - change / 1e-3, rel=1e-12)
@@ -84,7 +85,7 @@ def _at_the_threshold(goals=((9.0, 3.0), (9.0, 4.0))):
         u = np.array([0.5 + 2.0**-10 * (dx >= 2.0**-12), 2.0**-11 * (dx >= 3 * 2.0**-12)])
         return LocalSolution(u=u, status=SolveStatus.OPTIMAL, info={"strict_complementarity": True})
 
-    return Continuity(solve).check(resting(goals), Options(continuity_points=((2, 0),), continuity_jump=2.0**-10,
+    return continuity(solve).check(resting(goals), Options(continuity_points=((2, 0),), continuity_jump=2.0**-10,
                                                            **BINARY))
 
 
@@ -114,7 +115,7 @@ def test_every_jump_at_a_goal_is_counted_and_the_other_directions_are_still_prob
         return LocalSolution(u=np.array([0.5 + 0.25 * (problem.pose[0] >= problem.goal[0]), 0.0]),
                              status=SolveStatus.OPTIMAL)
 
-    v = Continuity(solve).check(resting(goals), Options(continuity_points=((2, 0), (2, 1)), **BINARY))
+    v = continuity(solve).check(resting(goals), Options(continuity_points=((2, 0), (2, 1)), **BINARY))
     assert v.status is Status.HOLDS and v.margin == 1.0
     assert v.details["jumps_at_goal"] == 2 and v.details["probes"] == 12 and v.details["jumps"] == 0
     assert v.message == ("no jump in 12 probes at 2 (step, agent) points (largest change/threshold 0); 2 on lines "
@@ -134,7 +135,7 @@ def test_single_precision_controls_are_compared_in_double_precision():
         v = np.float32(0.3) if dx >= 2.0**-12 else np.float32(0.1)
         return LocalSolution(u=np.array([v, 0.0], dtype=np.float32), status=SolveStatus.OPTIMAL)
 
-    v = Continuity(solve).check(resting(), Options(continuity_points=((2, 0),), **BINARY))
+    v = continuity(solve).check(resting(), Options(continuity_points=((2, 0),), **BINARY))
     change = float(np.float32(0.3)) - float(np.float32(0.1))
     assert v.status is Status.VIOLATED and v.witness.value == change and v.details["first_jump"]["change"] == change
     assert v.details["max_reproduction_error"] == float(np.float32(0.1))
@@ -146,7 +147,7 @@ def test_a_solution_without_an_ok_status_counts_as_solved():
         def solve(problem, extra=extra):
             return SimpleNamespace(u=np.array([0.5, 0.0]), **extra)
 
-        v = Continuity(solve).check(resting(), Options(continuity_points=((2, 1),), **BINARY))
+        v = continuity(solve).check(resting(), Options(continuity_points=((2, 1),), **BINARY))
         assert v.status is Status.HOLDS and v.margin == 1.0
         assert (v.details["solves"], v.details["failed_solves"], v.details["probes"]) == (13, 0, 6)
 
@@ -162,7 +163,7 @@ def test_without_any_slope_no_median_of_nothing_is_taken():
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        v = Continuity(solve).check(resting(), Options(continuity_points=((2, 0),), **BINARY))
+        v = continuity(solve).check(resting(), Options(continuity_points=((2, 0),), **BINARY))
     assert v.status is Status.HOLDS and v.details["failed_solves"] == 6 and v.details["probes"] == 6
 
 
@@ -175,7 +176,7 @@ def _jump_with_duals(rows):
         return LocalSolution(u=np.array([0.75 if jumped else 0.5, 0.0]), status=SolveStatus.OPTIMAL,
                              z=np.array([problem.pose[0]]), duals=np.array([0.0 if jumped else -1.0]))
 
-    return Continuity(solve, rows=rows).check(resting(), Options(continuity_points=((2, 0),), **BINARY))
+    return continuity(solve, rows=rows).check(resting(), Options(continuity_points=((2, 0),), **BINARY))
 
 
 def test_each_side_of_a_jump_is_judged_on_its_own_problems_rows():

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import reference
+from falsify.continuity_qp import continuity
 from properties import Continuity, Options
 from reference.qp import LocalSolution, SolveStatus
 from reference.qp.heading_scope import HeadingScope, HeadingScopeRule
@@ -58,7 +59,7 @@ def test_the_random_directions_of_a_point_are_seeded_by_seed_step_and_agent():
     tr = resting(3, THREE)
     calls: list = []
     opts = Options(seed=5, continuity_points=((0, 0), (2, 1)), continuity_random_directions=3)
-    Continuity(_recording(calls)).check(tr, opts)
+    continuity(_recording(calls)).check(tr, opts)
     draws = np.random.default_rng(15844).normal(size=(3, 3))
     expected = 1e-3 * draws / np.linalg.norm(draws, axis=1, keepdims=True)
     probed = np.array([pose - tr.poses[2, 1] for agent, pose in calls[-3:]])
@@ -66,7 +67,7 @@ def test_the_random_directions_of_a_point_are_seeded_by_seed_step_and_agent():
     assert np.allclose(probed, expected, rtol=0, atol=1e-12)
     assert np.allclose(np.linalg.norm(probed, axis=1), 1e-3, rtol=1e-9, atol=0)
     alone: list = []
-    Continuity(_recording(alone)).check(tr, opts.replace(continuity_points=((2, 1),)))
+    continuity(_recording(alone)).check(tr, opts.replace(continuity_points=((2, 1),)))
     assert np.array_equal(np.array([p for _, p in alone[-3:]]), np.array([p for _, p in calls[-3:]]))
 
 
@@ -80,7 +81,7 @@ def _integer_trace(columns=None):
 
 
 def test_integer_poses_are_moved_by_the_fractional_probe():
-    make = Continuity.problem_factory(_integer_trace(), Options(), 1)
+    make = continuity().problem_factory(_integer_trace(), Options(), 1)
     assert make(np.array([0.5, -0.25, 0.125]), 0).pose.tolist() == [4.5, 2.75, 0.125]
     assert make(np.array([2.0**-30, 0.0, 0.0]), 1).pose.tolist() == [5.0 + 2.0**-30, 3.0, 0.0]
 
@@ -88,13 +89,13 @@ def test_integer_poses_are_moved_by_the_fractional_probe():
 def test_a_fractional_temporary_goal_replaces_an_integer_goal_whole():
     nan = math.nan
     cols = {"temp_goal_x": np.array([[5.5, nan]] * 3), "temp_goal_y": np.array([[2.25, nan]] * 3)}
-    make = Continuity.problem_factory(_integer_trace(cols), Options(), 1)
+    make = continuity().problem_factory(_integer_trace(cols), Options(), 1)
     assert make(np.zeros(3), 0).goal.tolist() == [5.5, 2.25]
     assert make(np.zeros(3), 1).goal.tolist() == [9.0, 4.0]
 
 
 def test_integer_controls_give_the_solver_float_neighbour_controls():
-    p = Continuity.problem_factory(_integer_trace(), Options(), 1)(np.zeros(3), 0)
+    p = continuity().problem_factory(_integer_trace(), Options(), 1)(np.zeros(3), 0)
     assert p.neighbour_ids.tolist() == [1]
     assert p.neighbour_controls.dtype == np.float64 and p.neighbour_controls.tolist() == [[0.0, 0.0]]
     assert p.u_prev.dtype == np.float64 and p.u_prev.tolist() == [0.0, 0.0]
@@ -106,10 +107,10 @@ def test_the_graph_before_the_auction_is_the_recorded_one_plus_the_removed_edge_
     ev = [{"step": 1, "kind": "auction", "group": 0, "safe_sets": {}, "choices": {}, "bids": {}, "rounds": 1,
            "winner": 0, "removed": [0, 1]}]
     tr = trace(scenario(THREE, goals=[(9, 1), (9, 2), (9, 3)]), still(3, 3), edges=[[(1, 2)]] * 3, events=ev)
-    conn = [[Continuity.problem_factory(tr, Options(), k)(np.zeros(3), i).n_connected for i in range(3)]
+    conn = [[continuity().problem_factory(tr, Options(), k)(np.zeros(3), i).n_connected for i in range(3)]
             for k in range(3)]
     assert conn == [[0, 1, 1], [1, 2, 1], [0, 1, 1]]
-    assert Continuity.problem_factory(tr, Options(), 1)(np.zeros(3), 0).neighbour_ids.tolist() == [1, 2]
+    assert continuity().problem_factory(tr, Options(), 1)(np.zeros(3), 0).neighbour_ids.tolist() == [1, 2]
 
 
 def test_the_heading_scope_option_reaches_the_rebuilt_problem():
@@ -117,11 +118,11 @@ def test_the_heading_scope_option_reaches_the_rebuilt_problem():
     tr = resting(3, [(4.0, 3.0, 0.0), (5.0, 3.0, 0.0)])
     scoped = Options(heading_scope=HeadingScopeRule(HeadingScope.RADIUS, radius=0.5))
     printed = Options(heading_scope=HeadingScopeRule(HeadingScope.ALL))
-    assert Continuity.problem_factory(tr, scoped, 1)(np.zeros(3), 0).agent_heading_active.tolist() == [False]
-    assert Continuity.problem_factory(tr, printed, 1)(np.zeros(3), 0).agent_heading_active.tolist() == [True]
+    assert continuity().problem_factory(tr, scoped, 1)(np.zeros(3), 0).agent_heading_active.tolist() == [False]
+    assert continuity().problem_factory(tr, printed, 1)(np.zeros(3), 0).agent_heading_active.tolist() == [True]
     # without the option: the scope the trace records among its readings, else the default reading's (0.5 m)
-    assert Continuity.problem_factory(tr, Options(), 1)(np.zeros(3), 0).agent_heading_active.tolist() == [False]
+    assert continuity().problem_factory(tr, Options(), 1)(np.zeros(3), 0).agent_heading_active.tolist() == [False]
     recorded = dataclasses.replace(tr, summary={"readings": {"heading_scope": "all"}})
-    assert Continuity.problem_factory(recorded, Options(), 1)(np.zeros(3), 0).agent_heading_active.tolist() == [True]
+    assert continuity().problem_factory(recorded, Options(), 1)(np.zeros(3), 0).agent_heading_active.tolist() == [True]
     wide = dataclasses.replace(tr, summary={"readings": {"heading_scope": "radius", "heading_radius": 1.5}})
-    assert Continuity.problem_factory(wide, Options(), 1)(np.zeros(3), 0).agent_heading_active.tolist() == [True]
+    assert continuity().problem_factory(wide, Options(), 1)(np.zeros(3), 0).agent_heading_active.tolist() == [True]
