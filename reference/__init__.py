@@ -20,6 +20,8 @@ from .registry import (
     make_solver,
     register_controller,
     register_solver,
+    registered_controller,
+    registered_solver,
     solver_names,
     uses_solver,
 )
@@ -119,6 +121,6 @@ __all__ = [
     "Params", "Polygon", "SCHEMA", "STATE_COLUMNS", "Scenario", "ScenarioError", "State", "Trace", "TraceError", "arc",
     "builtin_names", "builtin_scenario", "clip_controls", "controller_names", "holds_trace", "integrate",
     "load_scenario", "make_controller", "make_solver", "read_trace", "register_controller", "register_solver",
-    "save_scenario", "scenario_from_json", "simulate", "solver_names", "summarize", "trace_files", "update_summary",
+    "registered_controller", "registered_solver", "save_scenario", "scenario_from_json", "simulate", "solver_names", "summarize", "trace_files", "update_summary",
     "uses_solver", "wrap_angle", "write_files", "write_trace", "__version__",
 ]

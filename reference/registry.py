@@ -1,19 +1,23 @@
 """Built-in controllers and QP solvers by name (docs/architecture.md, docs/gate.md).
 
 ``make_controller(kind, scenario, solver=...)`` is the one way the CLI, the
-falsifier and the gate build a built-in controller; later modules register
-themselves here.
+falsifier and the gate build a built-in controller; ``reference/__init__.py``
+registers the built-in ones.  :func:`registered_controller` and
+:func:`registered_solver` register one for a ``with`` block only (a test's
+stand-in), and restore the registry afterwards.
 """
 
 from __future__ import annotations
 
-from typing import Any, Callable
+import contextlib
+from typing import Any, Callable, Iterator
 
 from .controller import Controller
 from .errors import ControllerError
 from .scenario import Scenario
 
-__all__ = ["make_controller", "register_controller", "controller_names", "solver_names", "register_solver", "DEFAULT_SOLVER"]
+__all__ = ["DEFAULT_SOLVER", "controller_names", "make_controller", "make_solver", "register_controller", "register_solver",
+           "registered_controller", "registered_solver", "solver_names", "uses_solver"]
 
 _CONTROLLERS: dict[str, tuple[Callable[..., Controller], bool]] = {}
 _SOLVERS: dict[str, Callable[[], Any]] = {}
@@ -28,6 +32,43 @@ def register_controller(name: str, factory: Callable[..., Controller], *, uses_s
 def register_solver(name: str, factory: Callable[[], Any]) -> None:
     """Register a local-QP solver factory (QP plug-in, docs/gate.md) under ``name``."""
     _SOLVERS[name] = factory
+
+
+@contextlib.contextmanager
+def registered_controller(name: str, factory: Callable[..., Controller], *, uses_solver: bool) -> Iterator[str]:
+    """Register ``factory`` under ``name`` for the ``with`` block only (``name`` is yielded).
+
+    A controller of that name is replaced meanwhile; the controllers are
+    restored afterwards, whatever else the block registered and even when it
+    raises.
+    """
+    with _restored(_CONTROLLERS):
+        register_controller(name, factory, uses_solver=uses_solver)
+        yield name
+
+
+@contextlib.contextmanager
+def registered_solver(name: str, factory: Callable[[], Any]) -> Iterator[str]:
+    """Register the solver ``factory`` under ``name`` for the ``with`` block only (``name`` is yielded).
+
+    A solver of that name (a built-in one too) is replaced meanwhile; the
+    solvers are restored afterwards, whatever else the block registered and
+    even when it raises.
+    """
+    with _restored(_SOLVERS):
+        register_solver(name, factory)
+        yield name
+
+
+@contextlib.contextmanager
+def _restored(table: dict) -> Iterator[None]:
+    """Put ``table`` back as it is now when the block ends."""
+    saved = dict(table)
+    try:
+        yield
+    finally:
+        table.clear()
+        table.update(saved)
 
 
 def controller_names() -> tuple[str, ...]:

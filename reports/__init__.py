@@ -23,7 +23,7 @@ from .catalog import PropertyInfo, property_info
 from .errors import NotAResultDirectory, ReportError, ResultFormatError
 from .gates import GateLoader
 from .junit import render_junit
-from .loading import Loader, find_loader, load_directory, loaders, register_loader
+from .loading import Loader, find_loader, load_directory, loaders, register_loader, registered_loader
 from .model import Fact, Figure, Report, ReportPaths, TableRow, Violation
 from .tracedirs import TraceLoader
 
@@ -59,7 +59,7 @@ __all__ = [
     "CampaignLoader", "Fact", "Figure", "GateLoader", "Loader", "Mark", "NotAResultDirectory", "PropertyInfo", "Report",
     "ReportError", "ReportFigures", "ReportPaths", "ResultFormatError", "SCHEMA", "SummaryLoader", "TableRow",
     "TraceLoader", "TraceSeries", "Violation", "find_loader", "load_directory", "loaders", "property_info",
-    "register_loader", "render_directory", "render_html", "render_junit", "render_markdown", "report_figures",
+    "register_loader", "registered_loader", "render_directory", "render_html", "render_junit", "render_markdown", "report_figures",
     "report_from_json", "report_to_json", "solution_map_png", "timeseries_png", "trace_series", "trajectory_png",
     "write_report",
 ]

@@ -11,14 +11,16 @@ registered for that kind, or read like a campaign summary (``table`` and
 
 from __future__ import annotations
 
+import contextlib
 import json
 from pathlib import Path
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Iterator, Protocol, runtime_checkable
 
 from .errors import NotAResultDirectory, ResultFormatError
 from .model import Report
 
-__all__ = ["Loader", "register_loader", "loaders", "find_loader", "load_directory", "read_json", "read_summary"]
+__all__ = ["Loader", "register_loader", "registered_loader", "loaders", "find_loader", "load_directory", "read_json",
+           "read_summary"]
 
 
 @runtime_checkable
@@ -49,6 +51,21 @@ def register_loader(loader: Loader) -> Loader:
         raise TypeError(f"register_loader: {loader!r} lacks kind, detect() or load()")
     _LOADERS[:] = [loader] + [other for other in _LOADERS if other.kind != loader.kind]
     return loader
+
+
+@contextlib.contextmanager
+def registered_loader(loader: Loader) -> Iterator[Loader]:
+    """Register ``loader`` (as :func:`register_loader` does) for the ``with`` block only; it is yielded.
+
+    The loaders and their detection order are restored afterwards, whatever
+    else the block registered and even when it raises (a loader refused
+    with TypeError included).
+    """
+    saved = list(_LOADERS)
+    try:
+        yield register_loader(loader)
+    finally:
+        _LOADERS[:] = saved
 
 
 def loaders() -> tuple[Loader, ...]:

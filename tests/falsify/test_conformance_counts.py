@@ -17,7 +17,6 @@ from falsify.conformance.check import ConformanceReport, NearTieBranch, NonConfo
 from falsify.conformance.observation import Difference
 from falsify.controllers import ControllerSpec
 from reference.decisions import DecisionKind, DecisionLog, DecisionRecord, TieTolerances
-from reference.registry import _SOLVERS
 
 from .branch_candidates import Contrarian, FlipAt
 
@@ -116,19 +115,19 @@ def test_a_difference_above_the_tolerance_is_caught_at_its_step(row):
     assert (report.settled, report.max_control_gap, report.max_hypotheses) == (0, 0.0, 1)
 
 
-def test_the_exact_arbiter_settles_each_agent_step_an_inexact_reference_gets_wrong(row, row_trace, monkeypatch):
+def test_the_exact_arbiter_settles_each_agent_step_an_inexact_reference_gets_wrong(row, row_trace):
     """A reference solver 0.01 m/s slow for agent 0: the exact re-solve sides
     with the candidate at every one of the trace's 10 steps, for agent 0 only."""
-    monkeypatch.setitem(_SOLVERS, "slower-by-1cm", _SlowerByOneCentimetre)
-    inexact = ControllerSpec("cbfqp", "slower-by-1cm")
-    report = check_conformance(row_trace, inexact)
-    assert report.status is ConformanceStatus.CONFORMS
-    assert report.settled == 10
-    assert report.max_control_gap == 0.0
-    unarbitrated = check_conformance(row_trace, inexact, ConformanceOptions(arbiter=False))
-    assert unarbitrated.status is ConformanceStatus.NONCONFORMING
-    assert (unarbitrated.first.step, unarbitrated.first.agent) == (0, 0)
-    assert unarbitrated.first.differences[0].gap == pytest.approx(0.01, abs=1e-9)
+    with reference.registered_solver("slower-by-1cm", _SlowerByOneCentimetre):
+        inexact = ControllerSpec("cbfqp", "slower-by-1cm")
+        report = check_conformance(row_trace, inexact)
+        assert report.status is ConformanceStatus.CONFORMS
+        assert report.settled == 10
+        assert report.max_control_gap == 0.0
+        unarbitrated = check_conformance(row_trace, inexact, ConformanceOptions(arbiter=False))
+        assert unarbitrated.status is ConformanceStatus.NONCONFORMING
+        assert (unarbitrated.first.step, unarbitrated.first.agent) == (0, 0)
+        assert unarbitrated.first.differences[0].gap == pytest.approx(0.01, abs=1e-9)
 
 
 def test_near_ties_are_counted_from_the_reference_own_branch(disc):

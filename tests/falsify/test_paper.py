@@ -97,11 +97,10 @@ class _Raises:
 
 
 @pytest.fixture
-def test_controllers(monkeypatch):
-    from reference import registry
-
-    monkeypatch.setitem(registry._CONTROLLERS, "test-still", (_Still, False))
-    monkeypatch.setitem(registry._CONTROLLERS, "test-raises", (_Raises, False))
+def test_controllers():
+    with reference.registered_controller("test-still", _Still, uses_solver=False), \
+            reference.registered_controller("test-raises", _Raises, uses_solver=False):
+        yield
 
 
 def test_a_stalled_run_is_stopped_after_the_window_and_reported_deadlocked(test_controllers) -> None:

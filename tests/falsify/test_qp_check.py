@@ -14,7 +14,6 @@ from falsify.gate.checks import Finding
 from falsify.gate.qp_check import _row_name, diagnose_rows, differential_qp, sample_problems
 from reference.qp.build import local_problems
 from reference.qp.certificate import DenseQP, dense_qp
-from reference.registry import _SOLVERS
 
 
 def _crowded_problem():
@@ -119,7 +118,7 @@ def test_the_exact_solver_agrees_with_itself_on_every_case():
     assert result.note.startswith("10 random problems and 2 closed-loop states; 0 disagreements")
 
 
-def test_disagreements_the_exact_arbiter_settles_are_counted_not_reported(monkeypatch):
+def test_disagreements_the_exact_arbiter_settles_are_counted_not_reported():
     """A reference solver 0.01 m/s slow on the problems tagged agent 7 only: the
     implementation (exact) is right on both of them."""
     class SlowOnSeven:
@@ -130,11 +129,11 @@ def test_disagreements_the_exact_arbiter_settles_are_counted_not_reported(monkey
             s = self.inner.solve(problem)
             return dataclasses.replace(s, u=s.u - [0.01, 0.0]) if problem.agent == 7 else s
 
-    monkeypatch.setitem(_SOLVERS, "slow-on-seven", SlowOnSeven)
-    problems = [_tagged(_crowded_problem(), 7), _tagged(_obstacle_problem(), 7), _obstacle_problem()]
-    result = _run("daqp", problems, reference_solver="slow-on-seven")
-    assert result.findings == ()
-    assert "; 2 disagreements with the reference settled" in result.note
+    with reference.registered_solver("slow-on-seven", SlowOnSeven):
+        problems = [_tagged(_crowded_problem(), 7), _tagged(_obstacle_problem(), 7), _obstacle_problem()]
+        result = _run("daqp", problems, reference_solver="slow-on-seven")
+        assert result.findings == ()
+        assert "; 2 disagreements with the reference settled" in result.note
 
 
 def test_mirrored_barriers_are_reported_with_the_problem_and_the_rows_that_differ():

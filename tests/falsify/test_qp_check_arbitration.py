@@ -20,7 +20,6 @@ import reference
 from falsify import qp_strategies
 from reference.qp import SolveStatus
 from reference.qp.arbiter import DAQPArbiter
-from reference.registry import _SOLVERS
 
 from .test_qp_check import PLUGINS, _Collect, _crowded_problem, _obstacle_problem, diagnose_rows, differential_qp
 
@@ -33,6 +32,20 @@ def one_problem(monkeypatch):
     problem = _crowded_problem()
     monkeypatch.setattr(qp_strategies, "local_qp_problems", lambda **_: st.just(problem))
     return problem
+
+
+@pytest.fixture
+def slow_reference():
+    """The reference solver ``slow`` (the exact arbiter 0.02 m/s off in speed) for the test."""
+    with reference.registered_solver("slow", _SlowReference) as name:
+        yield name
+
+
+@pytest.fixture
+def broken_arbiter():
+    """The arbiter ``daqp`` replaced by one that solves nothing, for the test."""
+    with reference.registered_solver("daqp", _BrokenArbiter) as name:
+        yield name
 
 
 def _gap(problem) -> float:
@@ -76,18 +89,16 @@ class _SlowReference:
 
 
 def test_an_implementation_exactly_at_the_tolerance_from_the_arbiter_is_settled_in_its_favour(one_problem,
-                                                                                                monkeypatch):
+                                                                                                slow_reference):
     """The reference is 0.02 off, the implementation exactly the tolerance off
     the exact arbiter: every case is a disagreement the arbiter settles."""
-    monkeypatch.setitem(_SOLVERS, "slow", _SlowReference)
     result = _check(f"{PLUGINS}:turn_rate_off", one_problem, tolerance=_gap(one_problem), reference_solver="slow")
     assert result.findings == () and _settled(result) == 2
 
 
-def test_an_arbiter_disagreement_is_reported_against_the_arbiter_not_the_reference(one_problem, monkeypatch):
+def test_an_arbiter_disagreement_is_reported_against_the_arbiter_not_the_reference(one_problem, slow_reference):
     """Reference 0.02 off in speed, implementation 0.01 off in turn rate: the
     finding quotes the arbiter's control, the one the implementation missed."""
-    monkeypatch.setitem(_SOLVERS, "slow", _SlowReference)
     result = _check(f"{PLUGINS}:turn_rate_off", one_problem, tolerance=1e-4, reference_solver="slow")
     exact = reference.make_solver("daqp").solve(one_problem)
     finding = next(f for f in result.findings if f.case == "closed-loop/1")
@@ -102,31 +113,28 @@ class _BrokenArbiter:
         return reference.qp.LocalSolution(u=np.full(2, np.nan), status=SolveStatus.ERROR)
 
 
-def test_an_optimum_the_certificate_accepts_is_settled_when_the_arbiter_fails(one_problem, monkeypatch):
+def test_an_optimum_the_certificate_accepts_is_settled_when_the_arbiter_fails(one_problem, slow_reference,
+                                                                              broken_arbiter):
     """The implementation is exact, the reference 0.02 off and the arbiter
     broken: the certificate (written apart from every solver) settles it."""
-    monkeypatch.setitem(_SOLVERS, "slow", _SlowReference)
-    monkeypatch.setitem(_SOLVERS, "daqp", _BrokenArbiter)
     result = _check(f"{PLUGINS}:exact", one_problem, tolerance=1e-4, reference_solver="slow")
     assert result.findings == () and _settled(result) == 2
 
 
-def test_the_certificate_settles_nothing_for_a_control_that_is_not_its_optimum(one_problem, monkeypatch):
+def test_the_certificate_settles_nothing_for_a_control_that_is_not_its_optimum(one_problem, slow_reference,
+                                                                               broken_arbiter):
     """turn_rate_off returns the exact z (which the certificate accepts) with a
     control 0.01 rad/s off it: with the arbiter broken, the control is what
     the loop applies, so the gap to the reference is a finding."""
-    monkeypatch.setitem(_SOLVERS, "slow", _SlowReference)
-    monkeypatch.setitem(_SOLVERS, "daqp", _BrokenArbiter)
     result = _check(f"{PLUGINS}:turn_rate_off", one_problem, tolerance=1e-4, reference_solver="slow")
     assert [(f.case, f.name) for f in result.findings] == [("qp/1", "u-mismatch"), ("closed-loop/1", "u-mismatch")]
     assert _settled(result) == 0 and "(|du| 0.02)" in result.findings[1].message
 
 
-def test_without_the_arbiter_a_wrong_optimum_is_measured_against_the_reference(one_problem, monkeypatch):
+def test_without_the_arbiter_a_wrong_optimum_is_measured_against_the_reference(one_problem, slow_reference,
+                                                                               broken_arbiter):
     """The arbiter broken and the implementation's answer failing the
     certificate (its turn rate 0.01 off): the gap is to the reference's control."""
-    monkeypatch.setitem(_SOLVERS, "slow", _SlowReference)
-    monkeypatch.setitem(_SOLVERS, "daqp", _BrokenArbiter)
     result = _check(f"{PLUGINS}:turn_rate_off_in_z", one_problem, tolerance=1e-4, reference_solver="slow")
     finding = next(f for f in result.findings if f.case == "closed-loop/1")
     assert finding.name == "u-mismatch" and "(|du| 0.02)" in finding.message
@@ -141,9 +149,8 @@ def test_a_status_mismatch_records_the_check_case_statuses_and_problem(one_probl
     assert finding.details == {"problem": one_problem.to_json()}
 
 
-def test_a_control_mismatch_without_differing_rows_ends_with_its_gap(one_problem, monkeypatch):
+def test_a_control_mismatch_without_differing_rows_ends_with_its_gap(one_problem, slow_reference):
     """turn_rate_off keeps the exact z: no row differs, and the message says nothing of rows."""
-    monkeypatch.setitem(_SOLVERS, "slow", _SlowReference)
     result = _check(f"{PLUGINS}:turn_rate_off", one_problem, tolerance=1e-4, reference_solver="slow")
     finding = next(f for f in result.findings if f.case == "closed-loop/1")
     assert finding.message.endswith("(|du| 0.01)") and finding.details["rows"] == []

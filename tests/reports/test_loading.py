@@ -113,14 +113,14 @@ def test_a_registered_loader_takes_its_kind(tmp_path) -> None:
             return Report(self.kind, directory, "Custom results")
 
     before = reports.loaders()
-    try:
-        reports.register_loader(Custom())
+    with reports.registered_loader(Custom()) as custom:
+        assert reports.loaders() == (custom, *before)
         (tmp_path / "custom.flag").write_text("")
         assert reports.render_directory(tmp_path).kind == "custom-test-kind"
         assert "Custom results" in (tmp_path / "report.md").read_text()
-    finally:
-        import reports.loading as loading
-
-        loading._LOADERS[:] = list(before)
+    assert reports.loaders() == before
     with pytest.raises(TypeError):
         reports.register_loader(object())
+    with pytest.raises(RuntimeError), reports.registered_loader(Custom()):
+        raise RuntimeError("the block fails")
+    assert reports.loaders() == before
