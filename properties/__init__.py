@@ -15,6 +15,9 @@ from .errors import OptionError, PropertyError, UnknownPropertyError
 from .options import Options
 from .registry import (PROPERTIES, FunctionProperty, Property, check_trace, get_property, property_ids, register_property,
                        select, temporarily_registered)
+# Imported with the package: the name safe_neighbours is also the module's, which
+# the import of the module would otherwise bind in place of the function.
+from .safe_neighbours import safe_neighbour_sets, safe_neighbours, two_hop_neighbourhood
 from .verdict import Semantics, Status, Verdict, Witness
 
 # The checks import SciPy, shapely, pandas and networkx: they are imported on
@@ -27,8 +30,7 @@ _LAZY = {
     "check_goal_permutation": "goals", "check_goal_reaching": "goals", "check_swap_events": "goals",
     "check_dynamics": "inputs", "check_input_bounds": "inputs", "check_no_deadlock": "motion",
     "check_no_livelock": "motion", "mean_speeds": "motion", "check_planner_tree": "planner",
-    "check_planner_trigger": "planner", "safe_neighbour_sets": "safe_neighbours", "safe_neighbours": "safe_neighbours",
-    "two_hop_neighbourhood": "safe_neighbours", "check_agent_safety": "safety", "check_obstacle_safety": "safety",
+    "check_planner_trigger": "planner", "check_agent_safety": "safety", "check_obstacle_safety": "safety",
 }
 
 

@@ -20,8 +20,6 @@ from __future__ import annotations
 
 from typing import Iterable
 
-from .graphs import reachable
-
 __all__ = ["adjacency", "two_hop_neighbourhood", "safe_neighbours", "safe_neighbour_sets"]
 
 
@@ -47,6 +45,8 @@ def two_hop_neighbourhood(adj: dict[int, set[int]], i: int) -> frozenset[int]:
 
 def safe_neighbours(adj: dict[int, set[int]], i: int) -> frozenset[int]:
     """S_i: the neighbours j of i still reachable from i in G[H_i] minus the edge (i, j)."""
+    from .graphs import reachable   # graphs loads SciPy; ``import properties`` loads this module, not SciPy
+
     ball = two_hop_neighbourhood(adj, i)
     return frozenset(j for j in adj.get(i, ()) if reachable(adj, i, j, allowed=ball, removed=(i, j)))
 

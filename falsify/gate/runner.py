@@ -68,7 +68,7 @@ from .external import ExternalCommand, contain
 from .qp_check import diagnose_rows, differential_qp, sample_problems
 from .regressions import bounds_finding, compare_verdicts, conformance_finding
 
-__all__ = ["GateTarget", "GateOptions", "run_gate", "generated_scenarios"]
+__all__ = ["GATE_PROPERTIES", "GateTarget", "GateOptions", "run_gate", "generated_scenarios"]
 
 SCHEMA = "gate/1"
 # Properties a regression is judged on: the paper's guarantees and the
