@@ -122,13 +122,17 @@ def register_property(prop: Property, *, replace: bool = False) -> None:
 
 
 @contextlib.contextmanager
-def temporarily_registered(*props: Property) -> Iterator[tuple[str, ...]]:
+def temporarily_registered(*props: Property, replace: bool = False) -> Iterator[tuple[str, ...]]:
     """Register ``props`` for the ``with`` block only (their ids are yielded); the registry is
-    restored afterwards, whatever else the block registered."""
+    restored afterwards, whatever else the block registered and even when it raises.
+
+    With ``replace``, a property of the same id (a built-in one too) is
+    replaced meanwhile; without, such a property is refused (PropertyError).
+    """
     saved = dict(PROPERTIES)
     try:
         for prop in props:
-            register_property(prop)
+            register_property(prop, replace=replace)
         yield tuple(p.id for p in props)
     finally:
         PROPERTIES.clear()

@@ -81,3 +81,18 @@ def test_a_temporary_registration_ends_with_its_block_even_on_an_error():
     assert "test.always-holds" not in properties.property_ids()
     with pytest.raises(properties.PropertyError):
         properties.select("test")
+
+
+def test_a_temporary_registration_replaces_a_registered_property_only_when_told():
+    from properties.registry import FunctionProperty
+
+    stand_in = FunctionProperty("safety.agents", "stand-in", "test", "1",
+                                lambda trace, options: properties.Verdict("safety.agents", Status.HOLDS, 1.0, "ok"))
+    built_in = properties.get_property("safety.agents")
+    with pytest.raises(properties.PropertyError, match="already registered"), \
+            properties.temporarily_registered(stand_in):
+        pass
+    with properties.temporarily_registered(stand_in, replace=True):
+        assert properties.get_property("safety.agents") is stand_in
+        assert properties.property_ids()[0] == "safety.agents"      # in its place in the order
+    assert properties.get_property("safety.agents") is built_in
