@@ -88,7 +88,6 @@ class HeadingScopeReader(Protocol):
         ...
 
 
-
 @dataclass(frozen=True)
 class ProbeQP:
     """What the probes need of QP (3) besides a solver, injected by the caller.
