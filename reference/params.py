@@ -30,7 +30,8 @@ class Params:
         are neighbours (Sec. II).
     safety_distance : float
         d_m in m: agents keep ``2 d_m`` from each other and ``d_m`` from
-        obstacles (Problem 1.1).
+        obstacles (Problem 1.1): :attr:`agent_clearance` and
+        :attr:`obstacle_clearance`.
     v_max, omega_max : float
         Input bounds ``|v| <= v_max`` (m/s) and ``|omega| <= omega_max``
         (rad/s), the set ``A_u u <= b_u`` of (3j).
@@ -76,6 +77,22 @@ class Params:
                 raise ScenarioError(f"params.gains: key {name!r} is not a string")
             clean[name] = number(f"params.gains.{name}", value)
         object.__setattr__(self, "gains", dict(sorted(clean.items())))
+
+    @property
+    def agent_clearance(self) -> float:
+        """``2 d_m`` (m): the distance two agents keep, ``||p_i - p_j|| >= 2 d_m`` (Problem 1.1, A3).
+
+        The one place outside the ``properties`` package (the independent
+        oracle, which derives it itself) where the agents' safety distance is
+        formed from ``safety_distance``.
+        """
+        return 2 * self.safety_distance
+
+    @property
+    def obstacle_clearance(self) -> float:
+        """``d_m`` (m): the distance an agent keeps from every obstacle,
+        ``dist(p_i, O_l) >= d_m`` (Problem 1.1; the barrier's ``r_obs = d_m``, A2)."""
+        return self.safety_distance
 
     def gain(self, name: str, default: float) -> float:
         """The gain ``name``, or ``default`` when the scenario does not set it."""
