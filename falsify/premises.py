@@ -86,17 +86,17 @@ def broken_premises(scenario: reference.Scenario, *, margin: float | None = None
     if len(goals) > 1:
         gaps = np.linalg.norm(goals[:, None] - goals[None], axis=-1) + np.diag(np.full(len(goals), np.inf))
         i, j = np.unravel_index(int(np.argmin(gaps)), gaps.shape)
-        if gaps[i, j] < 2 * p.safety_distance + room:
+        if gaps[i, j] < p.agent_clearance + room:
             found.append(BrokenPremise(Premise.GOALS_TOO_CLOSE,
                                        f"goals of agents {min(i, j)} and {max(i, j)} are {gaps[i, j]:.4g} m apart "
-                                       f"(< 2 d_m + {room:g} = {2 * p.safety_distance + room:.4g} m)"))
+                                       f"(< 2 d_m + {room:g} = {p.agent_clearance + room:.4g} m)"))
     for k, obstacle in enumerate(scenario.obstacles):
         d = distances(obstacle, goals)
         a = int(np.argmin(d))
-        if d[a] < p.safety_distance + room:
+        if d[a] < p.obstacle_clearance + room:
             found.append(BrokenPremise(Premise.GOAL_NEAR_OBSTACLE,
                                        f"goal of agent {a} is {d[a]:.4g} m from obstacle {k} "
-                                       f"(< d_m + {room:g} = {p.safety_distance + room:.4g} m)"))
+                                       f"(< d_m + {room:g} = {p.obstacle_clearance + room:.4g} m)"))
     for g in scenario.group_ids:
         members = scenario.group_members(g)
         if len(members) > 1 and not _connected(goals[members], p.sensing_radius):

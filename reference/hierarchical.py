@@ -194,7 +194,7 @@ class HierarchicalController:
             return ok
         d_m = self.scenario.params.safety_distance
         log = log or DecisionLog()
-        sight = segment_slack(self.scenario.obstacles, origin, points, d_m)
+        sight = segment_slack(self.scenario.obstacles, origin, points, self.scenario.params.obstacle_clearance)
         subjects = np.column_stack((np.full(len(points), agent), np.arange(len(points))))
         ok &= log.test_many(DecisionKind.TEMP_GOAL, subjects, "probe_clearance", clearance(self.scenario.obstacles, points),
                             ">=", self.options.probe_clearance)
@@ -203,7 +203,7 @@ class HierarchicalController:
         return ok
 
     def _sight(self, origin: np.ndarray, points: np.ndarray, _agent: int) -> np.ndarray:
-        return segment_slack(self.scenario.obstacles, origin, points, self.scenario.params.safety_distance)
+        return segment_slack(self.scenario.obstacles, origin, points, self.scenario.params.obstacle_clearance)
 
     def _auction_groups(self, step: int, triggered: set[int]) -> list[int]:
         sched = self.options.auction_schedule

@@ -188,13 +188,13 @@ class HierarchicalOptions:
                                     **{_PLANNER[k]: v for k, v in values.items() if k in _PLANNER})
             auction = AuctionParams(**{_AUCTION[k]: v for k, v in values.items() if k in _AUCTION})
             swaps = SwapParams(slow_speed=params.u_min, stuck_radius=params.d_min, at_goal_radius=params.d_min,
-                               safety_margin=2 * params.safety_distance,
+                               safety_margin=params.agent_clearance,
                                **{_SWAPS[k]: v for k, v in values.items() if k in _SWAPS})
         except ValueError as exc:
             raise ControllerError(f"hierarchical: {exc}") from None
         top = {k: v for k, v in values.items() if k in _TOP}
         if top.get("probe_clearance") is None:
-            top["probe_clearance"] = 2 * params.safety_distance
+            top["probe_clearance"] = params.agent_clearance
         out = cls(planner=planner, auction=auction, swaps=swaps, **top)
         if out.fallback not in FALLBACKS:
             raise ControllerError(f"hierarchical: fallback must be one of {FALLBACKS}, got {out.fallback!r}")

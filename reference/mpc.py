@@ -219,14 +219,14 @@ class MPCController:
 
         if len(lay.pairs):
             d = np.linalg.norm(pos[lay.pairs[:, 0]] - pos[lay.pairs[:, 1]], axis=1)
-            active[:, lay.block("pairs")] = reach(d - (2 * p.safety_distance + margin), 2)
+            active[:, lay.block("pairs")] = reach(d - (p.agent_clearance + margin), 2)
         if lay.circles:
             d = np.concatenate([np.linalg.norm(pos - np.asarray(self.scenario.obstacles[m].center), axis=1)
                                 - self.scenario.obstacles[m].radius for m in lay.circles])
-            active[:, lay.block("circles")] = reach(d - (p.safety_distance + margin), 1)
+            active[:, lay.block("circles")] = reach(d - (p.obstacle_clearance + margin), 1)
         if lay.polygons:
             d = np.concatenate([distances(self.scenario.obstacles[m], pos) for m in lay.polygons])
-            active[:, lay.block("polygons")] = reach(d - (p.safety_distance + margin), 1)
+            active[:, lay.block("polygons")] = reach(d - (p.obstacle_clearance + margin), 1)
         if len(lay.edges):
             d = np.linalg.norm(pos[lay.edges[:, 0]] - pos[lay.edges[:, 1]], axis=1)
             active[:, lay.block("edges")] = reach((p.sensing_radius - margin) - d, 2)

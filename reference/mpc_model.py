@@ -298,17 +298,16 @@ def _constraint_bounds(scenario: Scenario, options: MPCOptions, lay: MPCLayout) 
     """The bound templates ``lbg``, ``ubg`` of the constraints, shape (T, n_con_step)."""
     p = scenario.params
     margin = options.safety_margin
-    d_m = p.safety_distance
     lbg = np.empty((lay.horizon, lay.n_con_step))
     ubg = np.empty((lay.horizon, lay.n_con_step))
     lbg[:, lay.block("dynamics")] = 0.0
     ubg[:, lay.block("dynamics")] = 0.0
-    lbg[:, lay.block("pairs")] = (2 * d_m + margin) ** 2
+    lbg[:, lay.block("pairs")] = (p.agent_clearance + margin) ** 2
     ubg[:, lay.block("pairs")] = _INF
     radii = np.repeat([scenario.obstacles[m].radius for m in lay.circles], lay.n_agents) if lay.circles else np.empty(0)
-    lbg[:, lay.block("circles")] = (radii + d_m + margin) ** 2
+    lbg[:, lay.block("circles")] = (radii + p.obstacle_clearance + margin) ** 2
     ubg[:, lay.block("circles")] = _INF
-    lbg[:, lay.block("polygons")] = d_m + margin
+    lbg[:, lay.block("polygons")] = p.obstacle_clearance + margin
     ubg[:, lay.block("polygons")] = _INF
     lbg[:, lay.block("edges")] = -_INF
     ubg[:, lay.block("edges")] = (p.sensing_radius - margin) ** 2

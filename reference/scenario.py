@@ -125,36 +125,36 @@ def _validate(s: Scenario) -> None:
     d_agents = np.linalg.norm(starts[:, None] - starts[None], axis=-1)
     np.fill_diagonal(d_agents, np.inf)
     i, j = np.unravel_index(np.argmin(d_agents), d_agents.shape)
-    if d_agents[i, j] < 2 * p.safety_distance:
+    if d_agents[i, j] < p.agent_clearance:
         i, j = sorted((int(i), int(j)))
         raise ScenarioError(
             f"agents[{j}].start: {d_agents[i, j]:.4g} m from agents[{i}], closer than 2 d_m = "
-            f"{2 * p.safety_distance:.4g} m"
+            f"{p.agent_clearance:.4g} m"
         )
     d_goals = np.linalg.norm(goals[:, None] - goals[None], axis=-1)
     np.fill_diagonal(d_goals, np.inf)
     i, j = np.unravel_index(np.argmin(d_goals), d_goals.shape)
-    if d_goals[i, j] < 2 * p.safety_distance:
+    if d_goals[i, j] < p.agent_clearance:
         i, j = sorted((int(i), int(j)))
         raise ScenarioError(
             f"agents[{j}].goal: {d_goals[i, j]:.4g} m from the goal of agents[{i}]; both cannot be "
-            f"reached keeping 2 d_m = {2 * p.safety_distance:.4g} m"
+            f"reached keeping 2 d_m = {p.agent_clearance:.4g} m"
         )
     for k, obstacle in enumerate(s.obstacles):
         d_start = distances(obstacle, starts)
         a = int(np.argmin(d_start))
-        if d_start[a] < p.safety_distance:
+        if d_start[a] < p.obstacle_clearance:
             raise ScenarioError(
                 f"agents[{a}].start: {d_start[a]:.4g} m from obstacles[{k}], closer than d_m = "
-                f"{p.safety_distance:.4g} m"
+                f"{p.obstacle_clearance:.4g} m"
             )
         d_goal = distances(obstacle, goals)
         a = int(np.argmin(d_goal))
-        if d_goal[a] < p.safety_distance:
+        if d_goal[a] < p.obstacle_clearance:
             where = "inside" if d_goal[a] == 0 else f"{d_goal[a]:.4g} m from"
             raise ScenarioError(
                 f"agents[{a}].goal: {where} obstacles[{k}]; goals must be at least d_m = "
-                f"{p.safety_distance:.4g} m from every obstacle"
+                f"{p.obstacle_clearance:.4g} m from every obstacle"
             )
     for g in s.group_ids:
         members = s.group_members(g)
@@ -189,10 +189,10 @@ def premise_slack(s: Scenario) -> dict[str, float]:
     def spacing(points: np.ndarray) -> float:
         d = np.linalg.norm(points[:, None] - points[None], axis=-1)
         np.fill_diagonal(d, np.inf)
-        return float(d.min()) - 2 * p.safety_distance if len(points) > 1 else math.inf
+        return float(d.min()) - p.agent_clearance if len(points) > 1 else math.inf
 
     def clearance(points: np.ndarray) -> float:
-        return min((float(distances(o, points).min()) for o in s.obstacles), default=math.inf) - p.safety_distance
+        return min((float(distances(o, points).min()) for o in s.obstacles), default=math.inf) - p.obstacle_clearance
 
     hop = max((_bottleneck(starts[s.group_members(g)]) for g in s.group_ids), default=0.0)
     return {"agent_spacing": spacing(starts), "goal_spacing": spacing(goals), "start_clearance": clearance(starts),

@@ -93,11 +93,10 @@ def _plane(trace: reference.Trace, mark: Mark | None, extra_agents: Sequence[int
         label, style = f"proximity graph (same group, <= R_s = {fmt_number(scenario.params.sensing_radius)} m)", "--"
     when = "the last sample" if mark is None else (
         f"t = {fmt_number(t_mark, 5)} s" if t_mark is not None else f"step {step}")
-    d_m = scenario.params.safety_distance
     return _Plane(trace, step, poses, trace.goals[step], edges, label, style,
                   frozenset(() if mark is None else mark.agents) | frozenset(extra_agents), _agent_colors(scenario),
                   mark, when, tuple(_obstacle_path(o) for o in scenario.obstacles),
-                  tuple(_obstacle_path(o, d_m) for o in scenario.obstacles))
+                  tuple(_obstacle_path(o, scenario.params.obstacle_clearance) for o in scenario.obstacles))
 
 
 def _draw_plane(ax, plane: _Plane, *, label_at: str) -> list:
@@ -230,14 +229,14 @@ def trajectory_png(trace: reference.Trace, mark: Mark | None, *, title: str, dpi
 
     plane = _plane(trace, mark, extra_agents)
     scenario = trace.scenario
-    d_m = scenario.params.safety_distance
+    grown = scenario.params.obstacle_clearance
     points = [trace.poses[..., :2].reshape(-1, 2), plane.goals, scenario.goals]
     for obstacle in scenario.obstacles:
         x0, y0, x1, y1 = obstacle.bounds()
-        points.append(np.array([[x0 - d_m, y0 - d_m], [x1 + d_m, y1 + d_m]]))
+        points.append(np.array([[x0 - grown, y0 - grown], [x1 + grown, y1 + grown]]))
     allp = np.vstack(points)
     lo, hi = _square(allp.min(axis=0), allp.max(axis=0))
-    pad = max(0.06 * float((hi - lo).max()), 2 * d_m, 0.1)
+    pad = max(0.06 * float((hi - lo).max()), scenario.params.agent_clearance, 0.1)
     lo, hi = lo - pad, hi + pad
     # the whole-run panel has the data's aspect ratio, quantised so that figures
     # of the same shape are reused (the limits grow to the quantised ratio)
