@@ -4,7 +4,9 @@ lambda2 per group, mean speed per group.
 These are the quick sample-time curves a person reads next to the stored
 verdicts; the verdicts themselves (certified, between samples) come from
 ``summary.json`` and are only *marked* on these curves, never recomputed.
-Geometry uses ``reference``'s obstacle distances; the graphs are built here.
+The sample-time quantities (distances, lambda2, mean speed, the bounds
+2 d_m and d_m) come from :mod:`reference.metrics` and ``reference.Params``;
+only the maintained graph of ``edges.csv`` is assembled here.
 """
 
 from __future__ import annotations
@@ -12,10 +14,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 import reference
-from reference.obstacles import distances as obstacle_distances
+from reference.metrics import (laplacian_lambda2, mean_speed, pair_distances, proximity_adjacency,
+                               sample_agent_distances, sample_obstacle_distances)
 from reference.proximity import pairs_within
 
 __all__ = ["TraceSeries", "trace_series", "pose_at", "proximity_edges", "MAX_LAMBDA2_ENTRIES"]
@@ -90,23 +92,6 @@ def proximity_edges(scenario: reference.Scenario, positions: np.ndarray) -> np.n
     return pairs[groups[pairs[:, 0]] == groups[pairs[:, 1]]]
 
 
-def _min_agent_distance(positions: np.ndarray) -> np.ndarray:
-    out = np.empty(positions.shape[0])
-    for k, frame in enumerate(positions):
-        d, _ = cKDTree(frame).query(frame, k=2)
-        out[k] = d[:, 1].min()
-    return out
-
-
-def _lambda2(adjacency: np.ndarray) -> np.ndarray:
-    """lambda2 of a stack of adjacency matrices (M, n, n)."""
-    degree = adjacency.sum(axis=-1)
-    laplacian = -adjacency
-    idx = np.arange(adjacency.shape[-1])
-    laplacian[:, idx, idx] = degree
-    return np.linalg.eigvalsh(laplacian)[:, 1]
-
-
 def _lambda2_steps(k1: int, largest: int, extra: tuple[int, ...]) -> np.ndarray:
     budget = max(200, MAX_LAMBDA2_ENTRIES // max(largest * largest, 1))
     if k1 <= budget:
@@ -133,11 +118,8 @@ def trace_series(trace: reference.Trace, marked_steps: tuple[int, ...] = ()) -> 
     params = scenario.params
     positions = trace.poses[..., :2]
     k1, n = positions.shape[:2]
-    agent_d = _min_agent_distance(positions) if n >= 2 else None
-    obstacle_d = None
-    if scenario.obstacles:
-        flat = positions.reshape(-1, 2)
-        obstacle_d = np.min([obstacle_distances(o, flat) for o in scenario.obstacles], axis=0).reshape(k1, n).min(axis=1)
+    agent_d = sample_agent_distances(positions) if n >= 2 else None
+    obstacle_d = sample_obstacle_distances(scenario, positions) if scenario.obstacles else None
     groups_all = tuple(int(g) for g in scenario.group_ids)
     members = {g: scenario.group_members(g) for g in groups_all}
     groups = tuple(g for g in groups_all if len(members[g]) >= 2)
@@ -148,12 +130,10 @@ def trace_series(trace: reference.Trace, marked_steps: tuple[int, ...] = ()) -> 
     maintained = None if trace.edges is None else np.full((len(steps), len(groups)), np.nan)
     for col, g in enumerate(groups):
         m = members[g]
-        p = positions[steps][:, m]
-        dist = np.linalg.norm(p[:, :, None] - p[:, None], axis=-1)
-        adjacency = (dist <= radius).astype(float)
+        dist = pair_distances(positions[steps][:, m])
+        adjacency = proximity_adjacency(dist, radius)
         idx = np.arange(len(m))
-        adjacency[:, idx, idx] = 0.0
-        prox[:, col] = _lambda2(adjacency)
+        prox[:, col] = laplacian_lambda2(adjacency)
         if maintained is not None:
             local = -np.ones(n, dtype=int)
             local[m] = idx
@@ -169,14 +149,14 @@ def trace_series(trace: reference.Trace, marked_steps: tuple[int, ...] = ()) -> 
                 short = dist[row, a, b] <= radius
                 adj[row, a[short], b[short]] = 1.0
                 adj[row, b[short], a[short]] = 1.0
-            values = _lambda2(adj)
+            values = laplacian_lambda2(adj)
             maintained[:, col] = np.where(valid, values, np.nan)
-    speed = np.abs(trace.controls[..., 0]) if trace.n_steps else np.zeros((0, n))
-    mean_speed = np.stack([speed[:, members[g]].mean(axis=1) for g in groups_all], axis=1) if groups_all \
+    controls = trace.controls if trace.n_steps else np.zeros((0, n, 2))
+    speeds = np.stack([mean_speed(controls[:, members[g]]) for g in groups_all], axis=1) if groups_all \
         else np.zeros((trace.n_steps, 0))
     return TraceSeries(
         t=np.asarray(trace.t, dtype=float), min_agent_distance=agent_d, min_obstacle_distance=obstacle_d,
-        agent_bound=2.0 * params.safety_distance, obstacle_bound=params.safety_distance, groups=groups,
+        agent_bound=params.agent_clearance, obstacle_bound=params.obstacle_clearance, groups=groups,
         lambda2_steps=steps, lambda2_proximity=prox, lambda2_maintained=maintained, speed_groups=groups_all,
-        mean_speed=mean_speed, u_min=params.u_min,
+        mean_speed=speeds, u_min=params.u_min,
     )
