@@ -1,7 +1,11 @@
 """Outcome of one closed-loop run, as in the paper's Sec. IV, defined from the trace.
 
-All checks are at the samples t_k (the trace's poses); distances are
-computed here with shapely and SciPy, not with the controllers' helpers.
+All checks are at the samples t_k (the trace's poses).  The margins are
+read from the verdicts of the ``properties`` package (the independent
+oracle, not the controllers' helpers) checked at the samples only
+(``Options(between_samples=False)``): ``safety.agents``, ``safety.obstacles``
+and ``connectivity.proximity``; the stall count from the team's mean speed
+of :mod:`reference.metrics` (no property asks for a *trailing* stall).
 
 Outcomes, the first that applies (a precedence, so every run has one):
 
@@ -13,7 +17,8 @@ Outcomes, the first that applies (a precedence, so every run has one):
 ``disconnected``
     Some sample has a group whose proximity graph (edges ``<= R_s``) is
     disconnected (Problem 1.2), i.e. the longest edge of the group's minimum
-    spanning tree exceeds ``R_s``.
+    spanning tree exceeds ``R_s`` (``connectivity.proximity``'s
+    ``distance_margin``; groups of more than 300 agents are not measured).
 ``completed``
     Every agent is within ``goal_tolerance`` of its goal in force at the
     last sample (Problem 1.3; the simulator stops there).
@@ -39,11 +44,14 @@ import numpy as np
 
 import properties
 import reference
+from reference.metrics import at_goal, mean_speed, trailing_count
 
 __all__ = ["Outcome", "Margins", "SAFETY_SLACK", "margins", "classify", "stalled_steps"]
 
 SAFETY_SLACK = properties.Options().safety_slack
 """m; how far inside a safety distance a sample may be before the run counts as collided."""
+
+_AT_SAMPLES = properties.Options(between_samples=False)
 
 
 class Outcome(str, enum.Enum):
@@ -66,12 +74,15 @@ class Margins:
     Attributes
     ----------
     agents : float or None
-        ``min ||p_i - p_j|| - 2 d_m`` (m); None with one agent.
+        ``min_k min_{i<j} ||p_i(t_k) - p_j(t_k)|| - 2 d_m`` (m, Problem 1.1);
+        None with one agent.
     obstacles : float or None
-        ``min dist(p_i, O_l) - d_m`` (m); None without obstacles.
+        ``min_k min_{i,l} dist(p_i(t_k), O_l) - d_m`` (m, Problem 1.1); None
+        without obstacles.
     connectivity : float or None
-        ``R_s - max`` over groups of the longest minimum-spanning-tree edge
-        (m); None when every group has one agent.
+        ``R_s - max`` over samples and groups of the longest edge of the
+        group's Euclidean minimum spanning tree (m, Problem 1.2); None when
+        every group has one agent.
     """
 
     agents: float | None
@@ -79,61 +90,42 @@ class Margins:
     connectivity: float | None
 
 
-def _obstacle_distances(obstacle: reference.Obstacle, points: np.ndarray) -> np.ndarray:
-    import shapely  # here, not at import: `falsify paper --help` reads this package
-
-    if isinstance(obstacle, reference.Circle):
-        return np.maximum(np.linalg.norm(points - np.asarray(obstacle.center), axis=1) - obstacle.radius, 0.0)
-    if isinstance(obstacle, reference.Box):
-        geom = shapely.box(*obstacle.min, *obstacle.max)
-    else:
-        geom = shapely.Polygon(obstacle.vertices)
-    return shapely.distance(geom, shapely.points(points))
-
-
-def _bottleneck(points: np.ndarray) -> float:
-    """Longest edge (m) of a minimum spanning tree of ``points`` (n, 2)."""
-    from scipy.sparse.csgraph import minimum_spanning_tree
-    from scipy.spatial.distance import pdist, squareform
-
-    d = squareform(pdist(points))
-    tree = minimum_spanning_tree(np.maximum(d, 1e-300) * (1 - np.eye(len(points))))
-    return float(tree.data.max()) if tree.nnz else 0.0
+def _closest(verdict: properties.Verdict) -> float | None:
+    """The smallest distance at the samples (m) of a safety verdict checked there: its worst witness's value."""
+    if not verdict.applicable or verdict.worst is None:
+        return None
+    return float(verdict.worst.value)
 
 
 def margins(trace: reference.Trace) -> Margins:
-    """Safety and connectivity margins of ``trace`` at its samples."""
-    from scipy.spatial.distance import pdist
+    """Safety and connectivity margins of ``trace`` at its samples (m).
 
-    s = trace.scenario
-    p = s.params
-    pos = trace.poses[..., :2]
-    agents = None
-    if trace.n_agents > 1:
-        agents = min(float(pdist(frame).min()) for frame in pos) - 2 * p.safety_distance
-    obstacles = None
-    if s.obstacles:
-        flat = pos.reshape(-1, 2)
-        obstacles = min(float(_obstacle_distances(o, flat).min()) for o in s.obstacles) - p.safety_distance
-    connectivity = None
-    worst = -np.inf
-    for g in s.group_ids:
-        members = s.group_members(g)
-        if len(members) < 2:
-            continue
-        worst = max(worst, max(_bottleneck(frame[members]) for frame in pos))
-    if np.isfinite(worst):
-        connectivity = p.sensing_radius - worst
-    return Margins(agents, obstacles, connectivity)
+    From the verdicts of ``safety.agents``, ``safety.obstacles`` and
+    ``connectivity.proximity`` checked at the samples only; the clearances
+    are ``Params.agent_clearance`` (2 d_m) and ``Params.obstacle_clearance``
+    (d_m), Problem 1.1.
+
+    Parameters
+    ----------
+    trace : reference.Trace
+        K + 1 samples of N agents.
+
+    Returns
+    -------
+    Margins
+    """
+    p = trace.scenario.params
+    closest = _closest(properties.check_agent_safety(trace, _AT_SAMPLES))
+    agents = None if closest is None else closest - p.agent_clearance
+    closest = _closest(properties.check_obstacle_safety(trace, _AT_SAMPLES))
+    obstacles = None if closest is None else closest - p.obstacle_clearance
+    connectivity = properties.check_proximity_connectivity(trace, _AT_SAMPLES).details.get("distance_margin")
+    return Margins(agents, obstacles, None if connectivity is None else float(connectivity))
 
 
 def stalled_steps(trace: reference.Trace) -> int:
-    """Number of trailing steps whose mean speed ``sum_i |v_i| / N`` is below ``u_min``."""
-    speed = np.abs(trace.controls[..., 0]).mean(axis=1)
-    below = speed < trace.scenario.params.u_min
-    if below.all():
-        return int(below.size)
-    return int(np.argmin(below[::-1]))
+    """Number of trailing steps whose mean speed ``sum_i |v_i| / N`` (Algorithm 1) is below ``u_min``."""
+    return trailing_count(mean_speed(trace.controls) < trace.scenario.params.u_min)
 
 
 def classify(trace: reference.Trace, found: Margins, *, window: int, capped: bool) -> Outcome:
@@ -154,7 +146,7 @@ def classify(trace: reference.Trace, found: Margins, *, window: int, capped: boo
         return Outcome.COLLIDED
     if found.connectivity is not None and found.connectivity < 0:
         return Outcome.DISCONNECTED
-    if np.all(np.linalg.norm(trace.poses[-1, :, :2] - trace.goals[-1], axis=1) <= p.goal_tolerance):
+    if np.all(at_goal(trace.poses[-1], trace.goals[-1], p.goal_tolerance)):
         return Outcome.COMPLETED
     if trace.n_steps >= window and stalled_steps(trace) >= window:
         return Outcome.DEADLOCKED

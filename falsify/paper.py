@@ -27,6 +27,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 import reference
+from reference.metrics import at_goal, mean_speed
 from reference.reading_apply import applies, prepare, select, selection_label
 from reference.readings import reading
 
@@ -302,9 +303,9 @@ class _Supervised:
     def _should_stop(self, state: reference.State) -> str:
         if state.step == 0:
             return ""
-        at_goal = np.linalg.norm(state.poses[:, :2] - self._goals, axis=1) <= self.scenario.params.goal_tolerance
-        slow = float(np.mean(np.abs(state.controls[:, 0]))) < self.scenario.params.u_min
-        self._stalled = self._stalled + 1 if slow and not at_goal.all() else 0
+        arrived = at_goal(state.poses, self._goals, self.scenario.params.goal_tolerance)
+        slow = float(mean_speed(state.controls)) < self.scenario.params.u_min
+        self._stalled = self._stalled + 1 if slow and not arrived.all() else 0
         if self._stalled >= self.window:
             return "deadlock"
         if self.wall is not None and time.perf_counter() - self.started > self.wall:
@@ -406,8 +407,8 @@ def run_one(
     if supervised.stopped_at is not None:
         trace = _truncate(trace, supervised.stopped_at, method.controller, method.solver)
     found: Margins = margins(trace)
-    at_goal = np.linalg.norm(trace.poses[-1, :, :2] - trace.goals[-1], axis=1) <= scenario.params.goal_tolerance
-    hit_step_cap = trace.n_steps >= steps and steps < max_steps and not at_goal.all()
+    arrived = at_goal(trace.poses[-1], trace.goals[-1], scenario.params.goal_tolerance)
+    hit_step_cap = trace.n_steps >= steps and steps < max_steps and not arrived.all()
     if hit_step_cap and not stop_reason:
         stop_reason = "step cap"
     capped = stop_reason in ("wall cap", "step cap")
@@ -419,7 +420,7 @@ def run_one(
         outcome=outcome,
         steps=trace.n_steps,
         completion_time=round(trace.n_steps * scenario.params.dt, 10) if outcome is Outcome.COMPLETED else None,
-        agents_at_goal=int(at_goal.sum()),
+        agents_at_goal=int(arrived.sum()),
         margin_agents=found.agents,
         margin_obstacles=found.obstacles,
         margin_connectivity=found.connectivity,
