@@ -24,7 +24,6 @@ with its own code -- the independent oracle; a test compares the two.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .obstacles import distances
 from .scenario import Scenario
@@ -49,6 +48,8 @@ def sample_agent_distances(poses: np.ndarray) -> np.ndarray:
         +inf at every sample when N < 2 (no pair).  Problem 1.1 asks for
         at least ``Params.agent_clearance`` = 2 d_m.
     """
+    from scipy.spatial import cKDTree  # here, not at import: `falsify paper --help` reads falsify.outcomes
+
     positions = np.asarray(poses, dtype=float)[..., :2]
     out = np.full(positions.shape[0], np.inf)
     if positions.shape[1] < 2:
