@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 import numpy as np
 
 import reference
+from reference import schemas
 
 from .throughput import CAMPAIGN, Throughput, run_throughput
 
@@ -200,7 +201,7 @@ class BenchResult:
     throughput: tuple[Throughput, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
-        return {"schema": "bench/1", "machine": self.machine, "loops": [asdict(r) for r in self.loops],
+        return {"schema": schemas.BENCH, "machine": self.machine, "loops": [asdict(r) for r in self.loops],
                 "scaling": [asdict(r) for r in self.scaling], "paper_table_i": PAPER_TABLE_I,
                 "readings": {k: dict(v) for k, v in self.readings.items()}, "compile_seconds": self.compile_seconds,
                 "throughput": [{**asdict(t), "per_minute": t.per_minute} for t in self.throughput],

@@ -21,6 +21,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from reference import schemas
+
 from .controllers import ControllerSpec
 from .engines.optimizers import DEFAULT_OPTIMIZER, OPTIMIZERS
 from .errors import FalsifyError
@@ -31,7 +33,7 @@ from .horizon import BOUNDED_PROPERTIES
 __all__ = ["CONFIG_SCHEMA", "ENGINES", "OPTIMIZER_MIN_SHARD", "OPTIMIZER_TARGETS", "Cell", "ShardSpec", "CampaignConfig"]
 
 ENGINES = ("hypothesis", "optimizer")
-CONFIG_SCHEMA = "campaign/3"
+CONFIG_SCHEMA = schemas.CAMPAIGN
 OPTIMIZER_MIN_SHARD = 40
 """Least scenarios of an optimizer shard (four generations of a ten-member population), whatever ``shard_size``."""
 # Margins the optimizer engine minimises, one per shard of a cell in turn.

@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
 import reference
+from reference import schemas
 from reference.atomic import write_json_atomic
 
 from .campaign_config import CampaignConfig
@@ -39,7 +40,7 @@ from .premises import broken_premises
 
 __all__ = ["SUMMARY_SCHEMA", "Status", "read_results", "unfinished_runs", "phase_counts", "aggregate"]
 
-SUMMARY_SCHEMA = "campaign-summary/1"
+SUMMARY_SCHEMA = schemas.CAMPAIGN_SUMMARY
 
 
 class Status:

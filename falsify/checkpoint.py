@@ -21,9 +21,11 @@ import shutil
 from pathlib import Path
 from typing import Any, Mapping
 
+from reference import schemas
+
 __all__ = ["LOG_SCHEMA", "RunLog", "result_path", "log_path", "remove_leftovers"]
 
-LOG_SCHEMA = "shard-log/1"
+LOG_SCHEMA = schemas.SHARD_LOG
 
 
 def result_path(out: Path, index: int) -> Path:

@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import reference
+from reference import schemas
 from reference.json_numbers import json_number
 from reference.atomic import write_json_atomic
 
@@ -45,7 +46,7 @@ from .evaluate import Evaluation, evaluate
 
 __all__ = ["SCHEMA", "Label", "Counterexample", "tool_versions", "confirm", "REFERENCE_SOLVER"]
 
-SCHEMA = "counterexample/1"
+SCHEMA = schemas.COUNTEREXAMPLE
 REFERENCE_SOLVER = "cvxpy"
 
 

@@ -18,6 +18,7 @@ from typing import Any, Sequence
 import casadi
 
 import reference
+from reference import schemas
 from reports.paper_text import paper_markdown
 
 from .paper import RESULT_COLUMNS, PaperConfig, RunResult
@@ -63,7 +64,7 @@ def write_report(results: Sequence[RunResult], config: PaperConfig, out: Path, *
         for rec in records:
             writer.writerow({k: "" if v is None else v for k, v in rec.items()})
     document = {
-        "schema": "paper-results/1",
+        "schema": schemas.PAPER_RESULTS,
         "config": config.name,
         "deadlock_window": config.deadlock_window,
         "readings": {"set": config.reading_set, "overrides": dict(config.reading_overrides)},

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from reference import schemas
 from reference.atomic import write_json_atomic, write_text_atomic
 from reference.readings import LITERAL
 from reports.reading_figure import sweep_grid_png
@@ -254,7 +255,7 @@ def write_report(out: Path, config: SweepConfig, combos: Sequence[Combination]) 
     paths = {"markdown": out / "readings.md", "json": out / "readings.json", "figure": out / "readings.png"}
     write_text_atomic(paths["markdown"], markdown(table, config))
     best = _charitable_of(table, config)
-    write_json_atomic(paths["json"], {"schema": "reading-sweep/1", "config": config.to_json(),
+    write_json_atomic(paths["json"], {"schema": schemas.READING_SWEEP, "config": config.to_json(),
                                       "charitable": None if best is None else best.index,
                                       "rows": [r.to_json() for r in table]})
     png = sweep_grid_png(table, config)

@@ -39,6 +39,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 import reference
+from reference import schemas
 from reference.atomic import write_json_atomic
 from reference.reading_apply import applies, select
 from reference.readings import READING_SETS, ReadingError, reading
@@ -253,7 +254,7 @@ def run_job(run_json: Mapping[str, Any]) -> dict[str, Any]:
     scenario = sweep_scenario(run.scenario)
     method = Method(run.controller, run.controller, run.controller, run.solver)
     result = run_one(scenario, method, Budget(run.steps, run.wall), window=run.deadlock_window, readings=run.readings)
-    return {"schema": "reading-run/1", "key": run.key, "run": run.to_json(), "result": result.to_json()}
+    return {"schema": schemas.READING_RUN, "key": run.key, "run": run.to_json(), "result": result.to_json()}
 
 
 def _path(out: Path, folder: str, key: str) -> Path:
@@ -322,7 +323,7 @@ def _write_finished(out: Path, combos: Sequence[Combination], finished: set[str]
         if path.exists() or any(r.key not in finished for r in combo.runs.values()):
             continue
         records = {f"{s}/{c}": load_run(out, r.key) for (s, c), r in combo.runs.items()}
-        write_json_atomic(path, {"schema": "reading-combination/1", "key": combo.key, "varied": dict(combo.varied),
+        write_json_atomic(path, {"schema": schemas.READING_COMBINATION, "key": combo.key, "varied": dict(combo.varied),
                                  "runs": {k: v["result"] for k, v in records.items() if v is not None}})
 
 

@@ -17,6 +17,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from . import schemas
 from .errors import ScenarioError
 from .fields import vector
 from .obstacles import Obstacle, distances, obstacle_from_json
@@ -25,7 +26,7 @@ from .params import Params
 __all__ = ["SCHEMA", "SCHEMA_FILE", "Agent", "Scenario", "load_scenario", "premise_slack", "save_scenario",
            "scenario_from_json"]
 
-SCHEMA = "scenario/1"
+SCHEMA = schemas.SCENARIO
 SCHEMA_FILE = Path(__file__).with_name("scenario-1.schema.json")
 """The JSON Schema of ``scenario/1``; the loader checks more (its ``description`` says what)."""
 

@@ -21,6 +21,8 @@ from collections import defaultdict
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from reference import schemas
+
 from .catalog import property_info
 from .errors import ResultFormatError
 from .loading import read_json, read_summary
@@ -29,8 +31,8 @@ from .text import compact_ints, fmt_number, number
 
 __all__ = ["CampaignLoader", "SummaryLoader", "replay_command", "controller_text", "runs_breakdown"]
 
-CAMPAIGN_SUMMARY_SCHEMA = "campaign-summary/1"
-COUNTEREXAMPLE_SCHEMA = "counterexample/1"
+CAMPAIGN_SUMMARY_SCHEMA = schemas.CAMPAIGN_SUMMARY
+COUNTEREXAMPLE_SCHEMA = schemas.COUNTEREXAMPLE
 
 
 def replay_command(path: Path, directory: Path) -> str:

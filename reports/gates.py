@@ -17,6 +17,8 @@ import shlex
 from pathlib import Path
 from typing import Any, Mapping
 
+from reference import schemas
+
 from .campaigns import load_campaign_like, reading_flags
 from .catalog import property_info
 from .errors import ResultFormatError
@@ -26,7 +28,7 @@ from .text import fmt_number, number
 
 __all__ = ["GateLoader", "gate_command"]
 
-GATE_SCHEMA = "gate/1"
+GATE_SCHEMA = schemas.GATE
 
 
 def gate_command(summary: Mapping[str, Any], directory: Path) -> str | None:

@@ -16,6 +16,7 @@ from dataclasses import fields
 from pathlib import Path
 from typing import Any, Mapping
 
+from reference import schemas
 from reference.json_numbers import json_value
 
 from .content import verdict_sentence
@@ -26,7 +27,7 @@ from .text import number
 
 __all__ = ["SCHEMA", "report_to_json", "report_from_json"]
 
-SCHEMA = "report/1"
+SCHEMA = schemas.REPORT
 _FLOAT_FIELDS = {TableRow: {"min_margin"}, Violation: {"margin", "t", "value"}}
 
 

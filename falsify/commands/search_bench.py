@@ -7,6 +7,8 @@ import json
 import os
 from pathlib import Path
 
+from reference import schemas
+
 from ..errors import FalsifyError, UsageError
 from ..progress import Progress
 
@@ -68,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     rows = search_bench.summarise(runs)
     print(render_search_bench(rows))
     if args.out is not None:
-        summary = {"schema": "search-bench/1", "budget": budget, "seeds": seeds,
+        summary = {"schema": schemas.SEARCH_BENCH, "budget": budget, "seeds": seeds,
                    "rows": [r.__dict__ for r in rows]}
         (args.out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=True))
         print(f"runs in {args.out / 'runs.jsonl'}, summary in {args.out / 'summary.json'}")

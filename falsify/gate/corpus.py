@@ -21,6 +21,7 @@ from typing import Any, Mapping, Sequence
 
 import reference
 from reference.atomic import write_json_atomic
+from reference import schemas
 
 from ..controllers import ControllerSpec
 from ..counterexample import Counterexample
@@ -30,7 +31,7 @@ from ..evaluate import DEFAULT_PROPERTIES, evaluate
 __all__ = ["CORPUS_DIR", "SCHEMA", "CorpusEntry", "load_corpus", "record_outcomes"]
 
 CORPUS_DIR = Path(__file__).resolve().parent.parent / "corpus"
-SCHEMA = "corpus/1"
+SCHEMA = schemas.CORPUS
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,7 +73,7 @@ def _scenario(source: str, directory: Path) -> reference.Scenario:
         return reference.builtin_scenario(source.removeprefix("builtin:"))
     path = directory / source
     data = json.loads(path.read_text())
-    if data.get("schema") == "counterexample/1":
+    if data.get("schema") == schemas.COUNTEREXAMPLE:
         return Counterexample.from_json(data, str(path)).scenario
     return reference.load_scenario(path)
 

@@ -38,6 +38,7 @@ from typing import Any, ClassVar, Mapping
 import numpy as np
 
 import reference
+from reference import schemas
 
 from ..controllers import ControllerSpec
 from ..errors import FalsifyError
@@ -46,7 +47,7 @@ from .containment import ContainedController, ContainedFault, Fault, FaultKind, 
 __all__ = ["PROTOCOL", "SCHEMA_FILE", "MAX_LINE", "ExternalCommand", "ExternalController", "command_controller",
            "command_spec", "contain"]
 
-PROTOCOL = "step-protocol/1"
+PROTOCOL = schemas.STEP_PROTOCOL
 SCHEMA_FILE = Path(__file__).with_name("step-protocol-1.schema.json")
 MAX_LINE = 16 * 2**20
 """Longest line (bytes) the gate reads from a candidate; a longer one is a protocol fault."""

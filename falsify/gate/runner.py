@@ -53,6 +53,7 @@ import properties
 import reference
 from reference.atomic import write_json_atomic
 from reference.qp import LocalProblem
+from reference import schemas
 
 from ..campaign import draw_example
 from ..conformance import ConformanceOptions, ConformanceReport, ConformanceStatus, check_conformance
@@ -70,7 +71,7 @@ from .regressions import bounds_finding, compare_verdicts, conformance_finding
 
 __all__ = ["GATE_PROPERTIES", "GateTarget", "GateOptions", "run_gate", "generated_scenarios"]
 
-SCHEMA = "gate/1"
+SCHEMA = schemas.GATE
 # Properties a regression is judged on: the paper's guarantees and the
 # structural invariants, but not goal reaching or deadlock, whose outcome
 # legitimately depends on tie-breaking far from the reference's states.
