@@ -20,7 +20,6 @@ What the summary counts (``campaign-summary/1``):
 from __future__ import annotations
 
 import json
-import math
 import shutil
 from collections import Counter
 from pathlib import Path
@@ -29,6 +28,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import reference
 from reference import schemas
 from reference.atomic import write_json_atomic
+from reference.json_numbers import json_finite
 
 from .campaign_config import CampaignConfig
 from .checkpoint import RunLog, log_path
@@ -114,7 +114,7 @@ def _table(config: CampaignConfig, runs: Sequence[Mapping[str, Any]],
             margins = [decode_margin(r["margins"][pid]) for r in applicable]
             rows.append({"property": pid, "family": family, "runs": len(applicable), "violations": violations,
                          "bounded": sum(pid in r.get("bounded", ()) for r in applicable),
-                         "min_margin": min(margins) if margins and math.isfinite(min(margins)) else None,
+                         "min_margin": json_finite(min(margins)) if margins else None,
                          "status": "violated" if violations else "holds" if applicable else "not applicable",
                          "counterexamples": sorted(labels.get((pid, family), ()))})
     return sorted(rows, key=lambda r: (r["property"], r["family"]))

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from reference import schemas
+from reference.json_numbers import json_text
 
 __all__ = ["LOG_SCHEMA", "RunLog", "result_path", "log_path", "remove_leftovers"]
 
@@ -94,7 +95,7 @@ class RunLog:
 
 
 def _line(record: Mapping[str, Any]) -> str:
-    return json.dumps(record, allow_nan=False, separators=(",", ":")) + "\n"
+    return json_text(record, separators=(",", ":")) + "\n"
 
 
 def _parse(line: bytes) -> dict[str, Any] | None:

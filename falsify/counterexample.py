@@ -37,7 +37,7 @@ from typing import Any, Mapping
 
 import reference
 from reference import schemas
-from reference.json_numbers import json_number
+from reference.json_numbers import json_number, number_from_json
 from reference.atomic import write_json_atomic
 
 from .controllers import ControllerSpec
@@ -174,7 +174,7 @@ class Counterexample:
             raise FalsifyError(f"{source}: property: expected a string")
         margin = data["margin"]
         if isinstance(margin, str):
-            margin = float(margin)
+            margin = number_from_json(margin)
         if isinstance(margin, bool) or not isinstance(margin, (int, float)):
             raise FalsifyError(f"{source}: margin: expected a number, got {margin!r}")
         steps = data.get("steps")

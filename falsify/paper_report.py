@@ -9,7 +9,6 @@ one record per run, :data:`falsify.paper.RESULT_COLUMNS`), ``paper.csv``
 from __future__ import annotations
 
 import csv
-import json
 import os
 import platform
 from pathlib import Path
@@ -19,6 +18,7 @@ import casadi
 
 import reference
 from reference import schemas
+from reference.json_numbers import json_text
 from reports.paper_text import paper_markdown
 
 from .paper import RESULT_COLUMNS, PaperConfig, RunResult
@@ -72,6 +72,6 @@ def write_report(results: Sequence[RunResult], config: PaperConfig, out: Path, *
         "environment": environment(),
         "runs": records,
     }
-    paths["json"].write_text(json.dumps(document, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    paths["json"].write_text(json_text(document, indent=2) + "\n", encoding="utf-8")
     paths["markdown"].write_text(paper_markdown(results, config, wall_time=wall_time), encoding="utf-8")
     return paths

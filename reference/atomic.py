@@ -3,13 +3,14 @@ a half-written result behind (a reader sees the old content or the new)."""
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterator
+
+from .json_numbers import json_text
 
 __all__ = ["write_text_atomic", "write_json_atomic", "replace_directory", "umask_mode"]
 
@@ -39,8 +40,8 @@ def write_text_atomic(path: str | Path, text: str) -> None:
 
 
 def write_json_atomic(path: str | Path, data: Any) -> None:
-    """Write ``data`` as indented JSON (no NaN or infinity) atomically."""
-    write_text_atomic(path, json.dumps(data, indent=2, allow_nan=False, sort_keys=False) + "\n")
+    """Write ``data`` as indented JSON atomically, non-finite numbers by :mod:`reference.json_numbers`."""
+    write_text_atomic(path, json_text(data, indent=2, sort_keys=False) + "\n")
 
 
 @contextmanager

@@ -35,6 +35,8 @@ from typing import Any, Callable, Hashable, Mapping, Sequence
 
 import numpy as np
 
+from .json_numbers import json_finite, json_value, number_from_json
+
 __all__ = ["DecisionKind", "TieTolerances", "DecisionKey", "DecisionRecord", "DecisionLog"]
 
 
@@ -89,18 +91,6 @@ _RELATIONS: Mapping[str, Callable[[float, float], bool]] = {
 }
 
 
-def _json_value(x: Any) -> Any:
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, (np.bool_,)):
-        return bool(x)
-    if isinstance(x, (np.floating,)):
-        return float(x)
-    if isinstance(x, (tuple, list, np.ndarray)):
-        return [_json_value(v) for v in x]
-    return x
-
-
 @dataclass(frozen=True)
 class DecisionRecord:
     """One decision and its margin.
@@ -151,9 +141,9 @@ class DecisionRecord:
             "kind": self.kind.value,
             "subject": list(self.subject),
             "test": self.test,
-            "chosen": _json_value(self.chosen),
-            "alternatives": _json_value(list(self.alternatives)),
-            "margin": self.margin if math.isfinite(self.margin) else None,
+            "chosen": json_value(self.chosen),
+            "alternatives": json_value(list(self.alternatives)),
+            "margin": json_finite(self.margin),
             "epsilon": self.epsilon,
             "units": self.units,
             "near_tie": self.near_tie,
@@ -166,7 +156,7 @@ class DecisionRecord:
         return cls(
             kind=DecisionKind(data["kind"]), subject=tuple(int(s) for s in data["subject"]), test=str(data["test"]),
             chosen=_hashable(data["chosen"]), alternatives=tuple(_hashable(a) for a in data.get("alternatives") or ()),
-            margin=math.inf if margin is None else float(margin), epsilon=float(data["epsilon"]),
+            margin=number_from_json(margin, null=math.inf), epsilon=float(data["epsilon"]),
             units=str(data.get("units", "")), forced=bool(data.get("forced", False)),
         )
 

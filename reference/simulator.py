@@ -7,7 +7,6 @@ bounds (3j) and held over [t_k, t_k + dt) along the exact unicycle arc.
 
 from __future__ import annotations
 
-import math
 import time
 from typing import Any, Callable
 
@@ -17,6 +16,7 @@ import pandas as pd
 from .controller import Controller, Decision, State
 from .dynamics import clip_controls, integrate
 from .errors import ControllerError
+from .json_numbers import json_finite
 from .metrics import agents_at_goal, min_agent_distance, min_obstacle_distance, proximity_lambda2
 from .scenario import Scenario
 from .trace import Trace
@@ -147,10 +147,6 @@ def simulate(
     return Trace(**{**trace.__dict__, "summary": summary})
 
 
-def _finite_or_none(x: float) -> float | None:
-    return float(x) if math.isfinite(x) else None
-
-
 def summarize(trace: Trace, *, controller: str, solver: str | None, seed: int) -> dict[str, Any]:
     """The headline figures of ``summary.json`` (docs/trace-format.md), at the samples.
 
@@ -170,8 +166,8 @@ def summarize(trace: Trace, *, controller: str, solver: str | None, seed: int) -
         "duration_s": round(trace.n_steps * s.params.dt, 10),
         "agents": trace.n_agents,
         "agents_at_goal": agents_at_goal(trace.poses, trace.goals, s.params.goal_tolerance),
-        "min_agent_distance": _finite_or_none(min_agent_distance(trace.poses)),
-        "min_obstacle_distance": _finite_or_none(min_obstacle_distance(s, trace.poses)),
+        "min_agent_distance": json_finite(min_agent_distance(trace.poses)),
+        "min_obstacle_distance": json_finite(min_obstacle_distance(s, trace.poses)),
         "min_lambda2": float(finite.min()) if finite.size else None,
-        "ms_per_agent_step": _finite_or_none(1000.0 * elapsed / agent_steps),
+        "ms_per_agent_step": json_finite(1000.0 * elapsed / agent_steps),
     }

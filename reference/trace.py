@@ -20,6 +20,7 @@ import pandas as pd
 
 from .atomic import replace_directory, write_json_atomic
 from .errors import ScenarioError, TraceError
+from .json_numbers import json_text
 from .scenario import Scenario, scenario_from_json
 
 __all__ = ["STATE_COLUMNS", "Trace", "trace_files", "write_files", "write_trace", "read_trace", "holds_trace",
@@ -131,10 +132,10 @@ def trace_files(trace: Trace) -> dict[str, str]:
     if trace.qp is not None:
         files["qp.csv"] = trace.qp.to_csv(index=False)
     if trace.events is not None:
-        files["events.jsonl"] = "".join(json.dumps(event, allow_nan=False) + "\n" for event in trace.events)
+        files["events.jsonl"] = "".join(json_text(event) + "\n" for event in trace.events)
     if trace.decisions is not None:
-        files["decisions.jsonl"] = "".join(json.dumps(d, allow_nan=False) + "\n" for d in trace.decisions)
-    files["summary.json"] = json.dumps(trace.summary, indent=2, allow_nan=False) + "\n"
+        files["decisions.jsonl"] = "".join(json_text(d) + "\n" for d in trace.decisions)
+    files["summary.json"] = json_text(trace.summary, indent=2) + "\n"
     return files
 
 

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import json
 import os
 import tempfile
 from pathlib import Path
 
 from reference.atomic import umask_mode
+from reference.json_numbers import json_text
 
 from .errors import ReportError
 from .figures import ReportFigures, report_figures
@@ -63,8 +63,7 @@ def write_report(report: Report, figures: ReportFigures) -> ReportPaths:
         _write(paths.markdown, render_markdown(report, figures, figures_dir=FIGURES_DIR))
         _write(paths.html, render_html(report, figures))
         _write(paths.junit, render_junit(report))
-        _write(paths.json, json.dumps(report_to_json(report, figures, figures_dir=FIGURES_DIR), indent=2,
-                                      allow_nan=False) + "\n")
+        _write(paths.json, json_text(report_to_json(report, figures, figures_dir=FIGURES_DIR), indent=2) + "\n")
     except OSError as exc:
         raise ReportError(f"{directory}: cannot write the report ({exc.strerror or exc})") from None
     return paths

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from typing import Any, Iterable
 
+from reference.json_numbers import number_from_json
 from reference.readings import format_value, reading
 
 __all__ = ["number", "fmt_number", "fmt_margin", "fmt_seconds", "semantics_text", "agents_text", "label_text",
@@ -20,12 +21,10 @@ _SEMANTICS = {
 
 
 def number(x: Any) -> float | None:
-    """A stored number as a float: ``"inf"``/``"-inf"`` strings accepted, None/NaN as None."""
-    if x is None or isinstance(x, bool):
-        return None
+    """A stored number as a float (``reference.json_numbers.number_from_json``), None/NaN and non-numbers as None."""
     try:
-        value = float(x)
-    except (TypeError, ValueError):
+        value = number_from_json(x)
+    except ValueError:
         return None
     return None if math.isnan(value) else value
 

@@ -12,6 +12,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from reference.json_numbers import json_finite
+
 from ..counterexample import Counterexample
 from ..evaluate import evaluate
 
@@ -36,7 +38,7 @@ class HorizonCheck:
 
     def to_json(self) -> dict[str, Any]:
         return {"steps": self.steps, "violated": self.violated,
-                "margin": self.margin if math.isfinite(self.margin) else None, "bounded": self.bounded,
+                "margin": json_finite(self.margin), "bounded": self.bounded,
                 "summary": self.describe()}
 
 

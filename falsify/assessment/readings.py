@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
+from reference.json_numbers import json_finite
 from reference.reading_apply import applies, select
 from reference.readings import reading
 
@@ -48,7 +49,7 @@ class ReadingOutcome:
 
     def to_json(self) -> dict[str, Any]:
         return {"label": self.label, "readings": dict(self.readings), "violated": self.violated,
-                "margin": self.margin if math.isfinite(self.margin) else None}
+                "margin": json_finite(self.margin)}
 
 
 @dataclass(frozen=True)

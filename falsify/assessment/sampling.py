@@ -21,6 +21,8 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
+from reference.json_numbers import json_finite, number_from_json
+
 from ..controllers import ControllerSpec
 from ..counterexample import Counterexample
 from ..evaluate import evaluate
@@ -57,13 +59,13 @@ class SamplingCheck:
 
     def to_json(self) -> dict[str, Any]:
         return {"factor": self.factor, "violated": self.violated,
-                "margin": self.margin if math.isfinite(self.margin) else None, "artifact": self.artifact,
+                "margin": json_finite(self.margin), "artifact": self.artifact,
                 "summary": self.describe()}
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> "SamplingCheck":
         margin = data.get("margin")
-        return cls(int(data["factor"]), bool(data["violated"]), math.inf if margin is None else float(margin))
+        return cls(int(data["factor"]), bool(data["violated"]), number_from_json(margin, null=math.inf))
 
 
 def _same_durations(spec: ControllerSpec, scenario: Any, factor: int) -> tuple[Any, ControllerSpec]:

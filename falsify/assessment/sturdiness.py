@@ -25,6 +25,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 import reference
+from reference.json_numbers import json_finite, number_from_json
 
 from ..counterexample import Counterexample
 from ..evaluate import evaluate
@@ -90,7 +91,7 @@ class Sturdiness:
     def to_json(self) -> dict[str, Any]:
         return {"trials": self.trials, "persisted": self.persisted, "share": self.share, "label": self.label.value,
                 "threshold": self.threshold, "perturbation": self.perturbation.to_json(), "seed": self.seed,
-                "worst_margin": self.worst_margin if math.isfinite(self.worst_margin) else None,
+                "worst_margin": json_finite(self.worst_margin),
                 "summary": self.describe()}
 
     @classmethod
@@ -99,7 +100,7 @@ class Sturdiness:
         worst = data.get("worst_margin")
         return cls(int(data["trials"]), int(data["persisted"]), float(data["threshold"]),
                    Perturbation(float(p["start_m"]), float(p["heading_rad"]), float(p["goal_m"])), int(data["seed"]),
-                   math.inf if worst is None else float(worst))
+                   number_from_json(worst, null=math.inf))
 
 
 def perturbed_scenarios(scenario: reference.Scenario, n: int, rng: np.random.Generator,

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import reference
+from reference.json_numbers import json_text
 
 from ..errors import UsageError
 from ..progress import Progress
@@ -98,6 +98,6 @@ def run(args: argparse.Namespace) -> int:
         bar.close()
     print(render_bench(result, paper_table=bench.PAPER_TABLE_I, campaign=CAMPAIGN))
     if args.json:
-        args.json.write_text(json.dumps(result.to_json(), indent=2, allow_nan=True))
+        args.json.write_text(json_text(result.to_json(), indent=2))
         print(f"figures written to {args.json}")
     return 0

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 import os
 from pathlib import Path
 
 from reference import schemas
+from reference.json_numbers import json_text
 
 from ..errors import FalsifyError, UsageError
 from ..progress import Progress
@@ -72,6 +72,6 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None:
         summary = {"schema": schemas.SEARCH_BENCH, "budget": budget, "seeds": seeds,
                    "rows": [r.__dict__ for r in rows]}
-        (args.out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=True))
+        (args.out / "summary.json").write_text(json_text(summary, indent=2))
         print(f"runs in {args.out / 'runs.jsonl'}, summary in {args.out / 'summary.json'}")
     return 0

@@ -12,7 +12,7 @@ import pytest
 
 from falsify.engines.result import decode_margin, encode_margin
 from falsify.evaluate import Evaluation
-from reference.json_numbers import json_number, json_value, number_from_json
+from reference.json_numbers import json_finite, json_number, json_text, json_value, number_from_json
 
 
 @pytest.mark.parametrize("x, encoded", [(1.5, 1.5), (-0.0, -0.0), (3, 3.0), (np.float32(2.0), 2.0),
@@ -55,3 +55,55 @@ def test_a_nan_margin_is_written_as_null_not_as_minus_infinity():
     data = ev.to_json()
     assert data["margins"] == {"p": None, "q": "-inf"} and data["robustness"] == {"p": None, "q": 2.0}
     assert encode_margin(math.nan) is None and math.isnan(decode_margin(encode_margin(math.nan)))
+
+
+@pytest.mark.parametrize("x, encoded", [(1.5, 1.5), (math.inf, None), (-math.inf, None), (math.nan, None), (None, None)])
+def test_json_finite_writes_null_for_every_non_finite_value(x, encoded):
+    assert json_finite(x) == encoded
+
+
+@pytest.mark.parametrize("old", ["Infinity", "+inf", "inf"])
+def test_the_older_infinities_are_read(old):
+    assert number_from_json(old) == math.inf and number_from_json("-" + old.lstrip("+")) == -math.inf
+
+
+def test_null_means_infinity_where_the_format_says_so():
+    assert number_from_json(None, null=math.inf) == math.inf and number_from_json(2.0, null=math.inf) == 2.0
+    assert number_from_json(json_finite(math.inf), null=math.inf) == math.inf
+
+
+def test_bare_nan_and_infinity_tokens_of_older_files_still_load():
+    data = json.loads('{"a": NaN, "b": Infinity, "c": -Infinity}')
+    assert math.isnan(number_from_json(data["a"])) and number_from_json(data["b"]) == math.inf
+    assert number_from_json(data["c"]) == -math.inf
+
+
+def test_json_text_writes_no_bare_nan_or_infinity():
+    text = json_text({"m": [math.nan, math.inf, -math.inf, 1.0]}, indent=2)
+    assert "NaN" not in text and "Infinity" not in text
+    assert json.loads(text) == {"m": [None, "inf", "-inf", 1.0]}
+    assert json_text({"a": (1, 2.5)}, separators=(",", ":")) == json.dumps({"a": [1, 2.5]}, separators=(",", ":"))
+
+
+def test_a_nan_margin_reads_back_from_a_checkpoint_as_nan_not_as_a_violation(tmp_path):
+    from falsify.checkpoint import RunLog
+    from falsify.engines.result import RunPhase, RunRecord
+
+    record = RunRecord("open-field", RunPhase.GENERATE, "k", 2, 0, {"p": math.nan, "q": -math.inf, "r": 0.5}, ("q",),
+                       robustness={"p": math.nan})
+    log = RunLog(tmp_path / "log.jsonl", {"index": 0})
+    log.append(record.to_json())
+    back = RunRecord.from_json(log.read()[0])
+    assert math.isnan(back.margins["p"]) and math.isnan(back.robustness["p"])
+    assert back.margins["q"] == -math.inf and back.margins["r"] == 0.5
+    assert '"p":null' in (tmp_path / "log.jsonl").read_text()
+
+
+def test_every_stored_counterexample_still_loads():
+    from falsify.counterexample import Counterexample
+
+    files = sorted((Path(__file__).parents[2] / "falsify" / "corpus" / "counterexamples").glob("*.json"))
+    assert files
+    for path in files:
+        cex = Counterexample.load(path)
+        assert cex.margin < 0, path
