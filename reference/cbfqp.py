@@ -18,8 +18,8 @@ import numpy as np
 from .controller import Decision, State
 from .decisions import DecisionLog
 from .errors import ControllerError
-from .qp.apply import FALLBACKS, solve_all
-from .qp.build import NEIGHBOUR_VELOCITIES, local_problems
+from .qp.apply import FALLBACKS, Fallback, solve_all
+from .qp.build import NEIGHBOUR_VELOCITIES, NeighbourVelocity, local_problems
 from .qp.heading_scope import HeadingScope, HeadingScopeRule
 from .qp.problem import QPParams
 from .registry import make_solver
@@ -40,9 +40,9 @@ class CBFQPController:
     solver : str or object with ``solve(problem) -> LocalSolution``
         A registered solver name (built with :func:`reference.make_solver`)
         or a solver object (QP plug-in, docs/gate.md).
-    neighbour_velocity : {"previous", "zero"}
+    neighbour_velocity : NeighbourVelocity or its value, {"previous", "zero"}
         A11: neighbours' last applied controls, or neighbours taken as still.
-    fallback : {"stop", "previous"}
+    fallback : Fallback or its value, {"stop", "previous"}
         A13: input of an agent whose solve is not certified optimal.
     qp_params : QPParams, optional
         Defaults to ``QPParams.from_params(scenario.params)``.
@@ -65,8 +65,8 @@ class CBFQPController:
         scenario: Scenario,
         *,
         solver: Any = "osqp",
-        neighbour_velocity: str = "zero",
-        fallback: str = "stop",
+        neighbour_velocity: NeighbourVelocity | str = NeighbourVelocity.ZERO,
+        fallback: Fallback | str = Fallback.STOP,
         qp_params: QPParams | None = None,
         heading_scope: str | HeadingScope = HeadingScope.RADIUS,
         heading_radius: float = 0.5,
@@ -85,8 +85,8 @@ class CBFQPController:
         self.solver = make_solver(solver) if isinstance(solver, str) else solver
         if not callable(getattr(self.solver, "solve", None)):
             raise ControllerError(f"solver: {type(self.solver).__name__} has no solve(problem) method")
-        self.neighbour_velocity = neighbour_velocity
-        self.fallback = fallback
+        self.neighbour_velocity = NeighbourVelocity(neighbour_velocity)
+        self.fallback = Fallback(fallback)
         self.qp_params = qp_params or QPParams.from_params(scenario.params)
         self._u_prev = np.zeros((scenario.n_agents, 2))
 

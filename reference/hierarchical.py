@@ -38,7 +38,7 @@ from .hierarchical_options import OPTION_NAMES  # noqa: F401 -- read as referenc
 from .maintained_graph import MaintainedGraph
 from .planner import Planner, PlannerSnapshot
 from .probes import ProbeRule, free_space_speed, rollout_speed
-from .qp.apply import qp_record, solve_all
+from .qp.apply import Fallback, qp_record, solve_all
 from .qp.build import local_problems
 from .qp.problem import LocalProblem, LocalQPSolver, LocalSolution, QPParams
 from .scenario import Scenario
@@ -154,7 +154,7 @@ class HierarchicalController:
         sol = self.solver.solve(problem)
         if sol.status.ok:
             return np.asarray(sol.u, dtype=float), sol, False
-        u = problem.u_prev if self.options.fallback == "previous" else np.zeros(2)
+        u = problem.u_prev if self.options.fallback == Fallback.PREVIOUS else np.zeros(2)
         return np.asarray(u, dtype=float), sol, True
 
     def _probe(self, base: list[LocalProblem], log: DecisionLog):

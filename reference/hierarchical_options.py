@@ -24,8 +24,8 @@ from .params import Params
 from .planner_params import FollowTarget, LeaderPool, LeaderSpeed, PlannerParams, TieRule, TriggerSpeed
 from .planner_rules import FollowPoint, GoalSet, ModeEnd
 from .probes import ProbeRule
-from .qp.apply import FALLBACKS
-from .qp.build import NEIGHBOUR_VELOCITIES
+from .qp.apply import FALLBACKS, Fallback
+from .qp.build import NEIGHBOUR_VELOCITIES, NeighbourVelocity
 from .qp.heading_scope import HeadingScope, HeadingScopeRule
 
 __all__ = ["AuctionSchedule", "ProbeHeading", "TempGoalFilter", "OPTION_NAMES", "HierarchicalOptions"]
@@ -91,6 +91,8 @@ _ENUMS: dict[str, type[enum.Enum]] = {
     "temp_goal_set": GoalSet, "follow_target": FollowPoint, "mode_end": ModeEnd, "heading_scope": HeadingScope,
     "probe_rule": ProbeRule, "temp_goal_filter": TempGoalFilter,
 }
+_STR_ENUMS: dict[str, type[enum.StrEnum]] = {"fallback": Fallback, "neighbour_velocity": NeighbourVelocity}
+"""Options whose enums equal their value strings; a bad value is named by ``build``."""
 _INTS = {"seed", "trigger_window", "trigger_grace", "temp_goal_directions", "leader_max_steps", "safe_hops",
          "local_hops", "consensus_rounds", "swap_window", "swap_cooldown", "auction_every", "temp_goal_rings",
          "probe_steps"}
@@ -119,12 +121,12 @@ class HierarchicalOptions:
     probe_clearance : float or None
         A unit-circle point closer than this (m) to an obstacle is not a
         candidate temporary goal (A21); None: 2 d_m; 0 admits every point.
-    fallback : {"stop", "previous"}
-        A13.
+    fallback : Fallback
+        A13 (built from the enum or its value string, ``"stop"`` or ``"previous"``).
     seed : int
         Seed of the planner's random generator (``temp_goal_tie="random"``).
-    neighbour_velocity : {"previous", "zero"}
-        A11.
+    neighbour_velocity : NeighbourVelocity
+        A11 (built from the enum or its value string, ``"previous"`` or ``"zero"``).
     heading_scope : HeadingScope
         Which heading rows (3c), (3e) are imposed (A38).
     heading_radius, heading_cone : float
@@ -147,8 +149,8 @@ class HierarchicalOptions:
     apply_auction_now: bool = True
     probe_heading: ProbeHeading = ProbeHeading.ACTUAL
     probe_clearance: float | None = None
-    fallback: str = "stop"
-    neighbour_velocity: str = "zero"
+    fallback: Fallback = Fallback.STOP
+    neighbour_velocity: NeighbourVelocity = NeighbourVelocity.ZERO
     seed: int = 0
     heading_scope: HeadingScope = HeadingScope.RADIUS
     heading_radius: float = 0.5
@@ -224,7 +226,10 @@ def _convert(name: str, value: Any) -> Any:
         except ValueError:
             known = ", ".join(m.value for m in kind)
             raise ControllerError(f"hierarchical: {name}: expected one of {known}, got {value!r}") from None
-    if name in ("fallback", "neighbour_velocity") or (name == "probe_clearance" and value is None):
+    if name in _STR_ENUMS:
+        kind = _STR_ENUMS[name]
+        return kind(value) if value in list(kind) else value  # HierarchicalOptions.build names a bad value
+    if name == "probe_clearance" and value is None:
         return value
     if name == "consensus_rounds" and value is None:
         return None

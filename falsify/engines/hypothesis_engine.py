@@ -47,7 +47,7 @@ import reference
 
 from ..evaluate import Evaluation
 from ..seeded import without_local_constants
-from .result import Evaluator, Failure, RunPhase, SearchResult
+from .result import Evaluator, Failure, RunPhase, SearchExit, SearchResult
 
 __all__ = ["PropertyViolation", "hypothesis_search", "MAX_SHRINK_RUNS", "ROUND_EXAMPLES"]
 
@@ -239,4 +239,6 @@ def hypothesis_search(
             shrunk = _shrink(strategy, evaluate, found, priority, max_examples=round_size,
                              seed_value=_round_seed(seed_value, found_round), max_shrink_runs=max_shrink_runs)
         failures.append(shrunk or found)
-    return SearchResult(tuple(failures), note, len(seen), first[0] if first else None)
+    return SearchResult(tuple(failures), note, len(seen), first[0] if first else None,
+                        SearchExit.VIOLATION if first else SearchExit.UNSATISFIABLE if note
+                        else SearchExit.BUDGET if len(seen) >= max_examples else SearchExit.EXHAUSTED)

@@ -29,7 +29,7 @@ from reference import Agent, Scenario, ScenarioError
 from ..evaluate import Evaluation
 from ..premises import PREMISE_MARGIN, least_slack
 from .optimizers import DEFAULT_OPTIMIZER, make_optimizer
-from .result import Evaluator, Failure, RunPhase, SearchResult
+from .result import Evaluator, Failure, RunPhase, SearchExit, SearchResult
 
 __all__ = ["PerturbationBox", "perturb", "valid_scenario", "optimizer_search"]
 
@@ -191,4 +191,13 @@ def optimizer_search(
     if search.calls > _CALLS_PER_SIMULATION * budget:
         note = f"{optimizer} stopped proposing new scenarios after {search.simulations} of {budget} simulations"
     failures = tuple(Failure(pid, search.best[pid][1], search.best[pid][2]) for pid in watched if pid in search.best)
-    return SearchResult(failures, note, search.simulations, search.first_violation)
+    return SearchResult(failures, note, search.simulations, search.first_violation, _exit(search, budget))
+
+
+def _exit(search: _Search, budget: int) -> SearchExit:
+    """Why the optimizer's search ended."""
+    if search.first_violation is not None:
+        return SearchExit.VIOLATION
+    if search.calls > _CALLS_PER_SIMULATION * budget:
+        return SearchExit.STALLED
+    return SearchExit.BUDGET if len(search.values) >= budget else SearchExit.EXHAUSTED

@@ -12,7 +12,7 @@ from reference.json_numbers import json_number, number_from_json
 
 from ..evaluate import Evaluation
 
-__all__ = ["RunPhase", "RunRecord", "Evaluator", "Failure", "SearchResult", "encode_margin", "decode_margin"]
+__all__ = ["RunPhase", "RunRecord", "Evaluator", "Failure", "SearchExit", "SearchResult", "encode_margin", "decode_margin"]
 
 
 class RunPhase(str, enum.Enum):
@@ -111,6 +111,21 @@ class Failure:
     evaluation: Evaluation
 
 
+class SearchExit(enum.Enum):
+    """Why an engine's search ended (:attr:`SearchResult.exit`; the text for people is its ``note``)."""
+
+    BUDGET = "budget"
+    """The simulations budget was spent."""
+    VIOLATION = "violation"
+    """The engine's target was violated: it stops at the first violation."""
+    EXHAUSTED = "exhausted"
+    """Nothing new to draw (hypothesis), or the optimizer finished, before the budget was spent."""
+    UNSATISFIABLE = "unsatisfiable"
+    """Hypothesis could not draw enough valid scenarios (the note says why)."""
+    STALLED = "stalled"
+    """The optimizer kept proposing scenarios it had already simulated (the note says after how many)."""
+
+
 @dataclass(frozen=True, eq=False)
 class SearchResult:
     """The failures an engine kept, in priority order, and how it ended.
@@ -119,13 +134,17 @@ class SearchResult:
     ----------
     failures : tuple of Failure
     note : str
+        Why the search ended, for people ("" when the budget was spent or a violation found).
     simulations : int
         Distinct scenarios the engine simulated (answers from a cache not counted).
     first_violation : int or None
         The simulation (1-based) that first violated the engine's target; None when none did.
+    exit : SearchExit
+        Why the search ended, for programs.
     """
 
     failures: tuple[Failure, ...]
     note: str = ""
     simulations: int = 0
     first_violation: int | None = None
+    exit: SearchExit = SearchExit.BUDGET

@@ -3,15 +3,27 @@ fallback for failed solves (A13) and one ``qp.csv`` record per solve."""
 
 from __future__ import annotations
 
+import enum
 from typing import Any, Sequence
 
 import numpy as np
 
 from .problem import LocalProblem, LocalQPSolver, LocalSolution
 
-__all__ = ["FALLBACKS", "solve_all", "qp_record"]
+__all__ = ["Fallback", "FALLBACKS", "solve_all", "qp_record"]
 
-FALLBACKS = ("stop", "previous")
+
+class Fallback(enum.StrEnum):
+    """The input of an agent whose solve failed (A13); equal to its value string."""
+
+    STOP = "stop"
+    """Zero input: the agent stops."""
+    PREVIOUS = "previous"
+    """The input the agent applied at the previous step."""
+
+
+FALLBACKS = tuple(f.value for f in Fallback)
+"""The values of :class:`Fallback`, in its order."""
 
 
 def qp_record(problem: LocalProblem, solution: LocalSolution, applied: np.ndarray, fallback: bool) -> dict[str, Any]:
@@ -38,7 +50,7 @@ def qp_record(problem: LocalProblem, solution: LocalSolution, applied: np.ndarra
 
 
 def solve_all(
-    solver: LocalQPSolver, problems: Sequence[LocalProblem], *, fallback: str = "stop"
+    solver: LocalQPSolver, problems: Sequence[LocalProblem], *, fallback: Fallback | str = Fallback.STOP
 ) -> tuple[np.ndarray, list[LocalSolution], tuple[dict[str, Any], ...]]:
     """Solve every agent's QP; failed solves get the fallback input (A13).
 
@@ -49,7 +61,7 @@ def solve_all(
         builds), else ``solve`` per problem.
     problems : sequence of LocalProblem
         One per agent, in agent order.
-    fallback : {"stop", "previous"}
+    fallback : Fallback or its value, {"stop", "previous"}
         Input of an agent whose solve is not certified OPTIMAL: (0, 0), or
         its previous input ``u_prev``.
 
@@ -70,7 +82,7 @@ def solve_all(
         failed = not solution.status.ok
         if not failed:
             controls[k] = solution.u
-        elif fallback == "previous":
+        elif fallback == Fallback.PREVIOUS:
             controls[k] = problem.u_prev
         records.append(qp_record(problem, solution, controls[k], failed))
     return controls, solutions, tuple(records)

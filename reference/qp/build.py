@@ -10,6 +10,8 @@ of R_s is a near-tie of the step's :class:`reference.decisions.DecisionLog`.
 
 from __future__ import annotations
 
+import enum
+
 import numpy as np
 
 from ..decisions import DecisionKind, DecisionLog
@@ -18,9 +20,20 @@ from ..scenario import Scenario
 from .heading_scope import HeadingScopeRule, heading_masks
 from .problem import LocalProblem, QPParams
 
-__all__ = ["NEIGHBOUR_VELOCITIES", "neighbour_sets", "obstacle_features", "local_problems"]
+__all__ = ["NeighbourVelocity", "NEIGHBOUR_VELOCITIES", "neighbour_sets", "obstacle_features", "local_problems"]
 
-NEIGHBOUR_VELOCITIES = ("previous", "zero")
+
+class NeighbourVelocity(enum.StrEnum):
+    """A11: the neighbours' controls in dB/dx_j x_j' of QP (3); equal to its value string."""
+
+    PREVIOUS = "previous"
+    """Their last applied controls."""
+    ZERO = "zero"
+    """Zero: neighbours treated as standing still."""
+
+
+NEIGHBOUR_VELOCITIES = tuple(v.value for v in NeighbourVelocity)
+"""The values of :class:`NeighbourVelocity`, in its order."""
 
 
 def neighbour_sets(poses: np.ndarray, radius: float, decisions: DecisionLog | None = None) -> list[np.ndarray]:
@@ -77,7 +90,7 @@ def local_problems(
     *,
     connected_edges: np.ndarray | None = None,
     qp_params: QPParams | None = None,
-    neighbour_velocity: str = "zero",
+    neighbour_velocity: NeighbourVelocity | str = NeighbourVelocity.ZERO,
     decisions: DecisionLog | None = None,
     heading_scope: HeadingScopeRule | None = None,
 ) -> list[LocalProblem]:
@@ -99,7 +112,7 @@ def local_problems(
         A pair farther apart than R_s cannot communicate and is left out (A12).
     qp_params : QPParams, optional
         Defaults to ``QPParams.from_params(scenario.params)``.
-    neighbour_velocity : {"previous", "zero"}
+    neighbour_velocity : NeighbourVelocity or its value, {"previous", "zero"}
         A11: neighbours' controls for dB/dx_j x_j' -- their last applied
         controls, or zero (neighbours treated as standing still).
     decisions : DecisionLog, optional
@@ -131,7 +144,7 @@ def local_problems(
             partners[j].add(int(i))
     ob_points, ob_curv, ob_dist = obstacle_features(scenario, poses)
     in_range = _obstacles_in_range(ob_dist, radius, decisions)
-    velocities = np.zeros_like(neighbour_controls) if neighbour_velocity == "zero" else np.asarray(neighbour_controls, float)
+    velocities = np.zeros_like(neighbour_controls) if neighbour_velocity == NeighbourVelocity.ZERO else np.asarray(neighbour_controls, float)
     problems = []
     for i in range(n):
         nb = sets[i]

@@ -64,7 +64,7 @@ import scipy.sparse as sp
 from .hot_start import active_signs, solve_on_active_set
 from .kkt import kkt_residuals
 from .osqp_assembly import Padding, QPBatch, assemble, pattern_for
-from .osqp_recovery import recover
+from .osqp_recovery import RecoveryOutcome, recover
 from .osqp_settings import OSQPBuildSettings
 from .osqp_submap import SubMap, capped, submap, within
 from .osqp_workspace import EXACT_INFO, Workspace, osqp_info, solve_status, solved
@@ -201,14 +201,14 @@ class OSQPBuildSolver:
             found = recover(batch, k, z[k], y[k], problems[k], self.settings)
             times[k] += time.perf_counter() - t0
             self.stats["recoveries"] += 1
-            if isinstance(found, str):
+            if found.outcome is RecoveryOutcome.INFEASIBLE:
                 infos[k]["recovered"] = True
                 infos[k]["recovered_by"] = "reduced"
                 infos[k]["infeasible"] = True       # the exact emptiness test
                 continue
-            infos[k]["recovered"] = found is not None
-            if found is not None:
-                z[k], y[k], how, rows = found
+            infos[k]["recovered"] = found.outcome is RecoveryOutcome.FOUND
+            if found.outcome is RecoveryOutcome.FOUND:
+                z[k], y[k], how, rows = found.z, found.y, found.how, found.held
                 infos[k]["recovered_by"] = how
                 passed[k] = True
                 if rows is not None:

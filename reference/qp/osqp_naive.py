@@ -14,6 +14,7 @@ import time
 
 import numpy as np
 
+from .osqp_settings import OSQPStatus
 from .problem import LocalProblem, LocalSolution, SolveStatus
 
 __all__ = ["NaiveOSQPSolver"]
@@ -50,7 +51,7 @@ class NaiveOSQPSolver:
         solver.setup(pat.P_matrix(batch.P[0]), batch.q[0], pat.A_matrix(batch.A[0]), batch.l[0], batch.u[0],
                      verbose=False, eps_abs=1e-6, eps_rel=1e-6, polishing=True)
         res = solver.solve(raise_error=False)
-        ok = res.info.status_val == 1
+        ok = res.info.status_val == OSQPStatus.SOLVED
         z = np.asarray(res.x, float)
         return LocalSolution(u=z[:2].copy() if ok else np.full(2, np.nan),
                              status=SolveStatus.OPTIMAL if ok else SolveStatus.INACCURATE,

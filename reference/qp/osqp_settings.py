@@ -4,12 +4,32 @@ that alone decides whether an answer is OPTIMAL."""
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass, field
 from typing import Any
 
 from .kkt import KKTTolerances
 
-__all__ = ["OSQPBuildSettings", "KKT_CHECK", "MODES", "KERNELS"]
+__all__ = ["OSQPBuildSettings", "OSQPStatus", "KKT_CHECK", "MODES", "KERNELS"]
+
+
+class OSQPStatus(enum.IntEnum):
+    """OSQP's ``info.status_val`` codes (``osqp.SolverStatus``), and the build's own 0.
+
+    ``LocalSolution.info["osqp_status_val"]`` holds the plain integer.
+    """
+
+    NOT_CALLED = 0
+    """The build's own: the block was settled without an OSQP solve (hot start, active set)."""
+    SOLVED = 1
+    SOLVED_INACCURATE = 2
+    PRIMAL_INFEASIBLE = 3
+    PRIMAL_INFEASIBLE_INACCURATE = 4
+    DUAL_INFEASIBLE = 5
+    DUAL_INFEASIBLE_INACCURATE = 6
+    MAX_ITER_REACHED = 7
+    TIME_LIMIT_REACHED = 8
+
 
 MODES = ("per-agent", "block")
 KERNELS = ("compiled", "numpy")

@@ -17,11 +17,14 @@ import scipy.sparse as sp
 
 from .kkt import farkas_certificate_ok
 from .osqp_batch import QPBatch
+from .osqp_settings import OSQPStatus
 from .problem import SolveStatus
 
 __all__ = ["Workspace", "EXACT_INFO", "osqp_info", "solved", "solve_status"]
 
 _OSQP_INFTY = 1e30
+_SOLVED = (OSQPStatus.SOLVED, OSQPStatus.SOLVED_INACCURATE)
+_PRIMAL_INFEASIBLE = (OSQPStatus.PRIMAL_INFEASIBLE, OSQPStatus.PRIMAL_INFEASIBLE_INACCURATE)
 
 
 class Workspace:
@@ -75,18 +78,13 @@ class Workspace:
         self.raw.solve()
         sol = self.raw.solution
         info = self.raw.info
-        cert = np.array(sol.prim_inf_cert) if info.status_val in (3, 4) else None
+        cert = np.array(sol.prim_inf_cert) if info.status_val in _PRIMAL_INFEASIBLE else None
         return np.array(sol.x), np.array(sol.y), info, cert
-
-
-# OSQP status values (osqp.SolverStatus).
-_SOLVED, _SOLVED_INACCURATE, _PRIMAL_INF, _PRIMAL_INF_INACC = 1, 2, 3, 4
-_DUAL_INF, _DUAL_INF_INACC, _MAX_ITER, _TIME_LIMIT = 5, 6, 7, 8
 
 
 def solved(info: Any) -> bool:
     """Whether OSQP's ``info`` reports a solution (solved, or solved inaccurately)."""
-    return info.status_val in (_SOLVED, _SOLVED_INACCURATE)
+    return info.status_val in _SOLVED
 
 
 def solve_status(batch: QPBatch, k: int, passed: bool, info: dict[str, Any], cert: np.ndarray | None) -> SolveStatus:
@@ -99,23 +97,23 @@ def solve_status(batch: QPBatch, k: int, passed: bool, info: dict[str, Any], cer
     if info.get("infeasible"):
         return SolveStatus.INFEASIBLE
     code = info.get("osqp_status_val")
-    if code in (_PRIMAL_INF, _PRIMAL_INF_INACC):
+    if code in _PRIMAL_INFEASIBLE:
         # An approximate Farkas certificate proves nothing here (the alphas
         # are unbounded; near-degenerate rows give ones for feasible QPs):
         # INFEASIBLE comes only from the exact test of the recovery.
         info["farkas_certificate_ok"] = bool(cert is not None and farkas_certificate_ok(batch, k, cert))
         return SolveStatus.ERROR          # an unverified infeasibility claim: no usable z
-    if code in (_DUAL_INF, _DUAL_INF_INACC):
+    if code in (OSQPStatus.DUAL_INFEASIBLE, OSQPStatus.DUAL_INFEASIBLE_INACCURATE):
         return SolveStatus.UNBOUNDED
-    if code in (_MAX_ITER, _TIME_LIMIT):
+    if code in (OSQPStatus.MAX_ITER_REACHED, OSQPStatus.TIME_LIMIT_REACHED):
         return SolveStatus.MAX_ITER
-    if code in (_SOLVED, _SOLVED_INACCURATE):
+    if code in _SOLVED:
         return SolveStatus.INACCURATE
     return SolveStatus.ERROR
 
 
 def _exact_info(how: str) -> MappingProxyType:
-    return MappingProxyType({"osqp_status": f"not called ({how})", "osqp_status_val": 0, "iterations": 0,
+    return MappingProxyType({"osqp_status": f"not called ({how})", "osqp_status_val": int(OSQPStatus.NOT_CALLED), "iterations": 0,
                              "polished": False, "osqp_run_time": 0.0, "setup": False,
                              "hot_start": how == "hot-start", "settled_by": how})
 

@@ -18,7 +18,8 @@ from reference.scenario import premise_slack
 from falsify.engines import hypothesis_search, optimizer_search
 from falsify.engines import staliro_peers
 from falsify.engines.optimizers import OPTIMIZERS
-from falsify.engines.result import Failure, RunPhase
+from falsify.engines.optimizer_engine import _exit
+from falsify.engines.result import Failure, RunPhase, SearchExit
 from falsify.engines.shrink import shrink_by_deletion
 from falsify.evaluate import Evaluation
 from falsify.shard import scenario_key
@@ -67,6 +68,7 @@ def test_the_optimizer_engine_simulates_its_budget_of_valid_distinct_scenarios(o
     result = optimizer_search(TIGHT, box, property_id=PID, budget=40, seed_value=1, optimizer=optimizer)
     assert result.simulations == 40 == box.distinct == len(box.asked)  # nothing asked twice
     assert result.first_violation is None and result.failures == () and result.note == ""
+    assert result.exit is SearchExit.BUDGET
     for _, phase, scenario in box.asked:
         assert phase is RunPhase.GENERATE
         assert min(premise_slack(scenario).values()) >= PREMISE_MARGIN - 1e-12
@@ -82,6 +84,7 @@ def _first_violations(optimizer: str, robustness, budget: int, seeds=range(5)) -
         assert result.simulations == box.distinct <= budget
         if result.first_violation is not None:
             assert result.first_violation == result.simulations  # it stopped there
+            assert result.exit is SearchExit.VIOLATION
             (failure,) = result.failures
             assert failure.property == PID and failure.evaluation.robustness[PID] < 0
         found.append(math.inf if result.first_violation is None else result.first_violation)
@@ -154,6 +157,16 @@ def test_a_shrink_out_of_runs_says_it_is_not_minimal() -> None:
     assert shrunk.failure.scenario.n_agents == 3
 
 
+@pytest.mark.parametrize("first, calls, simulated, exit", [
+    (3, 10, 3, SearchExit.VIOLATION), (None, 10_000, 4, SearchExit.STALLED), (None, 12, 10, SearchExit.BUDGET),
+    (None, 12, 6, SearchExit.EXHAUSTED)])
+def test_the_optimizer_engine_says_why_it_ended(first, calls, simulated, exit) -> None:
+    from types import SimpleNamespace
+
+    search = SimpleNamespace(first_violation=first, calls=calls, values=dict.fromkeys(range(simulated), 1.0))
+    assert _exit(search, 10) is exit
+
+
 # -- the hypothesis engine ---------------------------------------------------------------------------------
 
 def test_the_hypothesis_engine_counts_its_budget_in_distinct_simulations() -> None:
@@ -161,14 +174,14 @@ def test_the_hypothesis_engine_counts_its_budget_in_distinct_simulations() -> No
     result = hypothesis_search(FAMILIES["open-field"](max_steps=5), box, max_examples=25, seed_value=3,
                                property_ids=[PID], shrink=False)
     assert result.simulations == 25 == box.distinct
-    assert result.first_violation is None and result.failures == ()
+    assert result.first_violation is None and result.failures == () and result.exit is SearchExit.BUDGET
 
 
 def test_the_hypothesis_engine_stops_at_the_first_violation_of_its_target() -> None:
     box = _BlackBox(lambda s: -1.0 if s.n_agents >= 3 else 1.0)
     result = hypothesis_search(FAMILIES["open-field"](max_steps=5), box, max_examples=200, seed_value=3,
                                property_ids=[PID], shrink=False, stop_at=PID)
-    assert result.first_violation == result.simulations == box.distinct
+    assert result.first_violation == result.simulations == box.distinct and result.exit is SearchExit.VIOLATION
     keys = list(dict.fromkeys(key for key, _, _ in box.asked))
     last = next(s for key, _, s in box.asked if key == keys[-1])
     assert last.n_agents >= 3 and result.failures[0].scenario.n_agents >= 3
