@@ -56,7 +56,7 @@ from .mpc_model import MPCOptions, MPCProblem, NLPResult
 from .obstacles import distances
 from .scenario import Scenario
 
-__all__ = ["MPCController", "MPCStatus", "MPCSolveInfo", "QP_COLUMNS"]
+__all__ = ["MPCController", "MPCStatus", "MPCFallbackSource", "MPCSolveInfo", "QP_COLUMNS"]
 
 QP_COLUMNS = (
     "agent", "status", "fallback", "fallback_source", "v", "omega", "objective", "solve_time", "iterations",
@@ -64,7 +64,7 @@ QP_COLUMNS = (
 )
 """Columns of the MPC's ``qp.csv`` records: ``status`` (:class:`MPCStatus`),
 ``fallback`` (1 when the applied input is not from this step's solve),
-``fallback_source`` (``""``, ``"shifted_plan"`` or ``"zero"``), ``v``/``omega``
+``fallback_source`` (:class:`MPCFallbackSource`: ``""``, ``"shifted_plan"`` or ``"zero"``), ``v``/``omega``
 applied (m/s, rad/s), ``objective`` of the solve, ``solve_time`` (s, whole
 centralized solve, repeated on each agent's row), IPOPT ``iterations`` and
 ``return_status``, ``max_violation`` (largest constraint violation of the
@@ -89,6 +89,17 @@ class MPCStatus(str, enum.Enum):
     """No feasible point: the fallback input was applied."""
 
 
+class MPCFallbackSource(enum.Enum):
+    """Where the applied input of one sampling instant came from, as written in ``qp.csv``."""
+
+    NONE = ""
+    """This instant's solve (no fallback)."""
+    SHIFTED_PLAN = "shifted_plan"
+    """The previous plan, shifted by one step."""
+    ZERO = "zero"
+    """Zero input: no plan left to shift."""
+
+
 @dataclass(frozen=True)
 class MPCSolveInfo:
     """Figures of one sampling instant's solve (also in ``qp.csv``)."""
@@ -101,7 +112,7 @@ class MPCSolveInfo:
     objective: float
     max_violation: float
     fallback: bool
-    fallback_source: str
+    fallback_source: MPCFallbackSource
     active_rows: int
     start: str
 
@@ -262,13 +273,15 @@ class MPCController:
         else:
             status = MPCStatus.FAILED
         if status is MPCStatus.FAILED:
-            source = "shifted_plan" if shifted is not None and self._plan_age + 1 < self.options.horizon else "zero"
+            source = (MPCFallbackSource.SHIFTED_PLAN if shifted is not None and self._plan_age + 1 < self.options.horizon
+                      else MPCFallbackSource.ZERO)
             self.plan = shifted
             self._plan_age += 1
             self._duals = self._shift_duals()
-            controls = shifted[0, :2].T.copy() if source == "shifted_plan" else np.zeros((self.scenario.n_agents, 2))
+            controls = (shifted[0, :2].T.copy() if source is MPCFallbackSource.SHIFTED_PLAN
+                        else np.zeros((self.scenario.n_agents, 2)))
         else:
-            source = ""
+            source = MPCFallbackSource.NONE
             self.plan = result.w.copy()
             self._plan_age = 0
             self._duals = (result.lam_x, result.lam_g)
@@ -290,7 +303,7 @@ class MPCController:
         records = tuple(
             {
                 "agent": i, "status": info.status.value, "fallback": int(info.fallback),
-                "fallback_source": info.fallback_source, "v": float(controls[i, 0]), "omega": float(controls[i, 1]),
+                "fallback_source": info.fallback_source.value, "v": float(controls[i, 0]), "omega": float(controls[i, 1]),
                 "objective": info.objective, "solve_time": info.solve_time, "iterations": info.iterations,
                 "return_status": info.return_status, "max_violation": info.max_violation,
                 "horizon": self.options.horizon, "active_rows": info.active_rows, "start": info.start,

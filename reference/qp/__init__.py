@@ -6,7 +6,8 @@ from .certificate import Certificate, DenseQP, certify, dense_qp, row_labels
 from .problem import LocalProblem, LocalQPSolver, LocalSolution, QPParams, SolveStatus, VariableLayout
 
 __all__ = [
-    "FALLBACKS", "Fallback", "NEIGHBOUR_VELOCITIES", "NeighbourVelocity", "qp_record", "solve_all", "LocalProblem", "LocalQPSolver", "LocalSolution", "QPParams", "SolveStatus",
+    "FALLBACKS", "Fallback", "NEIGHBOUR_VELOCITIES", "NeighbourVelocity",
+    "qp_record", "solve_all", "LocalProblem", "LocalQPSolver", "LocalSolution", "QPParams", "SolveStatus",
     "VariableLayout", "local_problems", "neighbour_sets", "obstacle_features",
     "Certificate", "DenseQP", "certify", "dense_qp", "row_labels",
 ]

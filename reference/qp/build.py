@@ -144,7 +144,8 @@ def local_problems(
             partners[j].add(int(i))
     ob_points, ob_curv, ob_dist = obstacle_features(scenario, poses)
     in_range = _obstacles_in_range(ob_dist, radius, decisions)
-    velocities = np.zeros_like(neighbour_controls) if neighbour_velocity == NeighbourVelocity.ZERO else np.asarray(neighbour_controls, float)
+    velocities = (np.zeros_like(neighbour_controls) if neighbour_velocity == NeighbourVelocity.ZERO
+                  else np.asarray(neighbour_controls, float))
     problems = []
     for i in range(n):
         nb = sets[i]

@@ -113,8 +113,8 @@ def solve_status(batch: QPBatch, k: int, passed: bool, info: dict[str, Any], cer
 
 
 def _exact_info(how: str) -> MappingProxyType:
-    return MappingProxyType({"osqp_status": f"not called ({how})", "osqp_status_val": int(OSQPStatus.NOT_CALLED), "iterations": 0,
-                             "polished": False, "osqp_run_time": 0.0, "setup": False,
+    return MappingProxyType({"osqp_status": f"not called ({how})", "osqp_status_val": int(OSQPStatus.NOT_CALLED),
+                             "iterations": 0, "polished": False, "osqp_run_time": 0.0, "setup": False,
                              "hot_start": how == "hot-start", "settled_by": how})
 
 

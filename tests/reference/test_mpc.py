@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 import reference
-from reference.mpc import QP_COLUMNS, MPCController, MPCStatus
+from reference.mpc import QP_COLUMNS, MPCController, MPCFallbackSource, MPCStatus
 from reference.mpc_geometry import faces, reach_steps, separating_halfplanes
 from reference.mpc_model import connectivity_edges, safe_sinc
 from reference.obstacles import distances
@@ -178,6 +178,7 @@ def test_failed_first_solve_applies_zero_input_and_is_recorded() -> None:
         assert set(record) == set(QP_COLUMNS)
         assert record["status"] == "mpc_failed" and record["fallback"] == 1 and record["fallback_source"] == "zero"
         assert record["return_status"] == "Maximum_Iterations_Exceeded"
+    assert c.history[0].fallback_source is MPCFallbackSource.ZERO
 
 
 def test_failed_later_solve_applies_the_shifted_plan_and_is_recorded() -> None:
@@ -193,6 +194,8 @@ def test_failed_later_solve_applies_the_shifted_plan_and_is_recorded() -> None:
     assert c.history[1].start == "cold_retry"  # the failed warm solve was repeated cold, failed again
     assert {r["status"] for r in d1.qp} == {"mpc_failed"}
     assert {r["fallback_source"] for r in d1.qp} == {"shifted_plan"}
+    assert c.history[0].fallback_source is MPCFallbackSource.NONE
+    assert c.history[1].fallback_source is MPCFallbackSource.SHIFTED_PLAN
     assert np.allclose(c.plan[:-1], plan[1:]) and np.all(c.plan[-1, :2] == 0.0)
 
 

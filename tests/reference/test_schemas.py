@@ -31,7 +31,8 @@ def test_the_modules_use_the_listed_ids():
     assert reports.results.SCHEMA == schemas.REPORT and reports.campaigns.COUNTEREXAMPLE_SCHEMA == schemas.COUNTEREXAMPLE
     assert falsify.counterexample.SCHEMA == schemas.COUNTEREXAMPLE and falsify.checkpoint.LOG_SCHEMA == schemas.SHARD_LOG
     assert falsify.gate.runner.SCHEMA == schemas.GATE and falsify.gate.corpus.SCHEMA == schemas.CORPUS
-    assert falsify.gate.external.PROTOCOL == schemas.STEP_PROTOCOL and falsify.campaign_config.CONFIG_SCHEMA == schemas.CAMPAIGN
+    assert falsify.gate.external.PROTOCOL == schemas.STEP_PROTOCOL
+    assert falsify.campaign_config.CONFIG_SCHEMA == schemas.CAMPAIGN
 
 
 def test_no_module_spells_a_listed_id_itself():
