@@ -27,6 +27,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 import reference
+from reference.json_numbers import json_finite
 from reference.metrics import at_goal, mean_speed
 from reference.reading_apply import applies, prepare, select, selection_label
 from reference.readings import reading
@@ -254,7 +255,7 @@ class RunResult:
             if isinstance(value, Outcome):
                 value = value.value
             elif isinstance(value, float):
-                value = float(f"{value:.6g}") if math.isfinite(value) else None
+                value = json_finite(float(f"{value:.6g}") if math.isfinite(value) else value)
             out[name] = value
         return out
 

@@ -35,6 +35,8 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from reference import Agent, Box, Circle, Params, Scenario
+from reference.json_numbers import json_text
+from reference.schemas import SEARCH_BENCH_RUN
 
 from .controllers import ControllerSpec
 from .engines.optimizer_engine import PerturbationBox, optimizer_search, valid_scenario
@@ -46,7 +48,7 @@ __all__ = ["BENCH_ENGINES", "BenchProblem", "BenchRun", "EngineSummary", "proble
            "run_bench", "summarise"]
 
 BENCH_ENGINES = (*OPTIMIZERS, "hypothesis")
-SCHEMA = "search-bench-run/1"
+SCHEMA = SEARCH_BENCH_RUN
 
 
 @dataclass(frozen=True)
@@ -270,7 +272,7 @@ def run_bench(names: Sequence[str], engines: Sequence[str], seeds: Sequence[int]
         runs[run.key] = run
         if log is not None:
             with log.open("a", encoding="utf-8") as stream:
-                stream.write(json.dumps(run.to_json()) + "\n")
+                stream.write(json_text(run.to_json()) + "\n")
         if on_run is not None:
             on_run(run, sum(r is not None for r in runs.values()), len(runs))
 

@@ -36,7 +36,7 @@ def test_the_modules_use_the_listed_ids():
 
 
 def test_no_module_spells_a_listed_id_itself():
-    allowed = {ROOT / "reference" / "schemas.py", ROOT / "falsify" / "search_bench.py"}
+    allowed = {ROOT / "reference" / "schemas.py"}
     quoted = [f'"{s}"' for s in schemas.ALL]
     offenders = [str(p.relative_to(ROOT)) for package in ("reference", "properties", "reports", "falsify")
                  for p in sorted((ROOT / package).rglob("*.py"))
