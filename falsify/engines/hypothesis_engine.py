@@ -57,7 +57,7 @@ MAX_SHRINK_RUNS = 60
 ROUND_EXAMPLES = 20
 """Examples per round of the generation (module docstring).  In the falsification benchmark
 (docs/search-bench.md) one run of 150 found literal-agent-safety in 8 of 10 seeds at a median of
-79.5 simulations; rounds of 20 find it in 10 of 10 at a median of 15.5."""
+79.5 simulations; rounds of 20 find it in 10 of 10 at a median of 14."""
 
 
 def _round_seed(seed_value: int, round_index: int) -> int:
