@@ -17,7 +17,6 @@ window's length is for.  Capped and stopped runs are reported as such.
 
 from __future__ import annotations
 
-import math
 import os
 import time
 import traceback
@@ -255,7 +254,8 @@ class RunResult:
             if isinstance(value, Outcome):
                 value = value.value
             elif isinstance(value, float):
-                value = json_finite(float(f"{value:.6g}") if math.isfinite(value) else value)
+                value = json_finite(value)
+                value = None if value is None else float(f"{value:.6g}")
             out[name] = value
         return out
 
