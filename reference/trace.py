@@ -10,7 +10,6 @@ implementation (a ROS node, a C++ port) is read and checked the same way.
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
