@@ -55,30 +55,29 @@ class ExactKernelSolver:
         """
         if not problems:
             return []
-        from .compiled.assembly import assemble_compiled
-        from .compiled.step import solve_step
+        from .compiled.pipeline import solve_problems
 
         began = time.perf_counter()
         bounded = any(math.isfinite(p.params.alpha_min) or math.isfinite(p.params.alpha_max) for p in problems)
-        batch = assemble_compiled(problems, padding_for(max(p.n_obstacles for p in problems),
-                                               max(p.n_neighbours for p in problems),
-                                               max(p.n_connected for p in problems), bounded))
-        K = batch.size
-        step = solve_step(batch, np.zeros((K, batch.pattern.n_con), np.int8), np.zeros(K, bool), ARBITER_TOLERANCES)
-        accepted = step.accepted
-        objective = batch.objective(step.z).tolist()
-        zs, duals = batch.spec_all(step.z, step.y)
+        padding = padding_for(max(p.n_obstacles for p in problems), max(p.n_neighbours for p in problems),
+                              max(p.n_connected for p in problems), bounded)
+        K = len(problems)
+        run = solve_problems(problems, padding, np.zeros((K, 0)), np.zeros(K, bool), ARBITER_TOLERANCES)
+        step = run.step
+        accepted = step.accepted.tolist()
+        objective = run.batch.objective(step.z).tolist()
         res = step.residuals
+        residuals = zip(res.primal.tolist(), res.dual.tolist(), res.complementarity.tolist())
         shared = (time.perf_counter() - began) / K
         out: list[LocalSolution] = []
-        for k, problem in enumerate(problems):
-            if not accepted[k]:
+        for k, (problem, ok, f, (r_p, r_d, r_c)) in enumerate(zip(problems, accepted, objective, residuals)):
+            if not ok:
                 out.append(self.fallback.solve(problem))
                 self.stats["fallback"] += 1
                 continue
             self.stats["kernel"] += 1
-            out.append(LocalSolution(
-                u=zs[k][:2].copy(), status=SolveStatus.OPTIMAL, objective=objective[k], z=zs[k], duals=duals[k],
-                solve_time=shared, info={"method": "kernel", "prim_res": float(res.primal[k]),
-                                         "dual_res": float(res.dual[k]), "comp_res": float(res.complementarity[k])}))
+            z, duals = run.answer(k)
+            out.append(LocalSolution(u=z[:2].copy(), status=SolveStatus.OPTIMAL, objective=f, z=z, duals=duals,
+                                     solve_time=shared, info={"method": "kernel", "prim_res": r_p, "dual_res": r_d,
+                                                              "comp_res": r_c}))
         return out

@@ -56,7 +56,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, replace
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 import scipy.sparse as sp
@@ -70,7 +70,20 @@ from .osqp_submap import SubMap, capped, submap, within
 from .osqp_workspace import EXACT_INFO, Workspace, osqp_info, solve_status, solved
 from .problem import LocalProblem, LocalSolution, SolveStatus
 
+if TYPE_CHECKING:
+    from .compiled.pipeline import PipelineResult
+
 __all__ = ["OSQPBuildSolver"]
+
+
+def _exact_solution(z: np.ndarray, duals: np.ndarray, objective: float, how: str, residuals: Sequence[float],
+                    solve_time: float, mode: str) -> LocalSolution:
+    """The OPTIMAL answer of a block an exact solve settled (``how``), with its KKT residuals (primal, dual,
+    complementarity)."""
+    r_p, r_d, r_c = residuals
+    return LocalSolution(u=z[:2].copy(), status=SolveStatus.OPTIMAL, objective=objective, z=z, duals=duals,
+                         solve_time=solve_time, info={**EXACT_INFO[how], "prim_res": r_p, "dual_res": r_d,
+                                                      "comp_res": r_c, "kkt_passed": True, "mode": mode})
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,15 +171,22 @@ class OSQPBuildSolver:
         if not problems:
             return []
         began = time.perf_counter()
-        batch = self._assemble(problems)
         hot = None
         if self.settings.mode == "block":
+            batch = self._assemble(problems)
             assembled = time.perf_counter()
             out = self._solve_block(problems, batch)
         else:
-            hot = self._hot_start(problems, batch) if self.settings.hot_start else None
+            if self.settings.hot_start and self.settings.kernel == "compiled":
+                run = self._run_kernel(problems)
+                if not run.unsettled:                      # the common case: nothing left for OSQP
+                    return self._settled_by_kernel(problems, run, (time.perf_counter() - began) / len(problems))
+                batch, hot = run.batch, self._hot_from_kernel(run)
+            else:
+                batch = self._assemble(problems)
+                hot = self._hot_start(problems, batch) if self.settings.hot_start else None
             assembled = time.perf_counter()
-            if hot is not None and hot.accepted.all():     # the common case: nothing left for OSQP
+            if hot is not None and hot.accepted.all():
                 return self._settled(problems, batch, hot, (assembled - began) / len(problems))
             out = self._solve_agents(problems, batch, hot)
         z, y, infos, times, certs = out
@@ -236,7 +256,7 @@ class OSQPBuildSolver:
 
     def _settled(self, problems: Sequence[LocalProblem], batch: QPBatch, hot: "_HotStart",
                  shared: float) -> list[LocalSolution]:
-        """The solutions of a step whose every block the exact solves settled (``solve_many``'s result)."""
+        """The solutions of a step whose every block the NumPy hot start settled (``solve_many``'s result)."""
         if self.settings.mode == "per-agent":
             for k, problem in enumerate(problems):
                 self._last[problem.agent] = (hot.z[k], hot.y[k])
@@ -244,15 +264,24 @@ class OSQPBuildSolver:
         zs, duals = batch.spec_all(hot.z, hot.y)
         res = hot.residuals
         residuals = zip(res.primal.tolist(), res.dual.tolist(), res.complementarity.tolist())
-        return [LocalSolution(u=z[:2].copy(), status=SolveStatus.OPTIMAL, objective=f, z=z, duals=d,
-                              solve_time=shared, info={**EXACT_INFO[how], "prim_res": r_p, "dual_res": r_d,
-                                                       "comp_res": r_c, "kkt_passed": True,
-                                                       "mode": self.settings.mode})
-                for z, d, f, how, (r_p, r_d, r_c) in zip(zs, duals, objective, hot.settled_by, residuals)]
+        return [_exact_solution(z, d, f, how, r, shared, self.settings.mode)
+                for z, d, f, how, r in zip(zs, duals, objective, hot.settled_by, residuals)]
+
+    def _settled_by_kernel(self, problems: Sequence[LocalProblem], run: "PipelineResult",
+                           shared: float) -> list[LocalSolution]:
+        """The solutions of a step whose every block the compiled kernel settled (``solve_many``'s result)."""
+        for k, problem in enumerate(problems):
+            self._last[problem.agent] = (run.z[k], run.y[k])
+        settled_by = self._count_settled(run.settled)
+        objective = run.batch.objective(run.z).tolist()
+        mode = self.settings.mode
+        return [_exact_solution(*run.answer(k), f, how, r, shared, mode)
+                for k, (f, how, r) in enumerate(zip(objective, settled_by, run.residuals.tolist()))]
 
     # -- assembly ---------------------------------------------------------------------------
 
-    def _assemble(self, problems: Sequence[LocalProblem]) -> QPBatch:
+    def _fit(self, problems: Sequence[LocalProblem]) -> Padding:
+        """The assembly's padding, grown (and the stored solutions re-padded) until every problem fits."""
         m = max(p.n_obstacles for p in problems)
         n = max(p.n_neighbours for p in problems)
         c = max(p.n_connected for p in problems)
@@ -260,11 +289,15 @@ class OSQPBuildSolver:
         if not self._assembly.fits(m, n, c, bounded):
             old, self._assembly = self._assembly, self._assembly.grown(m, n, c, bounded)
             self._repad_last(old)
+        return self._assembly
+
+    def _assemble(self, problems: Sequence[LocalProblem]) -> QPBatch:
+        padding = self._fit(problems)
         if self.settings.kernel == "compiled":
             from .compiled.assembly import assemble_compiled
 
-            return assemble_compiled(problems, self._assembly)
-        return assemble(problems, self._assembly)
+            return assemble_compiled(problems, padding)
+        return assemble(problems, padding)
 
     def _repad_last(self, old: Padding) -> None:
         """Carry the stored solutions over from padding ``old`` to the grown assembly."""
@@ -286,30 +319,52 @@ class OSQPBuildSolver:
 
     # -- per-agent mode ---------------------------------------------------------------------
 
-    def _hot_start(self, problems: Sequence[LocalProblem], batch: QPBatch) -> "_HotStart | None":
-        """The blocks solved exactly without OSQP (``kernel``; None: none was tried)."""
-        last = [self._last.get(problem.agent) for problem in problems]
-        known = np.array([entry is not None for entry in last])
-        if not known.any() and self.settings.kernel == "numpy":
-            return None
-        y_last = np.zeros((batch.size, batch.pattern.n_con))
-        if known.any():
-            y_last[known] = [entry[1] for entry in last if entry is not None]
-        signs = active_signs(y_last)
-        if self.settings.kernel == "compiled":
-            from .compiled.step import Settled, solve_step
+    def _previous(self, problems: Sequence[LocalProblem], n_con: int) -> tuple[np.ndarray, np.ndarray]:
+        """Each problem's previous multipliers on the current padding (zeros where none), and which have them."""
+        y_last = np.zeros((len(problems), n_con))
+        known = np.zeros(len(problems), bool)
+        for k, problem in enumerate(problems):
+            entry = self._last.get(problem.agent)
+            if entry is not None:
+                y_last[k] = entry[1]
+                known[k] = True
+        return y_last, known
 
-            step = solve_step(batch, signs, known, self.settings.kkt)
-            z, y, held, residuals, accepted = step.z, step.y, step.held, step.residuals, step.accepted
-            names = {Settled.HOT_START: "hot-start", Settled.ACTIVE_SET: "active-set"}
-            settled_by = tuple(names.get(int(s)) for s in step.settled)
-            self.stats["active_set"] += int((step.settled == Settled.ACTIVE_SET).sum())
-        else:
-            z, y, held = solve_on_active_set(batch, signs)
-            residuals = kkt_residuals(batch, z, y, held=held)
-            accepted = known & residuals.passed(self.settings.kkt)
-            settled_by = tuple("hot-start" if a else None for a in accepted)
-        self.stats["hot_starts"] += sum(1 for s in settled_by if s == "hot-start")
+    def _run_kernel(self, problems: Sequence[LocalProblem]) -> "PipelineResult":
+        """The compiled kernel on a step: assembly, hot start, dual active set, KKT check (one call)."""
+        from .compiled.pipeline import solve_problems
+
+        padding = self._fit(problems)
+        y_last, known = self._previous(problems, pattern_for(padding).n_con)
+        return solve_problems(problems, padding, y_last, known, self.settings.kkt)
+
+    def _hot_from_kernel(self, run: "PipelineResult") -> "_HotStart":
+        """The kernel's answers as the exact solves of a step it did not settle in full."""
+        step = run.step
+        accepted = step.accepted
+        return _HotStart(accepted=accepted, z=step.z, y=step.y,
+                         held=np.where(accepted[:, None], step.held, 0).astype(np.int8), residuals=step.residuals,
+                         settled_by=self._count_settled(step.settled))
+
+    def _count_settled(self, settled: np.ndarray) -> tuple[str | None, ...]:
+        """The method that settled each block (``info["settled_by"]``), counted in ``stats``."""
+        from .compiled.step import SETTLED_BY
+
+        names = tuple(SETTLED_BY[s] for s in settled.tolist())
+        self.stats["hot_starts"] += names.count("hot-start")
+        self.stats["active_set"] += names.count("active-set")
+        return names
+
+    def _hot_start(self, problems: Sequence[LocalProblem], batch: QPBatch) -> "_HotStart | None":
+        """The blocks the NumPy hot start settles (None: no agent has a previous answer)."""
+        y_last, known = self._previous(problems, batch.pattern.n_con)
+        if not known.any():
+            return None
+        z, y, held = solve_on_active_set(batch, active_signs(y_last))
+        residuals = kkt_residuals(batch, z, y, held=held)
+        accepted = known & residuals.passed(self.settings.kkt)
+        settled_by = tuple("hot-start" if a else None for a in accepted)
+        self.stats["hot_starts"] += sum(accepted.tolist())
         held = np.where(accepted[:, None], held, 0).astype(np.int8)
         return _HotStart(accepted=accepted, z=z, y=y, held=held, residuals=residuals, settled_by=settled_by)
 

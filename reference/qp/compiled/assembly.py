@@ -41,11 +41,12 @@ from typing import Sequence
 import numpy as np
 
 from ..osqp_assembly import Padding, QPBatch, pattern_for
+from ..osqp_pattern import BlockPattern
 from ..problem import LocalProblem
 from ._jit import jit
 from .slots import AV, AW, BB, LO, block_slots
 
-__all__ = ["assemble_compiled", "PARAM_COLUMNS"]
+__all__ = ["assemble_compiled", "gather", "pattern_arguments", "raise_for_status", "COUNTS", "PARAM_COLUMNS"]
 
 #: The QPParams fields in the order of the columns of the kernel's parameter array.
 PARAM_COLUMNS = (
@@ -326,8 +327,23 @@ def assemble_compiled(problems: Sequence[LocalProblem], padding: Padding) -> QPB
         its connectivity rows would read slots that do not exist; paddings
         from :func:`padding_for` and :meth:`Padding.grown` never are).
     """
-    K = len(problems)
     pat = pattern_for(padding)
+    gathered = gather(problems)
+    status, P, q, A, lo, hi, var_mask, row_mask = _assemble_blocks(
+        *gathered, padding.obstacles, padding.neighbours, padding.connected, padding.alpha_bounds,
+        *pattern_arguments(pat))
+    raise_for_status(status, padding)
+    return QPBatch(pattern=pat, P=P, q=q, A=A, l=lo, u=hi, var_mask=var_mask, row_mask=row_mask,
+                   counts=gathered[COUNTS])
+
+
+COUNTS = 3
+"""The position of the (K, 3) counts (m, n, c) in :func:`gather`'s tuple."""
+
+
+def gather(problems: Sequence[LocalProblem]) -> tuple:
+    """The problems' data as the first ten arguments of :func:`_assemble_blocks` (head .. agent_active)."""
+    K = len(problems)
     first = problems[0].params
     shared = all(p.params is first for p in problems) or all(p.params == first for p in problems)
     rows = [_param_row(first)] if shared else [_param_row(p.params) for p in problems]
@@ -342,15 +358,20 @@ def assemble_compiled(problems: Sequence[LocalProblem], padding: Padding) -> QPB
     nb_controls = np.concatenate([p.neighbour_controls for p in problems], dtype=np.float64).reshape(-1, 2)
     obstacle_active = np.concatenate([p.obstacle_heading_active for p in problems], dtype=np.bool_)
     agent_active = np.concatenate([p.agent_heading_active for p in problems], dtype=np.bool_)
-    status, P, q, A, lo, hi, var_mask, row_mask = _assemble_blocks(
-        head, params, 2.0, counts, points, curvature, nb_poses, nb_controls, obstacle_active, agent_active,
-        padding.obstacles, padding.neighbours, padding.connected, padding.alpha_bounds,
-        pat.template, pat.pos_v, pat.pos_w, pat.pos_alpha, pat.theta_rows, pat.row_slot, pat.row_sign,
-        pat.row_kind, pat.row_local, pat.row_count)
+    return head, params, 2.0, counts, points, curvature, nb_poses, nb_controls, obstacle_active, agent_active
+
+
+def pattern_arguments(pat: BlockPattern) -> tuple:
+    """The arrays of ``pat`` that :func:`_assemble_blocks` takes after the padding (template .. row_count)."""
+    return (pat.template, pat.pos_v, pat.pos_w, pat.pos_alpha, pat.theta_rows, pat.row_slot, pat.row_sign,
+            pat.row_kind, pat.row_local, pat.row_count)
+
+
+def raise_for_status(status: int, padding: Padding) -> None:
+    """The error of :func:`reference.qp.osqp_assembly.assemble` for a kernel status other than ``_OK``."""
     if status == _NO_SLOT:   # osqp_assembly.assemble fails on such a padding with an IndexError too
         raise IndexError(f"{padding} has more connected slots than neighbour slots + 1")
     if status == _DOES_NOT_FIT:
         raise ValueError(f"a problem does not fit {padding}")
     if status == _RAGGED:
         raise ValueError("obstacle and neighbour arrays must have one row per obstacle and per neighbour id")
-    return QPBatch(pattern=pat, P=P, q=q, A=A, l=lo, u=hi, var_mask=var_mask, row_mask=row_mask, counts=counts)

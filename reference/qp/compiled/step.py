@@ -26,7 +26,7 @@ from ._jit import jit
 from .active_set import dual_active_set, solve_on_working_set
 from .kkt import block_residuals, passes
 
-__all__ = ["Settled", "StepResult", "solve_step", "VIOLATION_TOL", "MAX_ITERATIONS"]
+__all__ = ["Settled", "SETTLED_BY", "StepResult", "solve_step", "VIOLATION_TOL", "MAX_ITERATIONS"]
 
 VIOLATION_TOL = 1e-12
 """A constraint counts as violated in the dual method above this (in units of z)."""
@@ -41,6 +41,10 @@ class Settled(enum.IntEnum):
     NO = 0             #: neither method passed the KKT check: the caller's solver decides
     HOT_START = 1      #: the previous step's active set
     ACTIVE_SET = 2     #: the dual active-set method
+
+
+SETTLED_BY = {Settled.NO: None, Settled.HOT_START: "hot-start", Settled.ACTIVE_SET: "active-set"}
+"""The method that settled a block (the OSQP build's ``info["settled_by"]``), by code (an int code is a key too)."""
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,89 @@
+"""The one-call step kernel (reference.qp.compiled.pipeline) against the two-call path it fuses:
+the compiled assembly, then the compiled step, then the batch's spec order -- bit for bit."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, strategies as st
+
+from falsify.qp_strategies import local_qp_problems, qp_params
+from reference.qp.compiled.assembly import assemble_compiled
+from reference.qp.compiled.pipeline import solve_problems
+from reference.qp.compiled.step import Settled, solve_step
+from reference.qp.hot_start import active_signs
+from reference.qp.osqp_assembly import Padding, padding_for
+from reference.qp.osqp_settings import KKT_CHECK
+from tests.reference.qp_cases import HEAD_ON_V, connectivity_edge, free_path, head_on
+
+PROBLEMS = st.one_of(
+    local_qp_problems(max_neighbours=8, max_obstacles=4),
+    local_qp_problems(max_neighbours=6, max_obstacles=3, max_violation=0.01),
+    local_qp_problems(max_neighbours=4, max_obstacles=2, params=qp_params()),
+    local_qp_problems(max_neighbours=5, max_obstacles=3, heading_masks=True),
+)
+
+
+def _padding(problems, extra=0):
+    return padding_for(max(p.n_obstacles for p in problems) + extra, max(p.n_neighbours for p in problems) + extra,
+                       max(p.n_connected for p in problems),
+                       any(math.isfinite(p.params.alpha_min) or math.isfinite(p.params.alpha_max) for p in problems))
+
+
+def _same(a, b):
+    """Equal bit for bit, NaN where NaN, signed zeros included."""
+    a, b = np.ascontiguousarray(a), np.ascontiguousarray(b)
+    assert a.shape == b.shape and a.dtype == b.dtype
+    assert a.tobytes() == b.tobytes()
+
+
+@given(problems=st.lists(PROBLEMS, min_size=1, max_size=4), extra=st.integers(0, 2),
+       hot=st.lists(st.booleans(), min_size=4, max_size=4), seed=st.integers(0, 2**32 - 1))
+def test_the_pipeline_is_the_two_call_path_bit_for_bit(problems, extra, hot, seed):
+    """Assembly, signs of the previous multipliers, solves and spec order of one call equal the
+    separate calls'; the previous multipliers are the two-call path's own answer (a true hot start) or
+    random (a wrong one) per block."""
+    padding = _padding(problems, extra)
+    K = len(problems)
+    batch = assemble_compiled(problems, padding)
+    cold = solve_step(batch, np.zeros((K, batch.pattern.n_con), np.int8), np.zeros(K, bool), KKT_CHECK)
+    rng = np.random.default_rng(seed)
+    y_last = np.where(np.array(hot[:K])[:, None], cold.y, rng.normal(size=cold.y.shape) * (rng.random(cold.y.shape) < 0.3))
+    y_last = np.nan_to_num(y_last)
+    has_last = rng.random(K) < 0.8
+    two = solve_step(batch, active_signs(y_last), has_last, KKT_CHECK)
+    one = solve_problems(problems, padding, y_last, has_last, KKT_CHECK)
+    for name in ("P", "q", "A", "l", "u", "var_mask", "row_mask", "counts"):
+        _same(getattr(one.batch, name), getattr(batch, name))
+    for name in ("z", "y", "held", "settled"):
+        _same(getattr(one, name), getattr(two, name))
+    for got, want in zip(one.residuals.T, (two.residuals.primal, two.residuals.dual, two.residuals.complementarity)):
+        _same(got, want)
+    assert one.unsettled == int((two.settled == Settled.NO).sum())
+    zs, duals = batch.spec_all(two.z, two.y)
+    for k in range(K):
+        z, d = one.answer(k)
+        _same(z, zs[k])
+        _same(d, duals[k])
+
+
+def test_the_step_view_is_the_kernel_answer():
+    problems = [head_on(), connectivity_edge(), free_path()]
+    padding = _padding(problems)
+    run = solve_problems(problems, padding, np.zeros((3, 0)), np.zeros(3, bool), KKT_CHECK)
+    step = run.step
+    _same(step.z, run.z)
+    _same(step.residuals.dual, run.residuals[:, 1])
+    assert step.accepted.tolist() == [True, True, True] and run.unsettled == 0
+    assert run.answer(0)[0][0] == pytest.approx(HEAD_ON_V, abs=1e-13)
+
+
+def test_a_problem_that_does_not_fit_is_refused_as_by_the_assembly():
+    problem = head_on()
+    small = Padding(problem.n_obstacles, problem.n_neighbours - 1, 0, False)
+    with pytest.raises(ValueError, match="does not fit"):
+        assemble_compiled([problem], small)
+    with pytest.raises(ValueError, match="does not fit"):
+        solve_problems([problem], small, np.zeros((1, 0)), np.zeros(1, bool), KKT_CHECK)
