@@ -65,7 +65,7 @@ class ExactKernelSolver:
         run = solve_problems(problems, padding, np.zeros((K, 0)), np.zeros(K, bool), ARBITER_TOLERANCES)
         step = run.step
         accepted = step.accepted.tolist()
-        objective = run.batch.objective(step.z).tolist()
+        objective = run.objective.tolist()
         res = step.residuals
         residuals = zip(res.primal.tolist(), res.dual.tolist(), res.complementarity.tolist())
         shared = (time.perf_counter() - began) / K

@@ -273,7 +273,7 @@ class OSQPBuildSolver:
         for k, problem in enumerate(problems):
             self._last[problem.agent] = (run.z[k], run.y[k])
         settled_by = self._count_settled(run.settled)
-        objective = run.batch.objective(run.z).tolist()
+        objective = run.objective.tolist()
         mode = self.settings.mode
         return [_exact_solution(*run.answer(k), f, how, r, shared, mode)
                 for k, (f, how, r) in enumerate(zip(objective, settled_by, run.residuals.tolist()))]

@@ -307,3 +307,13 @@ def test_importing_the_project_does_not_import_numba():
             "print('numba' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_the_kernels_run_when_loaded_from_the_on_disk_cache():
+    """The second process loads every kernel from numba's cache (the first compiles them if it must)
+    and solves with them: a kernel that numba can compile but not reload (a self-recursive function,
+    for one) crashes here instead of in the first campaign worker."""
+    for _ in range(2):
+        out = subprocess.run([sys.executable, "-m", "reference.qp.compiled"], capture_output=True, text=True)
+        assert out.returncode == 0, out.stderr[-2000:]
+        assert out.stdout.startswith("compiled kernel ready in ")

@@ -11,10 +11,10 @@ from hypothesis import given, strategies as st
 
 from falsify.qp_strategies import local_qp_problems, qp_params
 from reference.qp.compiled.assembly import assemble_compiled
-from reference.qp.compiled.pipeline import solve_problems
+from reference.qp.compiled.pipeline import _objective_terms, solve_problems
 from reference.qp.compiled.step import Settled, solve_step
 from reference.qp.hot_start import active_signs
-from reference.qp.osqp_assembly import Padding, padding_for
+from reference.qp.osqp_assembly import Padding, QPBatch, padding_for
 from reference.qp.osqp_settings import KKT_CHECK
 from tests.reference.qp_cases import HEAD_ON_V, connectivity_edge, free_path, head_on
 
@@ -62,6 +62,7 @@ def test_the_pipeline_is_the_two_call_path_bit_for_bit(problems, extra, hot, see
     for got, want in zip(one.residuals.T, (two.residuals.primal, two.residuals.dual, two.residuals.complementarity)):
         _same(got, want)
     assert one.unsettled == int((two.settled == Settled.NO).sum())
+    _same(one.objective, batch.objective(two.z))
     zs, duals = batch.spec_all(two.z, two.y)
     for k in range(K):
         z, d = one.answer(k)
@@ -87,3 +88,19 @@ def test_a_problem_that_does_not_fit_is_refused_as_by_the_assembly():
         assemble_compiled([problem], small)
     with pytest.raises(ValueError, match="does not fit"):
         solve_problems([problem], small, np.zeros((1, 0)), np.zeros(1, bool), KKT_CHECK)
+
+
+@pytest.mark.parametrize("n", [1, 7, 8, 9, 127, 128, 129, 300])
+def test_the_objective_rounds_as_the_batchs(n):
+    """The kernel's objective terms, summed, are ``QPBatch.objective`` bit for bit (signed zeros
+    included) at sizes where NumPy's pairwise summation changes its scheme."""
+    rng = np.random.default_rng(n)
+    for trial in range(40):
+        z = rng.normal(size=(3, n)) * 10.0 ** rng.integers(-8, 9, size=(3, n))
+        if trial % 4 == 0:
+            z[rng.random(z.shape) < 0.7] = -0.0
+        P, q = rng.random((3, n)) * 10.0 ** rng.integers(-3, 4, size=(3, n)), rng.normal(size=(3, n))
+        var_mask = rng.random((3, n)) < 0.9
+        batch = QPBatch(pattern=None, P=P, q=q, A=None, l=None, u=None, var_mask=var_mask, row_mask=None,
+                        counts=None)
+        _same(_objective_terms(P, q, z, var_mask).sum(axis=1), batch.objective(z))

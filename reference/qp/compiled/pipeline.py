@@ -11,13 +11,15 @@ work per problem left to Python) and makes one compiled call that
 3. solves each block on that set, or by the dual active-set method where
    the guess is missing or fails, and accepts an answer only when it passes
    the KKT check (:func:`~reference.qp.compiled.step._solve_blocks`), and
-4. writes every answer in the spec's order: z over the block's active
-   variables (``VariableLayout``), the multipliers of its rows
-   ((3b)-(3i), the box (3j), the alpha bounds (A7) when they are finite).
+4. computes the objective (3a) of every answer and writes the answer in
+   the spec's order: z over the block's active variables
+   (``VariableLayout``), the multipliers of its rows ((3b)-(3i), the box
+   (3j), the alpha bounds (A7) when they are finite).
 
 The arrays are those of the two-call path (:func:`assemble_compiled`, then
-:func:`~reference.qp.compiled.step.solve_step`, then
-``QPBatch.spec_all``) bit for bit: the same compiled functions compute them.
+:func:`~reference.qp.compiled.step.solve_step`, then ``QPBatch.spec_all``
+and ``QPBatch.objective``) bit for bit: the same compiled functions compute
+them, and NumPy sums the objective's terms.
 """
 
 from __future__ import annotations
@@ -54,6 +56,8 @@ class PipelineResult:
     settled : ndarray of int8, shape (K,)
         The kernel's padded answers, as in :class:`StepResult` (:attr:`step`); residuals in the columns
         primal, dual, complementarity.
+    objective : ndarray, shape (K,)
+        (1/2) z^T Q z + F^T z (3a) of each answer, ``QPBatch.objective`` bit for bit.
     spec_z : ndarray, shape (K, nz)
         Row k starts with z of block k over its active variables (``VariableLayout`` order),
         ``n_var[k]`` entries.
@@ -71,6 +75,7 @@ class PipelineResult:
     held: np.ndarray
     residuals: np.ndarray
     settled: np.ndarray
+    objective: np.ndarray
     spec_z: np.ndarray
     n_var: np.ndarray
     spec_duals: np.ndarray
@@ -87,6 +92,20 @@ class PipelineResult:
     def answer(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         """(z, duals) of block ``k`` in the spec's order (views, shapes (n_var[k],), (n_dual[k],))."""
         return self.spec_z[k, :self.n_var[k]], self.spec_duals[k, :self.n_dual[k]]
+
+
+@jit
+def _objective_terms(P, q, z, var_mask):
+    """The terms of (1/2) z^T Q z + F^T z (3a) of every block over its active variables, shape (K, nz),
+    as ``QPBatch.objective`` forms them (their sum along axis 1 is left to NumPy, whose pairwise order
+    the objective's rounding follows)."""
+    K, nz = z.shape
+    terms = np.empty((K, nz))
+    for k in range(K):
+        for c in range(nz):
+            zc = z[k, c] if var_mask[k, c] else 0.0
+            terms[k, c] = 0.5 * P[k, c] * zc * zc + q[k, c] * zc
+    return terms
 
 
 @jit
@@ -145,17 +164,19 @@ def _pipeline(head, params, two, counts, points, curvature, nb_poses, nb_control
     n_var = np.zeros(K, np.int64)
     spec_duals = np.empty((K, n_con))
     n_dual = np.zeros(K, np.int64)
+    terms = np.empty((K, nz))
     if K:
         _solve_blocks(P, q, A, lo, hi, row_mask, var_mask, row_pos, row_col, indptr, row_of,
                       _signs(y_last, threshold), has_last, tol_primal, tol_dual, tol_comp, violation_tol, max_iter,
                       z, y, held, res, settled)
         _spec_order(z, y, lo, hi, var_mask, row_mask, 2 * (Mp + Np + Cp) + 2, alpha_bounds, spec_z, n_var,
                     spec_duals, n_dual)
+        terms = _objective_terms(P, q, z, var_mask)
     unsettled = 0
     for k in range(K):
         unsettled += settled[k] == 0
-    return (status, P, q, A, lo, hi, var_mask, row_mask, z, y, held, res, settled, spec_z, n_var, spec_duals,
-            n_dual, unsettled)
+    return (status, P, q, A, lo, hi, var_mask, row_mask, z, y, held, res, settled, terms, spec_z, n_var,
+            spec_duals, n_dual, unsettled)
 
 
 def solve_problems(problems: Sequence[LocalProblem], padding: Padding, y_last: np.ndarray, has_last: np.ndarray,
@@ -188,8 +209,8 @@ def solve_problems(problems: Sequence[LocalProblem], padding: Padding, y_last: n
     """
     pat = pattern_for(padding)
     gathered = gather(problems)
-    (status, P, q, A, l, u, var_mask, row_mask, z, y, held, residuals, settled, spec_z, n_var, spec_duals, n_dual,
-     unsettled) = _pipeline(*gathered, padding.obstacles, padding.neighbours, padding.connected, padding.alpha_bounds,
+    (status, P, q, A, l, u, var_mask, row_mask, z, y, held, residuals, settled, terms, spec_z, n_var, spec_duals,
+     n_dual, unsettled) = _pipeline(*gathered, padding.obstacles, padding.neighbours, padding.connected, padding.alpha_bounds,
                             *pattern_arguments(pat), pat.row_pos, pat.row_col, pat.A_indptr, pat.row_of,
                             np.ascontiguousarray(y_last, np.float64), np.ascontiguousarray(has_last, np.bool_),
                             threshold, tolerances.primal, tolerances.dual, tolerances.complementarity,
@@ -197,5 +218,6 @@ def solve_problems(problems: Sequence[LocalProblem], padding: Padding, y_last: n
     raise_for_status(status, padding)
     batch = QPBatch(pattern=pat, P=P, q=q, A=A, l=l, u=u, var_mask=var_mask, row_mask=row_mask,
                     counts=gathered[COUNTS])
-    return PipelineResult(batch=batch, z=z, y=y, held=held, residuals=residuals, settled=settled, spec_z=spec_z,
-                          n_var=n_var, spec_duals=spec_duals, n_dual=n_dual, unsettled=int(unsettled))
+    return PipelineResult(batch=batch, z=z, y=y, held=held, residuals=residuals, settled=settled,
+                          objective=terms.sum(axis=1), spec_z=spec_z, n_var=n_var, spec_duals=spec_duals, n_dual=n_dual,
+                          unsettled=int(unsettled))
