@@ -16,8 +16,6 @@ climb.  The quantities here are distances (m), continuous in the poses:
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components, minimum_spanning_tree
 
 from .arcs import arc_positions
 from .graphs import bottlenecks
@@ -58,18 +56,32 @@ def maintained_bottleneck(points: np.ndarray, edges: np.ndarray) -> float:
     """Bottleneck (m) of ``points`` (n, 2) over the graph ``edges`` (E, 2, local indices).
 
     The longest edge of the minimum spanning tree of the graph weighted by
-    edge length; ``inf`` when the edges do not connect the points.
+    edge length; ``inf`` when the edges do not connect the points.  Found
+    as Kruskal's algorithm finds the tree: the edges in order of length,
+    each joining two components until one is left; the edge that joins the
+    last two is the longest of the tree (every minimum spanning tree has
+    that longest edge length, the minimax length of the graph).
     """
     n = len(points)
     if n < 2:
         return 0.0
     edges = np.asarray(edges, dtype=int).reshape(-1, 2)
-    if len(edges) == 0:
-        return float("inf")
     length = np.linalg.norm(points[edges[:, 0]] - points[edges[:, 1]], axis=1)
-    # a zero length would read as a missing edge in a sparse matrix
-    graph = coo_matrix((np.maximum(length, 1e-300), (edges[:, 0], edges[:, 1])), shape=(n, n)).tocsr()
-    if connected_components(graph, directed=False)[0] > 1:
-        return float("inf")
-    i, j = minimum_spanning_tree(graph).nonzero()
-    return float(np.linalg.norm(points[i] - points[j], axis=1).max(initial=0.0))  # the true lengths
+    parent = list(range(n))
+
+    def root(a: int) -> int:
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    components = n
+    ends = edges.tolist()
+    for e in np.argsort(length, kind="stable").tolist():
+        a, b = root(ends[e][0]), root(ends[e][1])
+        if a != b:
+            parent[a] = b
+            components -= 1
+            if components == 1:
+                return float(length[e])
+    return float("inf")

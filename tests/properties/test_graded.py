@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, strategies as st
 
 from properties import Options, Status, Verdict, check_no_deadlock, check_trace
 from properties.graded import arc_positions_between, maintained_bottleneck
@@ -85,6 +86,36 @@ def test_the_maintained_bottleneck_follows_the_recorded_edges_only() -> None:
     assert maintained_bottleneck(points, []) == math.inf
     assert maintained_bottleneck(points[:1], []) == 0.0
     assert maintained_bottleneck(np.zeros((2, 2)), [[0, 1]]) == 0.0  # coincident, still an edge
+
+
+def _scipy_bottleneck(points: np.ndarray, edges: np.ndarray) -> float:
+    """The longest edge of SciPy's minimum spanning tree of the graph (inf: not connected)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components, minimum_spanning_tree
+
+    n = len(points)
+    if n < 2:
+        return 0.0
+    if len(edges) == 0:
+        return math.inf
+    length = np.linalg.norm(points[edges[:, 0]] - points[edges[:, 1]], axis=1)
+    graph = coo_matrix((np.maximum(length, 1e-300), (edges[:, 0], edges[:, 1])), shape=(n, n)).tocsr()
+    if connected_components(graph, directed=False)[0] > 1:
+        return math.inf
+    i, j = minimum_spanning_tree(graph).nonzero()
+    return float(np.linalg.norm(points[i] - points[j], axis=1).max(initial=0.0))
+
+
+@given(n=st.integers(1, 12), seed=st.integers(0, 2**32 - 1), density=st.floats(0.0, 1.0),
+       grid=st.booleans())
+def test_the_maintained_bottleneck_is_the_longest_edge_of_scipys_spanning_tree(n, seed, density, grid) -> None:
+    """Bit for bit, on random graphs (unique undirected edges, as the maintained graph records them),
+    with ties of length on a grid and coincident points."""
+    rng = np.random.default_rng(seed)
+    points = rng.integers(0, 3, (n, 2)).astype(float) if grid else rng.normal(size=(n, 2)) * 2.0
+    pairs = np.array([(i, j) for i in range(n) for j in range(i + 1, n)], dtype=int).reshape(-1, 2)
+    edges = pairs[rng.random(len(pairs)) < density]
+    assert maintained_bottleneck(points, edges) == _scipy_bottleneck(points, edges)
 
 
 def _team(speeds: np.ndarray, goal_x: float = 5.0):
