@@ -1,5 +1,7 @@
-"""Search for counterexamples to the paper's guarantees, gate other
-implementations, and the ``falsify`` command line.
+"""Search for counterexamples to the paper's guarantees (:mod:`falsify.search`),
+gate other implementations (:mod:`falsify.gate`), run the experiments of the
+paper and the benchmarks (:mod:`falsify.experiments`), and the ``falsify``
+command line; the modules at the top are what all three share.
 
 Importing the package injects the reference's QP (3) into the
 ``continuity`` property (:mod:`falsify.continuity_qp`).

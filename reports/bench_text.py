@@ -1,6 +1,6 @@
 """The text of ``falsify bench``: the closed-loop timings of the local-QP solvers as tables.
 
-Rendering only: the measurements are ``falsify.bench.BenchResult`` records,
+Rendering only: the measurements are ``falsify.experiments.bench.BenchResult`` records,
 passed in with the paper's Table I and the throughput campaign they are
 compared with.
 """
@@ -24,13 +24,13 @@ def render_bench(result: Any, *, paper_table: Mapping[str, tuple[int, float, flo
 
     Parameters
     ----------
-    result : falsify.bench.BenchResult
+    result : falsify.experiments.bench.BenchResult
         What one ``falsify bench`` run measured (``machine``, ``loops``,
         ``scaling``, ``compile_seconds``, ``throughput``).
     paper_table : mapping of str to (int, float, float)
         Table I of the paper per scenario: agents, the proposed method's and
-        the CBF-QP's time per agent-step (s) (``falsify.bench.PAPER_TABLE_I``).
-    campaign : falsify.throughput.Campaign
+        the CBF-QP's time per agent-step (s) (``falsify.experiments.bench.PAPER_TABLE_I``).
+    campaign : falsify.experiments.throughput.Campaign
         The campaign of the throughput runs (``controller``, ``agents``, ``steps``).
 
     Returns

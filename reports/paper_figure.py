@@ -3,7 +3,7 @@
 One figure per scenario, one panel per method: obstacles filled, each
 agent's path coloured by its group, starts (circles), goals (crosses) and
 final positions (filled dots) marked, axes in metres.  Rendering only: the
-runs are ``falsify.paper.RunResult`` records (their traces included).
+runs are ``falsify.experiments.paper.RunResult`` records (their traces included).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ PAPER_DPI = 110
 """Resolution of the paper figures (dots per inch)."""
 
 _NOT_RUN = ("unavailable", "error")
-"""Outcomes (``falsify.outcomes.Outcome`` values) of a run that has no trace to draw; its note is shown instead."""
+"""Outcomes (``falsify.experiments.outcomes.Outcome`` values) of a run that has no trace to draw; its note is shown instead."""
 
 
 def draw_obstacles(ax: Any, scenario: reference.Scenario) -> None:
@@ -60,7 +60,7 @@ def paper_figure_png(scenario: reference.Scenario, results: Sequence[Any], *, dp
     Parameters
     ----------
     scenario : reference.Scenario
-    results : sequence of falsify.paper.RunResult
+    results : sequence of falsify.experiments.paper.RunResult
         Each panel shows ``label`` and ``outcome``; the path of ``trace``
         when there is one, else the ``note`` of an unavailable or failed run.
     dpi : int, optional

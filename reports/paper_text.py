@@ -1,7 +1,7 @@
 """The text of ``falsify paper``: the comparison with Sec. IV as a Markdown table and ``paper.md``.
 
-Rendering only: the runs are ``falsify.paper.RunResult`` records and the
-configuration a ``falsify.paper.PaperConfig``; ``falsify.paper_report``
+Rendering only: the runs are ``falsify.experiments.paper.RunResult`` records and the
+configuration a ``falsify.experiments.paper.PaperConfig``; ``falsify.experiments.paper_report``
 writes the files (this text, the JSON and the CSV).
 """
 
@@ -19,7 +19,7 @@ TABLE_COLUMNS = (
 """Columns of the Markdown table in ``paper.md``."""
 
 _NOT_RUN = ("unavailable", "error")
-"""Outcomes (``falsify.outcomes.Outcome`` values) of a run that has no trace to measure."""
+"""Outcomes (``falsify.experiments.outcomes.Outcome`` values) of a run that has no trace to measure."""
 
 
 def _num(value: float | None, fmt: str = ".3g") -> str:
@@ -43,7 +43,7 @@ def markdown_table(results: Sequence[Any]) -> str:
 
     Parameters
     ----------
-    results : sequence of falsify.paper.RunResult
+    results : sequence of falsify.experiments.paper.RunResult
 
     Returns
     -------
@@ -93,8 +93,8 @@ def paper_markdown(results: Sequence[Any], config: Any, *, wall_time: float) -> 
 
     Parameters
     ----------
-    results : sequence of falsify.paper.RunResult
-    config : falsify.paper.PaperConfig
+    results : sequence of falsify.experiments.paper.RunResult
+    config : falsify.experiments.paper.PaperConfig
         Its ``name``, ``deadlock_window``, ``reading_set`` and ``reading_overrides`` are shown.
     wall_time : float
         Wall time of the whole command (s).

@@ -2,7 +2,7 @@
 Agg canvas of :mod:`reports.canvas` into PNG bytes (no pyplot state).
 
 Rendering only: :func:`sweep_grid_png` draws the rows of a sweep
-(``falsify.reading_report.Row``) as they were scored.
+(``falsify.experiments.reading_report.Row``) as they were scored.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def outcome_grid_png(rows: Sequence[str], columns: Sequence[str], cells: Sequenc
     ----------
     rows : sequence of str, length R
     columns : sequence of str, length C
-    cells : R sequences of C outcome strings (``falsify.outcomes.Outcome`` values or ``"missing"``)
+    cells : R sequences of C outcome strings (``falsify.experiments.outcomes.Outcome`` values or ``"missing"``)
     title : str
     """
     names = list(OUTCOME_COLORS)
@@ -73,10 +73,10 @@ def sweep_grid_png(table: Sequence[Any], config: Any, *, dpi: int = 90) -> bytes
 
     Parameters
     ----------
-    table : sequence of falsify.reading_report.Row
+    table : sequence of falsify.experiments.reading_report.Row
         Each row's ``index``, ``varied`` readings (the row label) and
         ``outcomes`` per (scenario, controller); a missing run is ``"missing"``.
-    config : falsify.reading_sweep.SweepConfig
+    config : falsify.experiments.reading_sweep.SweepConfig
         Its ``scenarios`` (the columns, each with H and C), ``name`` and
         ``vary`` (the title).
     dpi : int, optional

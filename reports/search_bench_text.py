@@ -1,6 +1,6 @@
 """The text of ``falsify search-bench``: each engine against uniform random sampling, as a table.
 
-Rendering only: the rows are ``falsify.search_bench.EngineSummary`` records
+Rendering only: the rows are ``falsify.experiments.search_bench.EngineSummary`` records
 (one per problem and engine over the seeds).
 """
 
@@ -17,7 +17,7 @@ def render_search_bench(rows: Sequence[Any]) -> str:
 
     Parameters
     ----------
-    rows : sequence of falsify.search_bench.EngineSummary
+    rows : sequence of falsify.experiments.search_bench.EngineSummary
         With ``problem``, ``engine``, ``seeds``, ``budget``, ``successes``,
         ``median_first`` (simulations; inf when half the seeds found nothing),
         ``median_agents``, ``median_shrink_runs`` (nan without a shrink),

@@ -5,7 +5,7 @@ agent's state; a ``continuity`` violation says where it is not.
 :func:`solution_map_png` draws ``v*`` and ``omega*`` of one agent's QP
 against the offset along a direction in (x, y, theta) through the recorded
 state.  Rendering only: the solutions are computed by
-``falsify.solution_map.solution_map``, which rebuilds the QPs from the trace
+``falsify.experiments.solution_map.solution_map``, which rebuilds the QPs from the trace
 as the property's probes do.
 """
 
@@ -25,7 +25,7 @@ def solution_map_png(solutions: Any, *, title: str = "", dpi: int = DEFAULT_DPI)
 
     Parameters
     ----------
-    solutions : falsify.solution_map.SolutionMap
+    solutions : falsify.experiments.solution_map.SolutionMap
         ``offsets``, ``u`` (v*, omega* per offset, NaN where a solve failed),
         ``direction``, ``step``, ``agent``, ``v_max`` and ``omega_max``.
     title : str, optional

@@ -11,8 +11,8 @@ from hypothesis import given, settings
 
 import properties
 import reference
-from falsify.regression import regression_test
-from falsify.strategies import head_on_swaps, open_fields
+from falsify.search.regression import regression_test
+from falsify.search.strategies import head_on_swaps, open_fields
 from my_controller import make_controller
 
 HERE = Path(__file__).resolve().parent

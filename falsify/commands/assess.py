@@ -29,8 +29,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from reference.atomic import write_json_atomic
 
-    from ..assessment import assess
-    from ..counterexample import Counterexample
+    from ..search.assessment import assess
+    from ..search.counterexample import Counterexample
 
     if args.trials < 1 or args.factor < 2 or not 0 < args.threshold <= 1:
         raise UsageError("--trials must be >= 1, --factor >= 2 and --threshold in (0, 1]")

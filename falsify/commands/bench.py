@@ -1,4 +1,4 @@
-"""``falsify bench``: time the local-QP solvers in closed loop (see falsify.bench)."""
+"""``falsify bench``: time the local-QP solvers in closed loop (see falsify.experiments.bench)."""
 
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ FULL = {"steps": 150, "cvxpy_steps": 15, "scaling": (24, 100, 1000), "scaling_st
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from .. import bench
+    from ..experiments import bench
 
     parser.add_argument("--quick", action="store_true",
                         help=f"short loops (about a minute on 2 cores): {QUICK['steps']} steps per loop, "
@@ -55,8 +55,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from reports.bench_text import render_bench
 
-    from .. import bench
-    from ..throughput import CAMPAIGN
+    from ..experiments import bench
+    from ..experiments.throughput import CAMPAIGN
 
     preset = QUICK if args.quick else FULL
     steps = preset["steps"] if args.steps is None else args.steps

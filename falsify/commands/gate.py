@@ -7,8 +7,8 @@ import sys
 from pathlib import Path
 
 from ..errors import UsageError
-from ..family_catalog import FAMILY_NAMES
 from ..reading_args import add_reading_arguments, reading_choice
+from ..search.family_catalog import FAMILY_NAMES
 from ..spec_arg import add_spec_argument, register_spec, spec_requirements
 from .report import write_report
 

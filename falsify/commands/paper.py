@@ -16,7 +16,7 @@ from ..progress import Progress
 from ..reading_args import add_reading_arguments, reading_choice
 
 if TYPE_CHECKING:  # imported where they run, so that `falsify --help` stays light
-    from ..paper import Budget, PaperConfig
+    from ..experiments.paper import Budget, PaperConfig
 
 NAME = "paper"
 HELP = ("reproduce the paper's evaluation: the proposed controller, CBF-QP and MPC (T = 10, 20) on the built-in "
@@ -34,7 +34,7 @@ EPILOG = (
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from ..paper import METHODS
+    from ..experiments.paper import METHODS
 
     parser.epilog = EPILOG
     keys = ", ".join(m.key for m in METHODS)
@@ -77,7 +77,7 @@ def _positive(value: float | int | None, option: str) -> None:
 
 def build_config(args: argparse.Namespace) -> PaperConfig:
     """The configuration of ``args``: ``--quick`` or the full one, restricted and re-capped."""
-    from ..paper import METHODS, Budget, full_config, quick_config
+    from ..experiments.paper import METHODS, Budget, full_config, quick_config
 
     for option in ("steps", "wall", "mpc_steps", "mpc_wall", "deadlock_window"):
         _positive(getattr(args, option), "--" + option.replace("_", "-"))
@@ -119,9 +119,9 @@ def run(args: argparse.Namespace) -> int:
     from reports.paper_figure import paper_figure_png
     from reports.paper_text import markdown_table
 
-    from ..outcomes import Outcome
-    from ..paper import run_paper
-    from ..paper_report import write_report
+    from ..experiments.outcomes import Outcome
+    from ..experiments.paper import run_paper
+    from ..experiments.paper_report import write_report
 
     config = build_config(args)
     out: Path = args.out

@@ -12,9 +12,9 @@ import reference
 from reference.readings import READINGS, format_value, reading_names
 
 from ..errors import UsageError
+from ..experiments.reading_sweep import DEFAULT_VARY, full_config, plan, quick_config, restrict, run_sweep, sample
 from ..progress import Progress
 from ..reading_args import add_reading_arguments, parse_pairs, reading_choice
-from ..reading_sweep import DEFAULT_VARY, full_config, plan, quick_config, restrict, run_sweep, sample
 
 NAME = "readings"
 HELP = ("sweep the readings of the paper: the hierarchical controller and the CBF-QP baseline on the paper's "
@@ -85,7 +85,7 @@ def _listing(config, combos) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..reading_report import write_report  # matplotlib loads for the report, not for --help
+    from ..experiments.reading_report import write_report  # matplotlib loads for the report, not for --help
 
     config = _config(args)
     combos = plan(config)

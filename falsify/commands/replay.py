@@ -41,8 +41,8 @@ def default_out(file: Path) -> Path:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..counterexample import Counterexample
     from ..evaluate import evaluate
+    from ..search.counterexample import Counterexample
 
     cex = Counterexample.load(args.file)
     out: Path = args.out or default_out(args.file)
@@ -80,7 +80,7 @@ def _with_conformance(trace: reference.Trace, cex: Counterexample, spec) -> refe
     """Print whether the replayed trajectory conforms to the reference, and the
     near-ties it went through; the report goes into the trace's summary."""
     from ..conformance import check_conformance
-    from ..counterexample import REFERENCE_SOLVER
+    from ..search.counterexample import REFERENCE_SOLVER
 
     if spec.is_plugin:
         print("conformance     not checked: a plug-in controller has no reference counterpart")

@@ -8,7 +8,7 @@ import argparse
 import reference
 
 from ..errors import UsageError
-from ..family_catalog import FAMILY_DESCRIPTIONS
+from ..search.family_catalog import FAMILY_DESCRIPTIONS
 
 NAME = "scenarios"
 HELP = ("list the built-in scenarios and the scenario families of `falsify search`, or print one in the "
@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.show:
         if args.show in FAMILY_DESCRIPTIONS:
-            from ..shard import family_example  # hypothesis loads only to draw
+            from ..search.shard import family_example  # hypothesis loads only to draw
 
             print(family_example(args.show, 0 if args.seed is None else args.seed).dumps())
             return 0

@@ -11,10 +11,10 @@ from pathlib import Path
 import reference
 
 from ..errors import UsageError
-from ..family_catalog import FAMILY_NAMES
 from ..horizon import BOUNDED_PROPERTIES
 from ..progress import Progress, duration_text
 from ..reading_args import add_reading_arguments, reading_choice
+from ..search.family_catalog import FAMILY_NAMES
 from ..spec_arg import add_spec_argument, register_spec, spec_requirements
 
 NAME = "search"
@@ -37,9 +37,9 @@ _DASK_ADDRESS = re.compile(r"^(?:[a-z]+://)?(?:\[[0-9a-fA-F:]+\]|[^:/\s\[\]]+):\
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from ..campaign_config import ENGINES
-    from ..engines.optimizers import DEFAULT_OPTIMIZER, OPTIMIZERS
     from ..evaluate import DEFAULT_PROPERTIES
+    from ..search.campaign_config import ENGINES
+    from ..search.engines.optimizers import DEFAULT_OPTIMIZER, OPTIMIZERS
 
     parser.epilog = EPILOG
     parser.add_argument("--family", action="append", metavar="F", choices=list(FAMILY_NAMES),
@@ -107,10 +107,10 @@ def check_dask_address(address: str | None) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..campaign import ENGINES, CampaignConfig, run_campaign
     from ..controllers import ControllerSpec
     from ..durations import parse_duration
     from ..gate.external import command_spec
+    from ..search.campaign import ENGINES, CampaignConfig, run_campaign
     from .report import write_report
 
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)

@@ -1,4 +1,4 @@
-"""``falsify search-bench``: the search engines against uniform random sampling (see falsify.search_bench)."""
+"""``falsify search-bench``: the search engines against uniform random sampling (see falsify.experiments.search_bench)."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ FULL = {"budget": 150, "seeds": 10}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from ..search_bench import BENCH_ENGINES, problems
+    from ..experiments.search_bench import BENCH_ENGINES, problems
 
     names = [p.name for p in problems()]
     parser.epilog = "Problems: " + "; ".join(f"{p.name} ({p.property_id}, {p.controller.kind}): {p.note}"
@@ -47,7 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from reports.search_bench_text import render_search_bench
 
-    from .. import search_bench
+    from ..experiments import search_bench
 
     preset = QUICK if args.quick else FULL
     budget = preset["budget"] if args.budget is None else args.budget

@@ -24,9 +24,9 @@ from reference.atomic import write_json_atomic
 from reference import schemas
 
 from ..controllers import ControllerSpec
-from ..counterexample import Counterexample
 from ..errors import FalsifyError
 from ..evaluate import DEFAULT_PROPERTIES, evaluate
+from ..search.counterexample import Counterexample
 
 __all__ = ["CORPUS_DIR", "SCHEMA", "CorpusEntry", "load_corpus", "record_outcomes"]
 

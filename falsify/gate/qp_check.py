@@ -1,6 +1,6 @@
 """``differential.qp``: a local-QP implementation against the reference on single problems.
 
-Two sources of problems: random local QPs (``falsify.qp_strategies``, the
+Two sources of problems: random local QPs (``falsify.search.strategies.qp``, the
 corners of the input space) and closed-loop states -- the QP (3) instances
 the reference met along the gated trajectories, where a disagreement
 between two assemblies of the same problem shows even when the closed loop
@@ -141,14 +141,14 @@ def differential_qp(solver: str, problems: Sequence[LocalProblem], *, budget: in
 
 
 def random_local_problems(count: int, seed: int) -> list[LocalProblem]:
-    """``count`` local QPs drawn by ``falsify.qp_strategies.local_qp_problems``
+    """``count`` local QPs drawn by ``falsify.search.strategies.qp.local_qp_problems``
     for ``seed``; the draw depends on the seed only, not on what the process
-    has imported (:func:`falsify.seeded.without_local_constants`)."""
+    has imported (:func:`falsify.search.seeded.without_local_constants`)."""
     from hypothesis import HealthCheck, Phase, given, settings
     from hypothesis import seed as hypothesis_seed
 
-    from ..qp_strategies import local_qp_problems
-    from ..seeded import without_local_constants
+    from ..search.seeded import without_local_constants
+    from ..search.strategies.qp import local_qp_problems
 
     drawn: list[LocalProblem] = []
 

@@ -55,13 +55,13 @@ from reference.atomic import write_json_atomic
 from reference.qp import LocalProblem
 from reference import schemas
 
-from ..campaign import draw_example
 from ..conformance import ConformanceOptions, ConformanceReport, ConformanceStatus, check_conformance
 from ..controllers import ControllerSpec
-from ..counterexample import tool_versions
 from ..errors import FalsifyError
 from ..evaluate import DEFAULT_PROPERTIES
-from ..strategies import FAMILIES
+from ..search.campaign import draw_example
+from ..search.counterexample import tool_versions
+from ..search.strategies import FAMILIES
 from .checks import CheckResult, Finding
 from .containment import ContainedFault, ContainedSolver
 from .corpus import CORPUS_DIR, load_corpus

@@ -11,7 +11,7 @@ import sys
 import pytest
 
 from falsify.commands import COMMANDS
-from falsify.family_catalog import FAMILY_DESCRIPTIONS
+from falsify.search.family_catalog import FAMILY_DESCRIPTIONS
 
 FALSIFY = [sys.executable, "-m", "falsify"]
 COMMAND_NAMES = [module.NAME for module in COMMANDS]
@@ -90,7 +90,7 @@ def test_start_up_imports_no_heavy_dependency(argv) -> None:
 
 
 def test_the_family_catalog_matches_the_strategies() -> None:
-    from falsify.strategies import FAMILIES
+    from falsify.search.strategies import FAMILIES
 
     assert tuple(FAMILY_DESCRIPTIONS) == tuple(FAMILIES)
     for name, strategy in FAMILIES.items():

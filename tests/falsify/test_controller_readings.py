@@ -12,10 +12,10 @@ import pytest
 import reference
 from falsify.cli import main
 from falsify.controllers import ControllerSpec
-from falsify.counterexample import Counterexample
 from falsify.errors import FalsifyError
 from falsify.evaluate import simulate_spec
 from falsify.reading_args import parse_pairs
+from falsify.search.counterexample import Counterexample
 
 CORPUS = Path(__file__).resolve().parents[2] / "falsify" / "corpus" / "counterexamples"
 TWO_AGENTS = CORPUS / "goal-reaching-259237d44b46.json"

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, note, settings
 
-from falsify.qp_strategies import local_qp_problems, qp_params
+from falsify.search.strategies.qp import local_qp_problems, qp_params
 from reference.qp.certificate import DEFAULT_TOL, certify, dense_qp, row_labels
 from reference.qp.cvxpy_ref import CvxpyReferenceSolver
 from reference.qp.problem import LocalSolution, QPParams, SolveStatus

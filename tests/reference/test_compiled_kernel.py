@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from hypothesis import event, given, note, strategies as st
 
-from falsify.qp_strategies import local_qp_problems, qp_params
+from falsify.search.strategies.qp import local_qp_problems, qp_params
 from reference.qp.arbiter import DAQPArbiter
 from reference.qp.compiled.active_set import ActiveSetStatus, dual_active_set, solve_on_working_set
 from reference.qp.compiled.kkt import block_residuals

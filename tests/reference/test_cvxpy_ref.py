@@ -11,7 +11,7 @@ import pytest
 from hypothesis import event, example, given, note, settings
 from hypothesis import strategies as st
 
-from falsify.qp_strategies import local_qp_problems, qp_params
+from falsify.search.strategies.qp import local_qp_problems, qp_params
 from reference.barriers import agent_distance_barrier, connectivity_distance_barrier
 from reference.qp.certificate import certify, dense_qp
 from reference.qp.cvxpy_ref import CvxpyReferenceSolver

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import event, given, note, strategies as st
 
 import reference
-from falsify.qp_strategies import local_qp_problems, qp_params
+from falsify.search.strategies.qp import local_qp_problems, qp_params
 from reference.qp.arbiter import ARBITER_TOLERANCES, DAQPArbiter
 from reference.qp.certificate import certify
 from reference.qp.exact import ExactKernelSolver

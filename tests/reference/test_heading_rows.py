@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from hypothesis import given, note
 
-from falsify.qp_strategies import local_qp_problems, qp_params
+from falsify.search.strategies.qp import local_qp_problems, qp_params
 from reference.qp.arbiter import DAQPArbiter
 from reference.qp.certificate import certify, dense_qp, row_labels
 from reference.qp.cvxpy_ref import CvxpyReferenceSolver

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, note, strategies as st
 
 import reference
-from falsify.qp_strategies import local_qp_problems
+from falsify.search.strategies.qp import local_qp_problems
 from reference.qp.arbiter import DAQPArbiter
 from reference.qp.hot_start import active_signs, solve_on_active_set
 from reference.qp.kkt import KKTTolerances, kkt_residuals

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from falsify.engines.result import decode_margin, encode_margin
 from falsify.evaluate import Evaluation
+from falsify.search.engines.result import decode_margin, encode_margin
 from reference.json_numbers import json_finite, json_number, json_text, json_value, number_from_json
 
 
@@ -86,8 +86,8 @@ def test_json_text_writes_no_bare_nan_or_infinity():
 
 
 def test_a_nan_margin_reads_back_from_a_checkpoint_as_nan_not_as_a_violation(tmp_path):
-    from falsify.checkpoint import RunLog
-    from falsify.engines.result import RunPhase, RunRecord
+    from falsify.search.checkpoint import RunLog
+    from falsify.search.engines.result import RunPhase, RunRecord
 
     record = RunRecord("open-field", RunPhase.GENERATE, "k", 2, 0, {"p": math.nan, "q": -math.inf, "r": 0.5}, ("q",),
                        robustness={"p": math.nan})
@@ -100,7 +100,7 @@ def test_a_nan_margin_reads_back_from_a_checkpoint_as_nan_not_as_a_violation(tmp
 
 
 def test_every_stored_counterexample_still_loads():
-    from falsify.counterexample import Counterexample
+    from falsify.search.counterexample import Counterexample
 
     files = sorted((Path(__file__).parents[2] / "falsify" / "corpus" / "counterexamples").glob("*.json"))
     assert files

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import reference
-from falsify.counterexample import Counterexample
 from falsify.evaluate import evaluate
+from falsify.search.counterexample import Counterexample
 from reference.qp import local_problems
 from reference.qp.arbiter import DAQPArbiter
 from reference.qp.certificate import certify
@@ -224,7 +224,7 @@ def test_agents_sliding_along_each_other_stay_within_the_safety_slack():
     tolerance let agents sink into each other step by step: at a tolerance
     of 1e-8 this crossing run reached -4.9e-9 m within 400 steps."""
     from falsify.controllers import ControllerSpec
-    from falsify.outcomes import SAFETY_SLACK
+    from falsify.experiments.outcomes import SAFETY_SLACK
 
     spec = ControllerSpec("hierarchical", "osqp", {},
                           {"probe": "turned", "follower_target": "standoff", "follow_standoff": 0.3})

@@ -36,7 +36,7 @@ import pytest
 from hypothesis import event, given, note, strategies as st
 
 import reference
-from falsify.qp_strategies import local_qp_problems, qp_params
+from falsify.search.strategies.qp import local_qp_problems, qp_params
 from reference.qp.arbiter import DAQPArbiter
 from reference.qp.certificate import certify
 from reference.qp.cvxpy_ref import CvxpyReferenceSolver

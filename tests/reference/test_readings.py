@@ -150,7 +150,7 @@ def test_a_selected_reading_may_not_contradict_an_explicit_option():
 
 
 def test_every_default_grid_combination_is_a_valid_selection():
-    from falsify.reading_sweep import full_config, plan
+    from falsify.experiments.reading_sweep import full_config, plan
 
     combos = plan(full_config())
     assert len(combos) == 3 * 4 * 2 * 3 * 3

@@ -17,22 +17,22 @@ def test_every_id_is_listed_once_and_well_formed():
 
 
 def test_the_modules_use_the_listed_ids():
-    import falsify.campaign_config
-    import falsify.checkpoint
-    import falsify.counterexample
     import falsify.gate.corpus
     import falsify.gate.external
     import falsify.gate.runner
+    import falsify.search.campaign_config
+    import falsify.search.checkpoint
+    import falsify.search.counterexample
     import reference.scenario
     import reports.campaigns
     import reports.results
 
     assert reference.scenario.SCHEMA == schemas.SCENARIO == "scenario/1"
     assert reports.results.SCHEMA == schemas.REPORT and reports.campaigns.COUNTEREXAMPLE_SCHEMA == schemas.COUNTEREXAMPLE
-    assert falsify.counterexample.SCHEMA == schemas.COUNTEREXAMPLE and falsify.checkpoint.LOG_SCHEMA == schemas.SHARD_LOG
+    assert falsify.search.counterexample.SCHEMA == schemas.COUNTEREXAMPLE and falsify.search.checkpoint.LOG_SCHEMA == schemas.SHARD_LOG
     assert falsify.gate.runner.SCHEMA == schemas.GATE and falsify.gate.corpus.SCHEMA == schemas.CORPUS
     assert falsify.gate.external.PROTOCOL == schemas.STEP_PROTOCOL
-    assert falsify.campaign_config.CONFIG_SCHEMA == schemas.CAMPAIGN
+    assert falsify.search.campaign_config.CONFIG_SCHEMA == schemas.CAMPAIGN
 
 
 def test_no_module_spells_a_listed_id_itself():

@@ -18,8 +18,8 @@ JUNIT_XSD = DATA / "jenkins-junit.xsd"
 @pytest.fixture(scope="session")
 def campaign_dir(tmp_path_factory) -> Path:
     """A tiny real nominal campaign (safety counterexamples on head-on and facing-obstacle)."""
-    from falsify.campaign import CampaignConfig, run_campaign
     from falsify.controllers import ControllerSpec
+    from falsify.search.campaign import CampaignConfig, run_campaign
 
     out = tmp_path_factory.mktemp("campaign") / "camp"
     config = CampaignConfig(families=("head-on", "facing-obstacle"), controller=ControllerSpec("nominal"),
@@ -38,8 +38,8 @@ def campaign_copy(campaign_dir, tmp_path) -> Path:
 @pytest.fixture(scope="session")
 def quiet_campaign_dir(tmp_path_factory) -> Path:
     """A real campaign in which nothing is violated (only input bounds checked)."""
-    from falsify.campaign import CampaignConfig, run_campaign
     from falsify.controllers import ControllerSpec
+    from falsify.search.campaign import CampaignConfig, run_campaign
 
     out = tmp_path_factory.mktemp("quiet") / "camp"
     config = CampaignConfig(families=("head-on",), controller=ControllerSpec("nominal"), properties=("input-bounds",),

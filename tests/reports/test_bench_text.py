@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from falsify import bench, throughput
+from falsify.experiments import bench, throughput
 from reports.bench_text import render_bench
 
 

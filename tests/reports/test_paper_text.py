@@ -7,8 +7,8 @@ from types import SimpleNamespace
 import numpy as np
 
 import reference
-from falsify.outcomes import Outcome
-from falsify.paper import RunResult
+from falsify.experiments.outcomes import Outcome
+from falsify.experiments.paper import RunResult
 from reports.paper_figure import paper_figure_png
 from reports.paper_text import TABLE_COLUMNS, markdown_table, paper_markdown
 

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from falsify.solution_map import SolutionMap, solution_map
+from falsify.experiments.solution_map import SolutionMap, solution_map
 from reference.qp.arbiter import DAQPArbiter
 from reports import solution_map_png
-from tests.falsify.test_solution_map import turn_around_trace
+from tests.falsify.experiments.test_solution_map import turn_around_trace
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

@@ -1,0 +1,240 @@
+"""Campaigns: a search split into deterministic shards, run in parallel on a
+local process pool or a Dask cluster, checkpointed per run, resumable.
+
+A campaign directory holds::
+
+    campaign.json             the configuration (a restart must match it)
+    shards/NNNNN.log.jsonl    the runs of a shard in progress, one per line
+    shards/NNNNN.json         the result of a finished shard (atomic write)
+    counterexamples/*.json    counterexample files, confirmed by the reference
+    summary.json              aggregate figures, rewritten at the end
+
+Each shard has its own seed derived from the campaign seed, so the set of
+shards -- and therefore the set of counterexamples -- depends only on the
+configuration, not on how many workers run them or on interruptions: a
+campaign killed at any point (or stopped by ``max_time``) and restarted
+with the same command replays the checkpointed runs of its unfinished
+shards from their logs and runs only what is missing.  On a Dask cluster
+the workers need not share this directory: there a shard is checkpointed
+when it finishes.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+from reference.atomic import write_json_atomic
+
+from ..errors import FalsifyError
+from ..threads import one_blas_thread
+from .campaign_config import CONFIG_SCHEMA, ENGINES, OPTIMIZER_TARGETS, CampaignConfig, Cell, ShardSpec
+from .campaign_summary import Status, aggregate, phase_counts, read_results, unfinished_runs
+from .checkpoint import RunLog, log_path, remove_leftovers, result_path
+from .engines.result import RunPhase, RunRecord
+from .shard import draw_example, run_shard
+
+__all__ = ["CampaignConfig", "Cell", "ShardSpec", "CampaignProgress", "run_shard", "run_campaign", "aggregate",
+           "draw_example", "ENGINES", "OPTIMIZER_TARGETS"]
+
+_POLL_S = 1.0
+
+
+@dataclass(frozen=True)
+class CampaignProgress:
+    """Where a running campaign stands (all invocations together).
+
+    Attributes
+    ----------
+    scenarios_planned : int
+    scenarios_generated, shrink_runs, confirmation_runs : int
+    violating_scenarios : int
+    shards_done, shards_total : int
+    """
+
+    scenarios_planned: int
+    scenarios_generated: int
+    shrink_runs: int
+    confirmation_runs: int
+    violating_scenarios: int
+    shards_done: int
+    shards_total: int
+
+
+class _Tally:
+    """Runs per shard, turned into a :class:`CampaignProgress` for a callback."""
+
+    def __init__(self, config: CampaignConfig, notify: Callable[[CampaignProgress], None] | None) -> None:
+        self.config, self.notify = config, notify
+        self.runs: dict[int, list[Mapping[str, Any]]] = {}
+        self.done: set[int] = set()
+        self.generated_at_start = 0
+
+    def set(self, index: int, runs: Sequence[Mapping[str, Any]], *, done: bool = False) -> None:
+        self.runs[index] = list(runs)
+        if done:
+            self.done.add(index)
+
+    def add(self, index: int, run: RunRecord) -> None:
+        self.runs.setdefault(index, []).append(run.to_json())
+        self.report()
+
+    def generated(self) -> int:
+        return sum(r["phase"] == RunPhase.GENERATE.value for runs in self.runs.values() for r in runs)
+
+    def report(self) -> None:
+        if self.notify is None:
+            return
+        runs = [r for rs in self.runs.values() for r in rs]
+        counts = phase_counts(runs)
+        self.notify(CampaignProgress(
+            self.config.budget, counts["scenarios_generated"], counts["shrink_runs"], counts["confirmation_runs"],
+            sum(bool(r["violated"]) for r in runs if r["phase"] == RunPhase.GENERATE.value), len(self.done),
+            len(self.config.shards())))
+
+
+def _check_directory(out: Path, config: CampaignConfig) -> None:
+    cfg_path = out / "campaign.json"
+    if cfg_path.exists():
+        try:
+            existing = json.loads(cfg_path.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise FalsifyError(f"{cfg_path}: unreadable ({exc}); remove it or use another --out") from None
+        if isinstance(existing, dict) and existing.get("schema") != CONFIG_SCHEMA:
+            raise FalsifyError(f"--out {out}: holds a campaign of another version of the suite "
+                               f"({existing.get('schema')!r}, not {CONFIG_SCHEMA!r}); use another --out")
+        if existing != config.to_json():
+            raise FalsifyError(f"--out {out}: holds a campaign with a different configuration; "
+                               "rerun with the same options to resume it, or use another --out")
+    elif out.exists() and any(out.iterdir()):
+        raise FalsifyError(f"--out {out}: exists and is not a campaign directory")
+    (out / "shards").mkdir(parents=True, exist_ok=True)
+    write_json_atomic(cfg_path, config.to_json())
+
+
+def run_campaign(
+    config: CampaignConfig,
+    out: str | Path,
+    *,
+    workers: int = 1,
+    dask_address: str | None = None,
+    max_time: float | None = None,
+    on_progress: Callable[[CampaignProgress], None] | None = None,
+) -> dict[str, Any]:
+    """Run (or resume) a campaign into ``out`` and return its summary.
+
+    Parameters
+    ----------
+    workers : int
+        Local worker processes (1 runs in this process).
+    dask_address : str, optional
+        A Dask scheduler address (``tcp://host:port``); overrides ``workers``.
+    max_time : float, optional
+        Seconds after which no new run starts; the runs in flight finish,
+        everything found is written and the summary's status is ``stopped``.
+    on_progress : callable(CampaignProgress), optional
+        Called after each run (in this process), at least every second with
+        a process pool while runs finish, and after each shard (Dask).
+    """
+    out = Path(out)
+    _check_directory(out, config)
+    plan = config.shards()
+    finished = read_results(out)
+    remove_leftovers(out, set(finished))
+    tally = _Tally(config, on_progress)
+    for index, result in finished.items():
+        tally.set(index, result["runs"], done=True)
+    for index, runs in unfinished_runs(out, config, finished).items():
+        tally.set(index, runs)
+    tally.generated_at_start = tally.generated()
+    tally.report()  # where an earlier invocation left off: the origin of the progress rate
+    pending = [s for s in plan if s.index not in finished]
+    began = time.perf_counter()
+    deadline = None if max_time is None else time.time() + max_time
+
+    def finish(result: dict[str, Any]) -> None:
+        index = result["shard"]["index"]
+        if not result.get("stopped"):
+            write_json_atomic(result_path(out, index), result)
+            RunLog(log_path(out, index), result["shard"]).remove()
+        tally.set(index, result["runs"], done=not result.get("stopped"))
+        tally.report()
+
+    config_json = config.to_json()
+    try:
+        if dask_address:
+            _run_dask(pending, config_json, dask_address, deadline, finish)
+        elif workers <= 1:
+            for shard in pending:
+                if deadline is not None and time.time() >= deadline:
+                    break
+                finish(run_shard(shard.to_json(), config_json, str(out), deadline,
+                                 lambda run, i=shard.index: tally.add(i, run)))
+        else:
+            _run_pool(pending, config_json, out, workers, deadline, finish, tally)
+    except KeyboardInterrupt:
+        aggregate(out, elapsed=time.perf_counter() - began, status=Status.INTERRUPTED,
+                  stop_reason="interrupted (Ctrl-C); rerun the same command to resume")
+        raise
+    elapsed = time.perf_counter() - began
+    new = tally.generated() - tally.generated_at_start
+    reason = None if max_time is None else f"--max-time {max_time:g} s reached; rerun the same command to resume"
+    return aggregate(out, elapsed=elapsed, throughput=60.0 * new / elapsed if new else None,
+                     status=Status.STOPPED if max_time is not None else None, stop_reason=reason)
+
+
+def _poll_logs(out: Path, running: Mapping[Future, ShardSpec], tally: _Tally) -> None:
+    for shard in running.values():
+        path = log_path(out, shard.index)
+        if path.exists():
+            tally.set(shard.index, [r["run"] for r in RunLog(path, shard.to_json()).read(repair=False)])
+    tally.report()
+
+
+def _run_pool(pending: Sequence[ShardSpec], config_json: Mapping[str, Any], out: Path, workers: int,
+              deadline: float | None, finish: Callable[[dict[str, Any]], None], tally: _Tally) -> None:
+    with one_blas_thread():  # workers are spawned on submit, so the whole loop runs inside
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+        try:
+            queue = list(pending)
+            running: dict[Future, ShardSpec] = {}
+            while queue or running:
+                while queue and len(running) < 2 * workers and (deadline is None or time.time() < deadline):
+                    shard = queue.pop(0)
+                    running[pool.submit(run_shard, shard.to_json(), config_json, str(out), deadline)] = shard
+                if not running:
+                    break  # the deadline has passed: start nothing more
+                finished, _ = wait(running, timeout=_POLL_S, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    del running[future]
+                    finish(future.result())
+                if not finished:
+                    _poll_logs(out, running, tally)
+            pool.shutdown(wait=True)
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+
+
+def _run_dask(pending: Sequence[ShardSpec], config_json: Mapping[str, Any], address: str, deadline: float | None,
+              finish: Callable[[dict[str, Any]], None]) -> None:
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise FalsifyError("--dask needs the 'distributed' package (pip install 'cbf-deadlock-falsify[dask]')") from None
+    try:
+        client = Client(address, timeout=10)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise FalsifyError(f"--dask {address}: cannot reach the scheduler ({exc})") from None
+    try:
+        futures = client.map(run_shard, [s.to_json() for s in pending], config_json=config_json, out=None,
+                             deadline=deadline, pure=False)
+        for future in as_completed(futures):
+            finish(future.result())
+    finally:
+        client.close()
