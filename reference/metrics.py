@@ -3,7 +3,7 @@
 Every figure here is read at the samples t_k, k = 0..K, of a trace whose
 poses have shape (K + 1, N, 3) (x, y in m, theta in rad).  The simulator's
 ``summary.json`` (:func:`reference.summarize`), the reports' time series
-(``reports.series``) and the outcome of a run (``falsify.outcomes``) all take
+(``reports.series``) and the outcome of a run (``falsify.experiments.outcomes``) all take
 them from this module:
 
 * the smallest inter-agent distance per sample, compared with
@@ -48,7 +48,7 @@ def sample_agent_distances(poses: np.ndarray) -> np.ndarray:
         +inf at every sample when N < 2 (no pair).  Problem 1.1 asks for
         at least ``Params.agent_clearance`` = 2 d_m.
     """
-    from scipy.spatial import cKDTree  # here, not at import: `falsify paper --help` reads falsify.outcomes
+    from scipy.spatial import cKDTree  # here, not at import: `falsify paper --help` reads falsify.experiments.outcomes
 
     positions = np.asarray(poses, dtype=float)[..., :2]
     out = np.full(positions.shape[0], np.inf)

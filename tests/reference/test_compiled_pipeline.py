@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from falsify.qp_strategies import local_qp_problems, qp_params
+from falsify.search.strategies.qp import local_qp_problems, qp_params
 from reference.qp.compiled.assembly import assemble_compiled
 from reference.qp.compiled.pipeline import _objective_terms, solve_problems
 from reference.qp.compiled.step import Settled, solve_step
