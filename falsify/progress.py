@@ -13,20 +13,12 @@ import sys
 import time
 from typing import Callable, TextIO
 
-__all__ = ["Progress", "LINE_INTERVAL_S", "duration_text"]
+from reports.text import duration_text
+
+__all__ = ["Progress", "LINE_INTERVAL_S"]
 
 LINE_INTERVAL_S = 10.0
 _REDRAW_S = 0.1
-
-
-def duration_text(seconds: float) -> str:
-    """``45 s``, ``3 min 20 s``, ``2 h 5 min``."""
-    seconds = max(int(round(seconds)), 0)
-    if seconds < 60:
-        return f"{seconds} s"
-    if seconds < 3600:
-        return f"{seconds // 60} min {seconds % 60} s"
-    return f"{seconds // 3600} h {seconds % 3600 // 60} min"
 
 
 class Progress:

@@ -11,8 +11,9 @@ only; it never runs a simulation (docs/architecture.md, data flow).
 The text of the commands that print records is rendered here too:
 :mod:`reports.verdict_table` (``simulate``, ``check``),
 :mod:`reports.bench_text` (``bench``), :mod:`reports.paper_text` and
-:mod:`reports.paper_figure` (``paper``), :mod:`reports.reading_figure`
-(``readings``).  The names that draw figures (and so load matplotlib) are
+:mod:`reports.paper_figure` (``paper``), :mod:`reports.reading_text` and
+:mod:`reports.reading_figure` (``readings``), the closing summary of
+``search`` (:func:`reports.campaigns.campaign_summary_text`).  The names that draw figures (and so load matplotlib) are
 imported when first used, not with the package.
 """
 

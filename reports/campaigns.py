@@ -27,9 +27,10 @@ from .catalog import property_info
 from .errors import ResultFormatError
 from .loading import read_json, read_summary
 from .model import Fact, Report, TableRow, Violation
-from .text import compact_ints, fmt_number, number
+from .text import compact_ints, duration_text, fmt_number, number
 
-__all__ = ["CampaignLoader", "SummaryLoader", "replay_command", "controller_text", "runs_breakdown"]
+__all__ = ["CampaignLoader", "SummaryLoader", "replay_command", "controller_text", "runs_breakdown",
+           "campaign_summary_text"]
 
 CAMPAIGN_SUMMARY_SCHEMA = schemas.CAMPAIGN_SUMMARY
 COUNTEREXAMPLE_SCHEMA = schemas.COUNTEREXAMPLE
@@ -374,3 +375,50 @@ class SummaryLoader:
         if not isinstance(kind, str) or not kind:
             raise ResultFormatError(f"{directory / 'summary.json'}: kind: expected a non-empty string, got {kind!r}")
         return load_campaign_like(directory, summary, kind)
+
+
+def campaign_summary_text(summary: Mapping[str, Any]) -> str:
+    """The summary ``falsify search`` prints at its end, from its ``summary.json`` (``campaign-summary/1``)."""
+    cfg = summary["config"]
+    ran = [c for c in summary["cells"] if c["status"] not in ("not run", "not reachable")]
+    lines = [
+        f"campaign: {cfg['controller']['kind']}"
+        + (f"[{cfg['controller']['solver']}]" if cfg["controller"].get("solver") else "")
+        + f", seed {cfg['seed']}, {summary['status']}"
+        + (f" ({summary['stop_reason']})" if summary.get("stop_reason") else ""),
+        "cells: " + "; ".join(f"{c['family']} x {c['engine']} {c['scenarios_generated']}/{c['scenarios_planned']}"
+                              + ("" if c["status"] == "done" else f" ({c['status']})") for c in ran),
+    ]
+    unreachable = [f"{c['family']} x {c['engine']}" for c in summary["cells"] if c["status"] == "not reachable"]
+    if unreachable:
+        lines.append(f"not reachable with this budget: {', '.join(unreachable)}")
+    waiting = sum(c["status"] == "not run" for c in summary["cells"])
+    if waiting:
+        lines.append(f"not run yet: {waiting} of {len(summary['cells'])} cells")
+    lines.append(f"shards {summary['shards']['done']}/{summary['shards']['total']}, "
+                 f"{summary['runs']} runs: {runs_breakdown(summary)}; violating scenarios {summary['violating_scenarios']}"
+                 + (f", bounded horizon {summary['bounded_scenarios']}" if summary.get("bounded_scenarios") else ""))
+    if summary.get("unshrunk_violations"):
+        lines.append(f"{summary['unshrunk_violations']} violating scenarios in unfinished shards: rerun the same "
+                     "command to shrink and confirm them")
+    if summary.get("scenarios_per_minute"):
+        lines.append(f"throughput {summary['scenarios_per_minute']:.1f} scenarios/minute "
+                     f"({duration_text(summary['elapsed_s'])} this invocation)")
+    violated = [r for r in summary["table"] if r["violations"]]
+    if violated:
+        lines.append(f"{'property':<26} {'family':<18} {'scen.':>5} {'viol.':>5} {'min margin':>11}  counterexamples")
+        for r in violated:
+            margin = "n/a" if r["min_margin"] is None else f"{r['min_margin']:.4g}"
+            lines.append(f"{r['property']:<26} {r['family']:<18} {r['runs']:>5} {r['violations']:>5} {margin:>11}  "
+                         f"{', '.join(r['counterexamples']) or '-'}")
+    if summary["counterexamples"]:
+        lines.append("counterexamples:")
+        for c in summary["counterexamples"]:
+            premises = [p["detail"] for p in c.get("premises", ())]
+            note = f"; breaks premises of the paper: {'; '.join(premises)}" if premises else ""
+            note += f"; {len(c['duplicates'])} near-duplicates merged" if c.get("duplicates") else ""
+            lines.append(f"  {c['file']}  {c['property']} margin {float(c['margin']):.4g} [{c['label']}] "
+                         f"{c['agents']} agents, {c['obstacles']} obstacles{note}")
+    else:
+        lines.append("no counterexample file yet" if summary.get("unshrunk_violations") else "no counterexample found")
+    return "\n".join(lines)

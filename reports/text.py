@@ -10,7 +10,7 @@ from reference.json_numbers import number_from_json
 from reference.readings import format_value, reading
 
 __all__ = ["number", "fmt_number", "fmt_margin", "fmt_seconds", "semantics_text", "agents_text", "label_text",
-           "compact_ints", "where_text", "reading_text"]
+           "compact_ints", "where_text", "reading_text", "duration_text"]
 
 _SEMANTICS = {
     "sample": "at a sample",
@@ -101,3 +101,13 @@ def reading_text(name: str, value: Any) -> str:
     """A value of the reading ``name`` of the paper with its units (``reference.readings``): ``0.5 m``, ``radius``."""
     r = reading(name)
     return format_value(value, r.numeric.units if r.numeric else "")
+
+
+def duration_text(seconds: float) -> str:
+    """``45 s``, ``3 min 20 s``, ``2 h 5 min``."""
+    seconds = max(int(round(seconds)), 0)
+    if seconds < 60:
+        return f"{seconds} s"
+    if seconds < 3600:
+        return f"{seconds // 60} min {seconds % 60} s"
+    return f"{seconds // 3600} h {seconds % 3600 // 60} min"

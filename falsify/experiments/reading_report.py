@@ -35,12 +35,12 @@ from reference import schemas
 from reference.atomic import write_json_atomic, write_text_atomic
 from reference.readings import LITERAL
 from reports.reading_figure import sweep_grid_png
-from reports.text import reading_text
+from reports.reading_text import sweep_markdown
 
 from .reading_sweep import Combination, SweepConfig, family_of, load_run
 
 __all__ = ["FIGURES", "FAMILY_FIGURES", "figure_of", "Claims", "Row", "claims", "rows", "charitable", "literalness",
-           "markdown", "write_report"]
+           "FigureGroup", "SweepTable", "sweep_table", "write_report"]
 
 FIGURES = {"apartment": "Fig. 3", "crossing": "Fig. 4", "narrow": "Fig. 5"}
 """The paper's scenarios (``reference.PAPER_SCENARIOS``) and the figures that report them."""
@@ -60,10 +60,6 @@ def _group_figure(group: str) -> str:
 def figure_of(scenario: str) -> str:
     """The figure of the paper a sweep scenario stands for (its name, or its family's, when none)."""
     return _group_figure(_group(scenario))
-
-
-_SHORT = {"completed": "done", "deadlocked": "dead", "collided": "COLL", "disconnected": "DISC", "timed out": "time",
-          "capped": "cap", "unavailable": "n/a", "error": "ERR", "missing": "-"}
 
 
 @dataclass(frozen=True)
@@ -147,6 +143,11 @@ class Row:
         return sum(g for g, _ in pairs) / total if total else 0.0
 
     @property
+    def literal_readings(self) -> int:
+        """How many of the varied readings take their ``literal`` value (``reference.readings.LITERAL``)."""
+        return sum(1 for n, v in self.varied.items() if n in LITERAL and LITERAL[n] == v)
+
+    @property
     def paper_figures(self) -> int:
         """How many of Figs. 3-5 this combination reproduces."""
         return sum(1 for g in self.reproduced if g in FIGURES)
@@ -175,7 +176,7 @@ def rows(out: Path, config: SweepConfig, combos: Sequence[Combination]) -> list[
 
 def literalness(row: Row) -> int:
     """How many of the row's varied readings take their ``literal`` value."""
-    return sum(1 for n, v in row.varied.items() if n in LITERAL and LITERAL[n] == v)
+    return row.literal_readings
 
 
 def _rank(row: Row) -> tuple[float, ...]:
@@ -192,69 +193,50 @@ def _charitable_of(table: Sequence[Row], config: SweepConfig) -> Row | None:
     return charitable(table) if any(s in FIGURES for s in config.scenarios) else None
 
 
-def _share(row: Row, scenario: str) -> str:
-    at = row.at_goal.get(scenario)
-    return f" {at[0]}/{at[1]}" if at else ""
+@dataclass(frozen=True)
+class FigureGroup:
+    """A figure of the paper as the sweep counts it: the scenarios that stand for it and the combinations
+    that reproduce it."""
+
+    group: str
+    """The scenario, or the family of its drawn examples."""
+    figure: str
+    """The figure's name (``Fig. 2`` .. ``Fig. 5``; the group's name where the paper has none)."""
+    scenarios: tuple[str, ...]
+    reproduced_by: tuple[Row, ...]
 
 
-def markdown(table: Sequence[Row], config: SweepConfig) -> str:
-    """The sweep as Markdown: the table (in the order of :func:`charitable`,
-    the charitable combination first), the readings that reproduce each
-    figure, the charitable combination, and how often each claim held."""
-    names = list(dict.fromkeys(n for row in table for n in row.varied))
-    head = ["#", *names, *(f"{s} (H / C)" for s in config.scenarios), "claims", "figures"]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for row in sorted(table, key=_rank):
-        cells = [str(row.index), *(reading_text(n, row.varied[n]) if n in row.varied else "" for n in names)]
-        cells += [f"{_SHORT.get(row.outcomes.get((s, 'hierarchical'), 'missing'), '?')}{_share(row, s)} / "
-                  f"{_SHORT.get(row.outcomes.get((s, 'cbfqp'), 'missing'), '?')}" for s in config.scenarios]
-        cells += [f"{row.score}/{row.possible}", ", ".join(row.figures) or "-"]
-        lines.append("| " + " | ".join(cells) + " |")
-    text = [
-        f"# Readings of the paper: sweep ({config.name})", "",
-        f"{len(table)} combinations of {', '.join(config.vary) or 'no varied reading'} on top of the "
-        f"`{config.base_set}` set" + (f" with {', '.join(f'{k}={v}' for k, v in config.fixed.items())}" if config.fixed
-                                       else "") + "; runs capped at "
-        + (f"{config.steps} steps" if config.steps else "the scenarios' max_steps")
-        + (f" and {config.wall:g} s" if config.wall else "") + f", QP solver `{config.solver}`, stopped after "
-        f"{config.deadlock_window} "
-        "steps of mean speed below u_min. H: the hierarchical controller, C: the CBF-QP baseline under the same "
-        "low-level readings. Outcomes: done (completed), dead (deadlocked), cap (step or wall cap), time "
-        "(ran max_steps), COLL (collided), DISC (disconnected), ERR; after H's outcome, its agents at their goals "
-        "at the end. Claims per scenario: H completes, C does not (on the paper's three scenarios only), H safe, "
-        "H connected.", "", *lines, "",
-        "## Readings that reproduce each figure", "",
-    ]
+@dataclass(frozen=True)
+class SweepTable:
+    """What ``readings.md`` shows (:func:`reports.reading_text.sweep_markdown` renders it).
+
+    ``rows`` in the order of :func:`charitable` (the charitable combination first), ``charitable`` None
+    when the sweep runs none of the paper's scenarios.
+    """
+
+    config: SweepConfig
+    rows: tuple[Row, ...]
+    charitable: Row | None
+    figures: tuple[FigureGroup, ...]
+
+
+def sweep_table(table: Sequence[Row], config: SweepConfig) -> SweepTable:
+    """The scored rows of a sweep, ranked, with its charitable combination and the figures it reproduces."""
+    figures = []
     for group in dict.fromkeys(_group(s) for s in config.scenarios):
-        members = [s for s in config.scenarios if _group(s) == group]
-        good = [r for r in table if group in r.reproduced]
-        listed = "; ".join(", ".join(f"{n}={reading_text(n, v)}" for n, v in r.varied.items()) or "base set" for r in good)
-        where = group if members == [group] else f"{group}, all of {', '.join(members)}"
-        text.append(f"- {figure_of(members[0])} ({where}): {len(good)} of {len(table)}" + (f": {listed}" if good else ""))
-    best = _charitable_of(table, config)
-    if best is not None:
-        text += ["", "## The charitable combination", "",
-                 f"#{best.index}: " + (", ".join(f"{n}={reading_text(n, v)}" for n, v in best.varied.items()) or "base set")
-                 + f" -- reproduces {best.paper_figures} of Figs. 3-5 ({', '.join(best.figures) or 'none'}), holds "
-                 f"{best.score} of {best.possible} claims, brings {best.goal_share:.0%} of the agents of the paper's "
-                 f"scenarios to their goals, {literalness(best)} of {len(best.varied)} varied readings at their "
-                 "literal value (most figures of Figs. 3-5, then most claims, then the largest share at goal, then "
-                 "most literal, then grid order)."]
-    text += ["", "## How often each claim held", ""]
-    for s in config.scenarios:
-        c = [r.claims[s] for r in table]
-        stalls = f", C does not {sum(bool(x.baseline_stalls) for x in c)}" if c and c[0].baseline_claimed else ""
-        text.append(f"- {s}: H completes {sum(bool(x.completes) for x in c)}{stalls}, H safe "
-                    f"{sum(bool(x.safe) for x in c)}, H connected {sum(bool(x.connected) for x in c)} (of {len(c)})")
-    return "\n".join(text) + "\n"
+        members = tuple(s for s in config.scenarios if _group(s) == group)
+        figures.append(FigureGroup(group, figure_of(members[0]), members,
+                                   tuple(r for r in table if group in r.reproduced)))
+    return SweepTable(config, tuple(sorted(table, key=_rank)), _charitable_of(table, config), tuple(figures))
 
 
 def write_report(out: Path, config: SweepConfig, combos: Sequence[Combination]) -> dict[str, Path]:
     """``readings.md``, ``readings.json`` and the outcome figure ``readings.png`` into ``out``."""
     table = rows(out, config, combos)
     paths = {"markdown": out / "readings.md", "json": out / "readings.json", "figure": out / "readings.png"}
-    write_text_atomic(paths["markdown"], markdown(table, config))
-    best = _charitable_of(table, config)
+    view = sweep_table(table, config)
+    write_text_atomic(paths["markdown"], sweep_markdown(view))
+    best = view.charitable
     write_json_atomic(paths["json"], {"schema": schemas.READING_SWEEP, "config": config.to_json(),
                                       "charitable": None if best is None else best.index,
                                       "rows": [r.to_json() for r in table]})

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import io
 
-from falsify.progress import Progress, duration_text
+from falsify.progress import Progress
 
 
 class Clock:
@@ -65,7 +65,3 @@ def test_disabled_draws_nothing() -> None:
     bar.update(2)
     bar.close()
     assert stream.getvalue() == ""
-
-
-def test_duration_text() -> None:
-    assert [duration_text(s) for s in (0.4, 45, 200, 7500)] == ["0 s", "45 s", "3 min 20 s", "2 h 5 min"]

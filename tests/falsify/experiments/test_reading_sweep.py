@@ -11,7 +11,8 @@ import falsify.experiments.reading_sweep as sweep_module
 from falsify.cli import main
 from falsify.errors import FalsifyError
 import reference
-from falsify.experiments.reading_report import Row, charitable, claims, figure_of, literalness, markdown, rows
+from reports.reading_text import sweep_markdown
+from falsify.experiments.reading_report import Row, charitable, claims, figure_of, literalness, rows, sweep_table
 from falsify.experiments.reading_sweep import (SweepConfig, family_of, full_config, grid, plan, quick_config, run_sweep, sample,
                                    sweep_scenario)
 from reports.reading_figure import outcome_grid_png
@@ -87,7 +88,7 @@ def test_a_tiny_sweep_writes_its_table_and_resumes(tmp_path, monkeypatch):
     table = rows(out, config, plan(config))
     assert [r.outcomes[("crossing", "hierarchical")] for r in table] == ["capped", "capped"]
     assert all(r.claims["crossing"].held == 3 for r in table)   # safe, connected, C does not complete; H neither
-    text = markdown(table, config)
+    text = sweep_markdown(sweep_table(table, config))
     assert "| 0 | all | cap 0/10 / cap | 3/4 | - |" in text and "- Fig. 4 (crossing): 0 of 2" in text
 
     calls = []
@@ -171,7 +172,7 @@ def test_the_charitable_combination():
     closer = _row(4, {"probe": "free", "mode_end": "reached"}, {"crossing": done, "narrow": ("timed out", "deadlocked")},
                   {"crossing": (10, 10), "narrow": (3, 24)})
     assert closer.goal_share == 13 / 34 and charitable([*rows_, closer]).index == 4
-    text = markdown(rows_, SweepConfig(vary=("probe", "mode_end"), scenarios=("crossing", "narrow")))
+    text = sweep_markdown(sweep_table(rows_, SweepConfig(vary=("probe", "mode_end"), scenarios=("crossing", "narrow"))))
     assert "#3: probe=step, mode_end=never -- reproduces 1 of Figs. 3-5 (Fig. 4), holds 7 of 8 claims, brings 0% of the agents of the paper's scenarios to their goals, 2 of 2" in text
 
 
@@ -191,5 +192,5 @@ def test_the_figures_are_the_papers_scenarios():
 def test_a_sweep_of_family_examples_names_no_charitable_combination():
     done = ("completed", "deadlocked")
     rows_ = [_row(0, {"probe": "step"}, {"disc-ahead@0": done}), _row(1, {"probe": "free"}, {"disc-ahead@0": done})]
-    text = markdown(rows_, SweepConfig(vary=("probe",), scenarios=("disc-ahead@0",)))
+    text = sweep_markdown(sweep_table(rows_, SweepConfig(vary=("probe",), scenarios=("disc-ahead@0",))))
     assert "## The charitable combination" not in text and "- Fig. 2 (disc-ahead, all of disc-ahead@0): 2 of 2" in text
