@@ -235,16 +235,21 @@ def _most_violated(data: np.ndarray, l: np.ndarray, u: np.ndarray, row_mask: np.
 
 
 @jit
-def _direction(normals: np.ndarray, m: int, p_inv: np.ndarray, n_p: np.ndarray, G: np.ndarray,
+def _direction(normals: np.ndarray, m: int, p_inv: np.ndarray, n_p: np.ndarray, G: np.ndarray, factored: bool,
                r_vec: np.ndarray, step: np.ndarray) -> bool:
-    """``r = (N P^-1 N^T)^-1 N P^-1 n_p`` and the primal direction ``P^-1 (n_p - N^T r)``; False if N is singular."""
+    """``r = (N P^-1 N^T)^-1 N P^-1 n_p`` and the primal direction ``P^-1 (n_p - N^T r)``; False if N is singular.
+
+    ``G`` holds the Cholesky factor of the first m rows' ``N P^-1 N^T`` when ``factored``; else it is
+    computed here.
+    """
     nz = p_inv.shape[0]
     for c in range(nz):
         step[c] = p_inv[c] * n_p[c]
     if m:
-        _schur(normals, m, p_inv, G)
-        if not _cholesky(G, m):
-            return False
+        if not factored:
+            _schur(normals, m, p_inv, G)
+            if not _cholesky(G, m):
+                return False
         for i in range(m):
             s = 0.0
             for c in range(nz):
@@ -254,6 +259,35 @@ def _direction(normals: np.ndarray, m: int, p_inv: np.ndarray, n_p: np.ndarray, 
         for i in range(m):
             for c in range(nz):
                 step[c] -= p_inv[c] * normals[i, c] * r_vec[i]
+    return True
+
+
+@jit
+def _extend_cholesky(G: np.ndarray, normals: np.ndarray, i: int, p_inv: np.ndarray) -> bool:
+    """In place: the Cholesky factor of rows ``:i`` in ``G`` extended by row i of ``normals``.
+
+    The new row of ``N P^-1 N^T`` and of its factor are computed with the
+    operations of :func:`_schur` and :func:`_cholesky` in their order, so
+    that the factor is the one they compute from scratch, bit for bit.
+    False (as :func:`_cholesky`) when the extended matrix is not positive definite.
+    """
+    nz = p_inv.shape[0]
+    for j in range(i + 1):
+        s = 0.0
+        for c in range(nz):
+            s += normals[i, c] * p_inv[c] * normals[j, c]
+        G[i, j] = s
+    for j in range(i):
+        s = G[i, j]
+        for k in range(j):
+            s -= G[i, k] * G[j, k]
+        G[i, j] = s / G[j, j]
+    d = G[i, i]
+    for k in range(i):
+        d -= G[i, k] * G[i, k]
+    if not d > 0.0:
+        return False
+    G[i, i] = math.sqrt(d)
     return True
 
 
@@ -328,6 +362,7 @@ def dual_active_set(P: np.ndarray, q: np.ndarray, data: np.ndarray, l: np.ndarra
     for c in range(nz):
         z[c] = -p_inv[c] * q[c]
     m = 0
+    factored = True                        # G holds the factor of the working set's N P^-1 N^T
     status = ActiveSetStatus.MAX_ITER
     iterations = 0
     while iterations < max_iter:
@@ -341,10 +376,11 @@ def dual_active_set(P: np.ndarray, q: np.ndarray, data: np.ndarray, l: np.ndarra
         added = False
         while not added and iterations < max_iter:
             iterations += 1
-            if not _direction(normals, m, p_inv, n_p, G, r_vec, step):
+            if not _direction(normals, m, p_inv, n_p, G, factored, r_vec, step):
                 status = ActiveSetStatus.SINGULAR
                 iterations = max_iter
                 break
+            factored = True
             t_dual, drop = _dual_step(mult, r_vec, m)
             t_primal = _primal_step(n_p, step, p_inv, z, b_p)
             t = min(t_dual, t_primal)
@@ -363,10 +399,13 @@ def dual_active_set(P: np.ndarray, q: np.ndarray, data: np.ndarray, l: np.ndarra
                 side[p] = s_p
                 mult[m] = mult_p
                 normals[m, :] = n_p
+                # a factor that does not extend is left to _direction, whose factorization then fails
+                factored = _extend_cholesky(G, normals, m, p_inv)
                 m += 1
                 added = True
             else:                             # drop the blocking constraint, keep p's multiplier
                 m = _drop_working(rows, mult, normals, side, drop, m)
+                factored = False
         if status != ActiveSetStatus.MAX_ITER:
             break
     signs = _working_signs(rows, side, m, n_con)
