@@ -20,13 +20,13 @@ This module is pure: the QP solves behind (4a)-(4b) come in through an
 from __future__ import annotations
 
 import enum
-import math
-from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
 from .decisions import DecisionKind, DecisionLog
+from .events import AuctionEvent
 from .graphs import hop_neighbourhood, lambda2, reachable
 
 __all__ = [
@@ -350,25 +350,16 @@ class AuctionOutcome:
     consensus: ConsensusResult
     winner: int | None
     removed: tuple[int, int] | None
-    extra: Mapping[str, Any] = field(default_factory=dict)
 
-    def event(self) -> dict[str, Any]:
+    def event(self) -> AuctionEvent:
         """The ``auction`` event of ``events.jsonl`` (data contract)."""
-        return {
-            "kind": "auction",
-            "group": int(self.group),
-            "safe_sets": {str(i): list(b.safe) for i, b in self.bids.items()},
-            "choices": {str(i): b.choice for i, b in self.bids.items()},
-            "bids": {str(i): _finite(v) for i, v in self.final_bids.items()},
-            "rounds": self.consensus.rounds,
-            "winner": self.winner,
-            "removed": None if self.removed is None else list(self.removed),
-            **self.extra,
-        }
-
-
-def _finite(x: float) -> float:
-    return float(x) if math.isfinite(x) else -1.0
+        return AuctionEvent(
+            group=int(self.group),
+            safe_sets=tuple((int(i), tuple(b.safe)) for i, b in self.bids.items()),
+            choices=tuple((int(i), b.choice) for i, b in self.bids.items()),
+            bids=tuple((int(i), float(v)) for i, v in self.final_bids.items()),
+            rounds=self.consensus.rounds, winner=self.winner, removed=self.removed,
+        )
 
 
 Evaluate = Callable[[int, int], tuple[float, float]]

@@ -58,8 +58,10 @@ class Decision:
     qp : tuple of mapping, optional
         One record per solved QP (keys ``agent``, ``status``, ...), written
         to ``qp.csv`` with the step.
-    events : tuple of mapping
-        JSON-serialisable planner / auction / goal-swap events of this step.
+    events : tuple of Event or mapping
+        The planner / auction / goal-swap events of this step: the records of
+        ``reference.events``, or their JSON objects (``events.jsonl`` without
+        the step), for a controller that writes them itself.
     columns : mapping of str to ndarray (N,)
         Extra per-agent columns for ``states.csv`` (e.g. temporary goals).
     decisions : tuple of DecisionRecord
@@ -76,7 +78,7 @@ class Decision:
     qp_status: tuple[str, ...] | None = None
     leaders: np.ndarray | None = None
     qp: tuple[Mapping[str, Any], ...] | None = None
-    events: tuple[Mapping[str, Any], ...] = field(default_factory=tuple)
+    events: tuple[Any, ...] = field(default_factory=tuple)
     columns: Mapping[str, np.ndarray] = field(default_factory=dict)
     decisions: tuple[Any, ...] = field(default_factory=tuple)
     problems: tuple[Any, ...] | None = None

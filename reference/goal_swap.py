@@ -22,11 +22,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Sequence
 
 import numpy as np
 
 from .decisions import DecisionKind, DecisionLog
+from .events import SwapEvent
 
 __all__ = ["SwapParams", "find_swaps", "apply_swaps", "swap_event"]
 
@@ -140,10 +141,7 @@ def apply_swaps(goals: np.ndarray, swaps: Sequence[tuple[int, int]]) -> np.ndarr
     return out
 
 
-def swap_event(i: int, j: int, goals_after: np.ndarray) -> dict[str, Any]:
-    """The ``goal.swap`` event: the two agents and their goals *after* the swap."""
-    return {
-        "kind": "goal.swap",
-        "agents": [int(i), int(j)],
-        "goals": [[float(goals_after[a][0]), float(goals_after[a][1])] for a in (i, j)],
-    }
+def swap_event(i: int, j: int, goals_after: np.ndarray) -> SwapEvent:
+    """The ``goal.swap`` event: the two agents and their goals *after* the swap (``goals_after``, (N, 2), m)."""
+    goals = tuple((float(goals_after[a][0]), float(goals_after[a][1])) for a in (i, j))
+    return SwapEvent((int(i), int(j)), (goals[0], goals[1]))

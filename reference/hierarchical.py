@@ -32,6 +32,7 @@ from .controller import Decision, State
 from .decisions import DecisionKind, DecisionLog
 from .dynamics import integrate
 from .errors import ControllerError
+from .events import Event, JoinEvent, TriggerEvent
 from .goal_swap import apply_swaps, find_swaps, swap_event
 from .hierarchical_options import AuctionSchedule, HierarchicalOptions, ProbeHeading, TempGoalFilter
 from .hierarchical_options import OPTION_NAMES  # noqa: F401 -- read as reference.hierarchical.OPTION_NAMES
@@ -236,14 +237,14 @@ class HierarchicalController:
         pos = poses[:, :2]
         applied = np.asarray(state.controls, dtype=float)
         speeds = np.abs(applied[:, 0])
-        events: list[dict[str, Any]] = []
+        events: list[Event] = []
 
         # 1. joins (A23)
         if self.previous_positions is not None:
             self.graph, added = self.graph.joined(self.previous_positions, pos, self.groups, self.join_radius,
                                                   opt.join_rule, log)
             if len(added):
-                events.append({"kind": "graph.join", "edges": added.tolist()})
+                events.append(JoinEvent(tuple((i, j) for i, j in added.tolist())))
         self.previous_positions = pos.copy()
 
         # 2. goal swaps (A22)
@@ -266,7 +267,7 @@ class HierarchicalController:
                                    lambda origin, points, agent: self._free(origin, points, agent, log), log,
                                    sight=self._sight if self.scenario.obstacles else None)
         events.extend(plan.events)
-        triggered = {e["group"] for e in plan.events if e["kind"] == "planner.trigger"}
+        triggered = {e.group for e in plan.events if isinstance(e, TriggerEvent)}
 
         # 4. QP(N~_i) for every agent
         problems = [b.with_goal(plan.qp_goals[i]) for i, b in enumerate(base)]
@@ -300,7 +301,7 @@ class HierarchicalController:
         controls: np.ndarray,
         records: list[Mapping[str, Any]],
         qp_goals: np.ndarray,
-        events: list[dict[str, Any]],
+        events: list[Event],
         log: DecisionLog,
         final_problems: list[LocalProblem],
     ) -> tuple[np.ndarray, list[Mapping[str, Any]]]:

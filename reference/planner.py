@@ -32,6 +32,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from .decisions import DecisionKind, DecisionLog
+from .events import AssignEvent, EndReason, ModeEndEvent, TriggerEvent
 from .planner_assignment import Assignment, FreeSpace, SpeedProbe, assign
 from .planner_choices import best_probe, choose_leader, circle_probes, follower_tree
 from .planner_params import FollowTarget, LeaderPool, LeaderSpeed, PlannerParams, TieRule, TriggerSpeed
@@ -69,15 +70,6 @@ class GroupMode(enum.Enum):
     LEADER_FOLLOWER = "leader_follower"
 
 
-class EndReason(enum.Enum):
-    """Why a leader-follower mode ended (A20)."""
-
-    TEMP_GOAL_REACHED = "temp_goal_reached"
-    GOAL_REACHED = "goal_reached"
-    GROUP_AT_GOALS = "group_at_goals"
-    TIMEOUT = "timeout"
-    SPEED_RECOVERED = "speed_recovered"  #: ModeEnd.UNTRIGGERED
-
 
 def group_mean_speed(speeds: np.ndarray, members: Sequence[int]) -> float:
     """(1/N) sum_i ||p_dot_i|| over the group's agents (the trigger of Algorithm 1).
@@ -112,14 +104,14 @@ class PlanStep:
         The agent each agent follows; -1 for none (free agents and leaders).
     modes : tuple of GroupMode
         Per group, in ``group_ids`` order.
-    events : tuple of dict
-        ``planner.end``, ``planner.trigger``, ``planner.assign`` events.
+    events : tuple of ModeEndEvent, TriggerEvent, AssignEvent
+        ``planner.end``, ``planner.trigger``, ``planner.assign`` events (``reference.events``).
     """
 
     qp_goals: np.ndarray
     leaders: np.ndarray
     modes: tuple[GroupMode, ...]
-    events: tuple[dict[str, Any], ...]
+    events: tuple[ModeEndEvent | TriggerEvent | AssignEvent, ...]
 
 
 @dataclass(frozen=True)
@@ -323,14 +315,14 @@ class Planner:
         prm = self.params
         p = np.asarray(positions, dtype=float)[:, :2]
         goals = np.asarray(terminal_goals, dtype=float)
-        events: list[dict[str, Any]] = []
+        events: list[ModeEndEvent | TriggerEvent | AssignEvent] = []
         for g in self.group_ids:
             s = self.states[g]
             if s.mode is GroupMode.LEADER_FOLLOWER:
                 s = replace(s, mode_steps=s.mode_steps + 1)
                 reason = self._end_reason(s, p, goals, np.asarray(measured_speeds, dtype=float), log)
                 if reason is not None:
-                    events.append({"kind": "planner.end", "group": int(g), "reason": reason.value})
+                    events.append(ModeEndEvent(int(g), reason))
                     s = replace(s, mode=GroupMode.FREE, mode_steps=0, assignment=None, slow_steps=0)
             self.states[g] = s
         in_force, _ = self.goals_in_force(p, goals, log, sight)
@@ -341,7 +333,7 @@ class Planner:
             slow, fire, mean, speeds_used = self._trigger(s, p, goals, measured_speeds, log)
             s = replace(s, slow_steps=slow)
             if step >= prm.trigger_grace and fire:
-                events.append({"kind": "planner.trigger", "group": int(g), "mean_speed": _finite(mean)})
+                events.append(TriggerEvent(int(g), float(mean)))
                 a = assign(g, members, p, goals, in_force, speeds_used, probe, prm, step, free, self.rng, log)
                 events.append(a.event())
                 s = GroupState(g, GroupMode.LEADER_FOLLOWER, 0, 0, a)
@@ -367,7 +359,3 @@ def _stand_off(follower: np.ndarray, target: np.ndarray, distance: float) -> np.
     d = np.asarray(follower, dtype=float) - target
     n = float(np.linalg.norm(d))
     return np.asarray(follower, dtype=float).copy() if n <= distance else target + d * (distance / n)
-
-
-def _finite(x: float) -> float:
-    return float(x) if math.isfinite(x) else 0.0

@@ -10,11 +10,12 @@ the result is an :class:`Assignment` (and its ``planner.assign`` event).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
 from .decisions import DecisionKind, DecisionLog
+from .events import AssignEvent
 from .planner_choices import best_probe, choose_leader, follower_tree
 from .planner_params import LeaderPool, LeaderSpeed, PlannerParams, TieRule
 from .planner_rules import goal_candidates
@@ -57,15 +58,13 @@ class Assignment:
     leader_far: bool
     speeds: Mapping[int, float] = field(default_factory=dict)
 
-    def event(self) -> dict[str, Any]:
+    def event(self) -> AssignEvent:
         """The ``planner.assign`` event (data contract)."""
-        return {
-            "kind": "planner.assign",
-            "group": int(self.group),
-            "leader": int(self.leader),
-            "parents": {str(k): int(v) for k, v in self.parents.items()},
-            "temp_goals": {str(k): [float(v[0]), float(v[1])] for k, v in self.temp_goals.items()},
-        }
+        return AssignEvent(
+            group=int(self.group), leader=int(self.leader),
+            parents=tuple((int(k), int(v)) for k, v in self.parents.items()),
+            temp_goals=tuple((int(k), (float(v[0]), float(v[1]))) for k, v in self.temp_goals.items()),
+        )
 
 
 def assign(

@@ -16,6 +16,7 @@ import pandas as pd
 from .controller import Controller, Decision, State
 from .dynamics import clip_controls, integrate
 from .errors import ControllerError
+from .events import event_json
 from .json_numbers import json_finite
 from .metrics import agents_at_goal, min_agent_distance, min_obstacle_distance, proximity_lambda2
 from .scenario import Scenario
@@ -107,7 +108,7 @@ def simulate(
         for record in records or ():
             qp_rows.append({"step": k, **record})
         for event in decision.events:
-            events.append({"step": k, **event})
+            events.append({"step": k, **event_json(event)})
         for record in decision.decisions:
             decisions.append({"step": k, **(record.to_json() if hasattr(record, "to_json") else dict(record))})
         extra = dict(decision.columns)

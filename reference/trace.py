@@ -49,7 +49,10 @@ class Trace:
     qp : DataFrame or None
         One row per QP solve (``step``, ``agent``, ``status``, ...).
     events : tuple of dict, or None
-        Planner, auction and goal-swap events; None if not recorded.
+        Planner, auction and goal-swap events, the JSON objects of
+        ``events.jsonl`` (each with its ``step``; the built-in controllers'
+        records of ``reference.events`` through their ``to_json``, read back
+        by ``event_from_json``); None if not recorded.
     decisions : tuple of dict, or None
         Discrete decisions with their margins (``decisions.jsonl``: near-ties
         and the decisions behind events, ``reference.decisions``); None if

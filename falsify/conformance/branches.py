@@ -17,12 +17,13 @@ from __future__ import annotations
 import heapq
 import itertools
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
 import reference
 from reference.decisions import DecisionKey, DecisionKind, DecisionLog, DecisionRecord, TieTolerances
+from reference.events import AuctionEvent
 
 from .observation import Aspect, Difference, Observation, control_gaps, differences
 
@@ -185,7 +186,7 @@ def _choice_key(agent: int) -> DecisionKey:
     return (DecisionKind.AUCTION_CHOICE.value, (int(agent),), "argmax")
 
 
-def _group_hints(event: Mapping[str, Any], after: set[tuple[int, int]], observation: Observation
+def _group_hints(event: AuctionEvent, after: set[tuple[int, int]], observation: Observation
                  ) -> list[dict[DecisionKey, Any]]:
     """Ways (forced decisions) for one group's auction to take the candidate's branch.
 
@@ -196,7 +197,7 @@ def _group_hints(event: Mapping[str, Any], after: set[tuple[int, int]], observat
     is a near-tie of that run, so a hint can never leave the rule.  ``[{}]``
     when nothing is to be forced.
     """
-    group = int(event["group"])
+    group = event.group
     theirs = next((e for e in observation.events
                    if e.get("kind") == "auction" and int(e.get("group", -1)) == group), None)
     if theirs is not None:
@@ -209,9 +210,9 @@ def _group_hints(event: Mapping[str, Any], after: set[tuple[int, int]], observat
         return [hint]
     if observation.edges is None:
         return [{}]
-    members = {int(a) for a in event["bids"]}
-    removed = event.get("removed")
-    before = after | ({tuple(sorted(int(x) for x in removed))} if removed else set())
+    members = {a for a, _ in event.bids}
+    removed = event.removed
+    before = after | ({tuple(sorted(removed))} if removed else set())
     lost = sorted(e for e in before - observation.edges if e[0] in members)
     if not lost:
         return [{(DecisionKind.AUCTION_ACCEPT.value, (group,), "min_bid"): False}] if removed else [{}]
@@ -225,7 +226,7 @@ def _auction_hints(default: Branch, observation: Observation, limit: int = 16) -
     if default.decision.maintained_edges is None:
         return []
     after = {(int(i), int(j)) for i, j in np.asarray(default.decision.maintained_edges).reshape(-1, 2)}
-    per_group = [_group_hints(e, after, observation) for e in default.decision.events if e.get("kind") == "auction"]
+    per_group = [_group_hints(e, after, observation) for e in default.decision.events if isinstance(e, AuctionEvent)]
     if not per_group:
         return []
     combined = []

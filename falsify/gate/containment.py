@@ -22,6 +22,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 import reference
+from reference.events import event_json
 from reference.qp import LocalProblem, LocalSolution, SolveStatus
 
 from ..controllers import ControllerSpec
@@ -203,7 +204,7 @@ def _controller_step(controller: Any, message: dict) -> dict:
         out["qp_status"] = [str(s) for s in d.qp_status]
     if getattr(d, "qp", None) is not None:
         out["qp"] = [dict(r) for r in d.qp]
-    out["events"] = [dict(e) for e in getattr(d, "events", ())]
+    out["events"] = [event_json(e) for e in getattr(d, "events", ())]
     out["decisions"] = [r.to_json() if hasattr(r, "to_json") else dict(r) for r in getattr(d, "decisions", ())]
     out["columns"] = {str(k): np.asarray(v, dtype=float) for k, v in dict(getattr(d, "columns", {})).items()}
     return {"decision": out}

@@ -9,6 +9,7 @@ import numpy as np
 
 import reference
 from reference.decisions import DecisionKind, DecisionLog
+from reference.events import AuctionEvent
 
 
 class ContrarianLog(DecisionLog):
@@ -68,8 +69,8 @@ class OtherChoicesSameWinners:
         before = self.inner.snapshot()
         own = self.inner.step(state, DecisionLog())
         self.inner.restore(before)
-        winners = {(DecisionKind.AUCTION_WINNER.value, (int(e["group"]),), "argmax"): int(e["winner"])
-                   for e in own.events if e.get("kind") == "auction" and e.get("winner") is not None}
+        winners = {(DecisionKind.AUCTION_WINNER.value, (e.group,), "argmax"): e.winner
+                   for e in own.events if isinstance(e, AuctionEvent) and e.winner is not None}
         log = ContrarianLog([DecisionKind.AUCTION_CHOICE])
         log.forced.update(winners)
         return self.inner.step(state, log)

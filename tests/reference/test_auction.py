@@ -222,7 +222,7 @@ def test_an_auction_never_disconnects_and_removes_at_most_one_safe_edge(graph, d
         g.remove_edge(i, j)
     assert nx.is_connected(g)
     assert g.number_of_edges() >= len(edges) - 1
-    json.dumps(out.event(), allow_nan=False)
+    json.dumps(out.event().to_json(), allow_nan=False)
 
 
 def test_hand_built_auction_removes_the_winners_choice():
@@ -237,7 +237,7 @@ def test_hand_built_auction_removes_the_winners_choice():
     out = run_auction(adj, range(4), d_now, speed, evaluate, AuctionParams(epsilon=0.1))
     assert out.removed == (1, 2) and out.winner == 1
     assert out.final_bids[1] == pytest.approx(3.0)
-    ev = out.event()
+    ev = out.event().to_json()
     assert ev["kind"] == "auction" and ev["removed"] == [1, 2] and ev["winner"] == 1 and ev["rounds"] == 3
     assert ev["safe_sets"]["1"] == [0, 2] and ev["choices"]["1"] == 2
     assert set(ev) >= {"group", "safe_sets", "choices", "bids", "rounds", "winner", "removed"}
@@ -247,7 +247,8 @@ def test_auction_on_a_tree_removes_nothing():
     adj = adjacency(3, [(0, 1), (1, 2)])
     out = run_auction(adj, range(3), {i: 1.0 for i in range(3)}, {i: 0.1 for i in range(3)}, lambda i, j: (1.0, 0.3))
     assert out.removed is None and out.winner is None
-    assert out.event()["bids"] == {"0": -1.0, "1": -1.0, "2": -1.0}
+    assert out.event().bids == ((0, -1.0), (1, -1.0), (2, -1.0))
+    assert out.event().to_json()["bids"] == {"0": -1.0, "1": -1.0, "2": -1.0}
 
 
 def test_too_few_rounds_remove_nothing():

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from reference.events import SwapEvent
 from reference.goal_swap import SwapParams, apply_swaps, find_swaps, swap_event
 
 NEVER = -(10**9)
@@ -33,7 +34,8 @@ def test_stuck_agent_swaps_with_the_agent_parked_on_its_way():
     assert _swaps(p, goals) == [(0, 1)]
     after = apply_swaps(goals, [(0, 1)])
     assert after[0].tolist() == [0.4, 0.05] and after[1].tolist() == [2.0, 0.0]
-    assert swap_event(0, 1, after) == {"kind": "goal.swap", "agents": [0, 1], "goals": [[0.4, 0.05], [2.0, 0.0]]}
+    assert swap_event(0, 1, after) == SwapEvent((0, 1), ((0.4, 0.05), (2.0, 0.0)))
+    assert swap_event(0, 1, after).to_json() == {"kind": "goal.swap", "agents": [0, 1], "goals": [[0.4, 0.05], [2.0, 0.0]]}
 
 
 def test_no_swap_unless_every_condition_holds():

@@ -21,6 +21,7 @@ import reference
 import reference.maintained_graph
 from reference import Agent, Box, Params, Scenario
 from reference.errors import ControllerError
+from reference.events import AuctionEvent, EventKind
 from reference.hierarchical import OPTION_NAMES, HierarchicalController, HierarchicalOptions
 from reference.qp.problem import LocalProblem, LocalSolution, SolveStatus
 
@@ -67,17 +68,17 @@ def test_decision_carries_every_diagnostic_of_the_contract():
     # does not depend on the neighbour dropped, so agents 1 and 2 choose by scores that differ by
     # rounding (margin ~4e-16, epsilon ~1e-5): the edge is the winner's choice, not a fixed one
     edges = {tuple(e) for e in d.maintained_edges.tolist()}
-    auction = next(e for e in d.events if e["kind"] == "auction" and e["group"] == 0)
-    removed = tuple(sorted((auction["winner"], auction["choices"][str(auction["winner"])])))
-    assert tuple(sorted(auction["removed"])) == removed and removed in {(0, 1), (0, 2), (1, 2)}
+    auction = next(e for e in d.events if isinstance(e, AuctionEvent) and e.group == 0)
+    removed = tuple(sorted((auction.winner, dict(auction.choices)[auction.winner])))
+    assert tuple(sorted(auction.removed)) == removed and removed in {(0, 1), (0, 2), (1, 2)}
     assert edges == {(0, 1), (0, 2), (1, 2), (3, 4)} - {removed}
     assert d.leaders.tolist() == [-1] * 5
     assert set(d.columns) == {"temp_goal_x", "temp_goal_y"}
     assert np.allclose(np.c_[d.columns["temp_goal_x"], d.columns["temp_goal_y"]], s.goals)
     assert len(d.qp) == 5 and d.qp_status == ("optimal",) * 5
-    auctions = [e for e in d.events if e["kind"] == "auction"]
-    assert [e["group"] for e in auctions] == [0, 1]  # step 0 is an auction step
-    json.dumps(list(d.events), allow_nan=False)
+    auctions = [e for e in d.events if e.kind is EventKind.AUCTION]
+    assert [e.group for e in auctions] == [0, 1]  # step 0 is an auction step
+    json.dumps([e.to_json() for e in d.events], allow_nan=False)
 
 
 def test_registered_and_reachable_by_name():
@@ -193,11 +194,12 @@ def test_auction_solves_go_through_without_connection():
     s = two_group_scenario()
     c = HierarchicalController(s, solver=StandInSolver())
     d = c.step(reference.State(0, 0.0, s.starts.copy(), np.zeros((5, 2))))
-    a0 = next(e for e in d.events if e["kind"] == "auction" and e["group"] == 0)
-    assert a0["safe_sets"] == {"0": [1, 2], "1": [0, 2], "2": [0, 1]}
-    assert all(b > 1.0 for b in a0["bids"].values())
-    assert a0["removed"] is not None and len(d.maintained_edges) == 3
-    i, j = a0["removed"]
+    a0 = next(e for e in d.events if isinstance(e, AuctionEvent) and e.group == 0)
+    assert a0.safe_sets == ((0, (1, 2)), (1, (0, 2)), (2, (0, 1)))
+    assert a0.to_json()["safe_sets"] == {"0": [1, 2], "1": [0, 2], "2": [0, 1]}
+    assert all(b > 1.0 for _, b in a0.bids)
+    assert a0.removed is not None and len(d.maintained_edges) == 3
+    i, j = a0.removed
     assert d.qp[i]["n_connected"] == 1 and d.qp[j]["n_connected"] == 1  # applied this step
 
 

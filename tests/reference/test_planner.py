@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from reference.events import EndReason, ModeEndEvent, TriggerEvent
 from reference.planner import (
     FollowTarget,
     GroupMode,
@@ -135,7 +136,7 @@ def test_assign_gives_followers_their_leaders_position_and_the_stuck_leader_a_ci
     assert a.leader_goal == pytest.approx((1.0, 1.0))  # straight up, the fastest probe
     assert a.temp_goals[2] == a.leader_goal
     assert calls.count(2) == 1 + 16  # (1) probe + the circle search
-    ev = a.event()
+    ev = a.event().to_json()
     assert ev == {"kind": "planner.assign", "group": 0, "leader": 2, "parents": {"1": 2, "0": 1, "3": 2},
                   "temp_goals": {"1": [1.0, 0.0], "0": [0.5, 0.0], "2": [pytest.approx(1.0), pytest.approx(1.0)]}}
 
@@ -194,11 +195,12 @@ def test_trigger_needs_the_window_and_the_grace_period():
     p, goals = _line_group()
     prm = INSTANT(trigger_window=3, trigger_grace=5)
     plans = _run(Planner(np.zeros(4, int), prm), p, goals, np.zeros(4), 8)
-    kinds = [[e["kind"] for e in s.events] for s in plans]
+    kinds = [[e.kind.value for e in s.events] for s in plans]
     assert kinds[:5] == [[]] * 5
     assert kinds[5] == ["planner.trigger", "planner.assign"]
     trig = plans[5].events[0]
-    assert trig == {"kind": "planner.trigger", "group": 0, "mean_speed": 0.0}
+    assert trig == TriggerEvent(0, 0.0)
+    assert trig.to_json() == {"kind": "planner.trigger", "group": 0, "mean_speed": 0.0}
     assert plans[5].modes == (GroupMode.LEADER_FOLLOWER,)
     # a fast group never triggers
     plans = _run(Planner(np.zeros(4, int), prm), p, goals, np.full(4, 0.1), 20)
@@ -246,8 +248,9 @@ def test_mode_ends_when_the_leader_reaches_its_temporary_goal():
     q = p.copy()
     q[a.leader] = a.leader_goal
     s = planner.update(1, q, goals, np.full(4, 0.3), probe)
-    assert [e["kind"] for e in s.events] == ["planner.end"]
-    assert s.events[0] == {"kind": "planner.end", "group": 0, "reason": "temp_goal_reached"}
+    assert [e.kind.value for e in s.events] == ["planner.end"]
+    assert s.events[0] == ModeEndEvent(0, EndReason.TEMP_GOAL_REACHED)
+    assert s.events[0].to_json() == {"kind": "planner.end", "group": 0, "reason": "temp_goal_reached"}
     assert s.modes == (GroupMode.FREE,) and (s.leaders == -1).all()
     assert np.allclose(s.qp_goals, goals)
 
@@ -257,7 +260,7 @@ def test_mode_ends_after_the_maximum_duration():
     planner = Planner(np.zeros(4, int), INSTANT(trigger_window=1, trigger_grace=0, mode_end=ModeEnd.REACHED, max_mode_steps=5))
     planner.update(0, p, goals, np.zeros(4), lambda i, g: 0.0)
     plans = _run(planner, p, goals, np.full(4, 0.3), 5, start=1)
-    assert [e["reason"] for s in plans for e in s.events if e["kind"] == "planner.end"] == ["timeout"]
+    assert [e.reason for s in plans for e in s.events if isinstance(e, ModeEndEvent)] == [EndReason.TIMEOUT]
     assert [len(s.events) for s in plans] == [0, 0, 0, 0, 1]
 
 
@@ -268,7 +271,7 @@ def test_groups_are_planned_independently():
     planner = Planner(np.array([0, 0, 1, 1]), INSTANT(trigger_window=1, trigger_grace=0))
     s = planner.update(0, p, goals, speeds, lambda i, g: 0.1)
     assert s.modes == (GroupMode.LEADER_FOLLOWER, GroupMode.FREE)
-    assert [e["group"] for e in s.events] == [0, 0]
+    assert [e.group for e in s.events] == [0, 0]
     assert s.leaders[2:].tolist() == [-1, -1]
 
 
@@ -289,7 +292,7 @@ def test_net_trigger_catches_agents_jittering_in_place():
         for k in range(30):
             jitter = p + [0.0, 0.01 * (k % 2)]
             s = planner.update(k, jitter, goals, np.full(4, 0.1), lambda i, g: 0.1)
-            fired += [k for e in s.events if e["kind"] == "planner.trigger"]
+            fired += [k for e in s.events if isinstance(e, TriggerEvent)]
         assert bool(fired) is expected
         if expected:
             assert fired[0] == 10  # a full window of history first

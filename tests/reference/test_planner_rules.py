@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from reference.decisions import DecisionKind, DecisionLog
+from reference.events import ModeEndEvent
 from reference.planner import (EndReason, GroupMode, Planner, PlannerParams, TieRule, TriggerSpeed, best_probe,
                                circle_probes)
 from reference.planner_rules import FollowPoint, GoalSet, ModeEnd, goal_candidates, sight_target
@@ -79,7 +80,7 @@ def _run(planner, p, goals, speeds, steps, start=1, sight=None):
     ends = []
     for k in range(start, start + steps):
         plan = planner.update(k, p, goals, speeds, lambda i, g: 0.3, sight=sight)
-        ends += [e["reason"] for e in plan.events if e["kind"] == "planner.end"]
+        ends += [e.reason.value for e in plan.events if isinstance(e, ModeEndEvent)]
     return ends
 
 
@@ -104,7 +105,7 @@ def test_mode_untriggered_ends_when_the_group_is_fast_again():
     _run(planner, p, goals, np.zeros(4), 1)
     log = DecisionLog(record_all=True)
     plan = planner.update(2, p, goals, np.full(4, 0.3), lambda i, g: 0.3, decisions=log)
-    assert [e["reason"] for e in plan.events if e["kind"] == "planner.end"] == ["speed_recovered"]
+    assert [e.reason for e in plan.events if isinstance(e, ModeEndEvent)] == [EndReason.SPEED_RECOVERED]
     record = next(r for r in log.records if r.test == "speed_recovered")
     assert (record.kind, record.subject, record.chosen) == (DecisionKind.MODE_END, (0,), True)
     assert record.margin == pytest.approx(0.3 - 0.02)
