@@ -19,7 +19,7 @@ from reference.json_numbers import json_number
 
 from .controllers import ControllerSpec
 
-__all__ = ["FAULT", "CONTINUITY_SOLVER", "DEFAULT_PROPERTIES", "Evaluation", "evaluate", "simulate_spec"]
+__all__ = ["FAULT", "CONTINUITY_SOLVER", "DEFAULT_PROPERTIES", "Evaluation", "evaluate", "simulate_spec", "verdict_json"]
 
 FAULT = "controller.fault"
 # Properties the campaigns check by default: every claim of the paper that a
@@ -51,8 +51,9 @@ class Evaluation:
         Margin of every applicable property (negative = violated).
     violated : tuple of str
         Ids of violated properties, in the order they were requested.
-    verdicts : tuple of dict
-        JSON form of every verdict (including not-applicable ones).
+    verdicts : tuple of properties.Verdict
+        Every verdict (including not-applicable ones); :func:`verdict_json`
+        gives the JSON form a run log records.
     steps : int
         Control periods simulated.
     wall_time : float
@@ -67,22 +68,22 @@ class Evaluation:
 
     margins: dict[str, float]
     violated: tuple[str, ...]
-    verdicts: tuple[dict[str, Any], ...]
+    verdicts: tuple[properties.Verdict, ...]
     steps: int
     wall_time: float
     error: str | None = None
     trace: reference.Trace | None = field(default=None, repr=False)
     robustness: dict[str, float] = field(default_factory=dict)
 
-    def verdict(self, property_id: str) -> dict[str, Any] | None:
-        return next((v for v in self.verdicts if v["property"] == property_id), None)
+    def verdict(self, property_id: str) -> properties.Verdict | None:
+        return next((v for v in self.verdicts if v.property_id == property_id), None)
 
     def trace_with_verdicts(self) -> reference.Trace | None:
         """The kept trace with every verdict in its summary's ``properties``
         object (as ``falsify check`` records them); None without a trace."""
         if self.trace is None:
             return None
-        verdicts = {v["property"]: {k: x for k, x in v.items() if k != "property"} for v in self.verdicts}
+        verdicts = {v.property_id: v.to_json() for v in self.verdicts}
         return reference.Trace(**{**self.trace.__dict__, "summary": {**self.trace.summary, "properties": verdicts}})
 
     def to_json(self) -> dict[str, Any]:
@@ -94,6 +95,12 @@ class Evaluation:
             "error": self.error,
             "robustness": {k: json_number(v) for k, v in self.robustness.items()},
         }
+
+
+def verdict_json(verdict: properties.Verdict) -> dict[str, Any]:
+    """A verdict as a run log records it: ``{"property": id, **verdict.to_json()}``
+    (read back by ``properties.Verdict.from_json``)."""
+    return {"property": verdict.property_id, **verdict.to_json()}
 
 
 def simulate_spec(scenario: reference.Scenario, spec: ControllerSpec, *, steps: int | None = None, seed: int = 0,
@@ -156,7 +163,7 @@ def evaluate(
             message += f" (at {frame.name}, line {frame.lineno})"
         return Evaluation(
             margins={FAULT: -1.0}, violated=(FAULT,),
-            verdicts=({"property": FAULT, "verdict": "violated", "margin": -1.0, "message": message, "witness": None},),
+            verdicts=(properties.Verdict(FAULT, properties.Status.VIOLATED, -1.0, message),),
             steps=0, wall_time=time.perf_counter() - began, error=message, robustness={FAULT: -1.0},
         )
     verdicts = properties.check_trace(trace, ids=list(property_ids), options=_with_probe_solver(spec, scenario, property_ids, options))
@@ -173,7 +180,7 @@ def evaluate(
     return Evaluation(
         margins=margins,
         violated=tuple(violated),
-        verdicts=tuple({"property": v.property_id, **v.to_json()} for v in verdicts),
+        verdicts=tuple(verdicts),
         steps=trace.n_steps,
         wall_time=time.perf_counter() - began,
         trace=trace if keep_trace else None,

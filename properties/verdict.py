@@ -15,7 +15,7 @@ from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any, Mapping
 
-from reference.json_numbers import json_number, json_value
+from reference.json_numbers import json_number, json_value, number_from_json
 
 __all__ = ["Status", "Semantics", "Witness", "Verdict"]
 
@@ -108,6 +108,16 @@ class Witness:
             "semantics": None if self.semantics is None else self.semantics.value,
             "note": self.note,
         }
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> "Witness":
+        """The inverse of :meth:`to_json`; an absent field takes its default."""
+        semantics = data.get("semantics")
+        t, value = data.get("t"), data.get("value")
+        return cls(step=data.get("step"), t=None if t is None else number_from_json(t),
+                   agents=tuple(data.get("agents") or ()), obstacle=data.get("obstacle"), group=data.get("group"),
+                   value=None if value is None else number_from_json(value),
+                   semantics=None if semantics is None else Semantics(semantics), note=str(data.get("note", "")))
 
     def describe(self) -> str:
         """A short phrase: ``step 12 (t=1.23 s, between samples) agents 3,9``."""
@@ -253,3 +263,24 @@ class Verdict:
             "details": json_value(dict(self.details)),
         }
         return out
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any], property_id: str | None = None) -> "Verdict":
+        """The inverse of :meth:`to_json` (the step, t, agents, ... of the
+        witness are read from ``witness``); ``property_id`` defaults to the
+        entry's ``property``.  An absent field takes its default, so that a
+        shorter record (a run log's) reads too.
+
+        Raises
+        ------
+        ValueError
+            For an unknown verdict, a number that is not one, or margins whose
+            sign contradicts the verdict.
+        """
+        pid = str(data["property"]) if property_id is None else property_id
+        witness, worst = data.get("witness"), data.get("worst")
+        return cls(pid, Status(data["verdict"]), number_from_json(data.get("margin")), str(data.get("message", "")),
+                   witness=None if witness is None else Witness.from_json(witness),
+                   worst=None if worst is None else Witness.from_json(worst), units=str(data.get("units", "")),
+                   count=int(data.get("count", 0)), details=dict(data.get("details") or {}),
+                   robustness=number_from_json(data.get("robustness")))

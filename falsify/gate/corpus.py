@@ -21,6 +21,7 @@ from typing import Any, Mapping, Sequence
 
 import reference
 from reference.atomic import write_json_atomic
+from reference.json_numbers import json_number
 from reference import schemas
 
 from ..controllers import ControllerSpec
@@ -125,7 +126,8 @@ def record_outcomes(directory: str | Path = CORPUS_DIR, *, kinds: Sequence[str] 
         outcomes: dict[str, Any] = {}
         for kind in kinds:
             run = evaluate(entry.scenario, ControllerSpec(kind, solver), property_ids=property_ids, steps=entry.steps)
-            outcomes[kind] = {v["property"]: {"verdict": v["verdict"], "margin": v["margin"]} for v in run.verdicts}
+            outcomes[kind] = {v.property_id: {"verdict": v.status.value, "margin": json_number(v.margin)}
+                              for v in run.verdicts}
         items.append({**entry.to_json(), "outcomes": outcomes})
         if progress is not None:
             progress(n + 1, len(entries))

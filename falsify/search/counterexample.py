@@ -229,8 +229,8 @@ class Counterexample:
     @classmethod
     def from_evaluation(cls, property_id: str, scenario: reference.Scenario, spec: ControllerSpec, evaluation: Evaluation,
                         *, steps: int | None, seed: int, family: str, engine: str) -> "Counterexample":
-        verdict = evaluation.verdict(property_id) or {}
-        witness = dict(verdict.get("witness") or {})
+        verdict = evaluation.verdict(property_id)
+        witness = {} if verdict is None or verdict.witness is None else verdict.witness.to_json()
         if evaluation.error and property_id.startswith("controller."):
             witness.setdefault("note", evaluation.error)
         return cls(property=property_id, margin=evaluation.margins[property_id], witness=witness, scenario=scenario,

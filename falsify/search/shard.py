@@ -19,9 +19,10 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
+import properties
 import reference
 
-from ..evaluate import FAULT, Evaluation, evaluate
+from ..evaluate import FAULT, Evaluation, evaluate, verdict_json
 from ..horizon import bounded_violations, cut_short
 from ..threads import default_one_blas_thread
 from .campaign_config import CampaignConfig, ShardSpec
@@ -110,9 +111,9 @@ class ShardRunner:
         if run.phase is RunPhase.CONFIRM:
             self._confirmed[run.key] = dict(entry["counterexample"])
         else:
-            self._answers[run.key] = Evaluation(margins=dict(run.margins), violated=run.violated,
-                                                verdicts=tuple(entry["verdicts"]), steps=run.steps,
-                                                wall_time=run.wall_time, error=run.error,
+            verdicts = tuple(properties.Verdict.from_json(v) for v in entry["verdicts"])
+            self._answers[run.key] = Evaluation(margins=dict(run.margins), violated=run.violated, verdicts=verdicts,
+                                                steps=run.steps, wall_time=run.wall_time, error=run.error,
                                                 robustness=dict(run.robustness))
 
     def _record(self, run: RunRecord, **extra: Any) -> None:
@@ -139,12 +140,12 @@ class ShardRunner:
         short = full.trace is not None and not self.config.count_bounded and cut_short(full.trace, self.config.steps)
         bounded = bounded_violations(full.violated, short)
         counted = tuple(p for p in full.violated if p not in bounded)
-        verdicts = tuple(v for v in full.verdicts if v["property"] in counted + bounded)
+        verdicts = tuple(v for v in full.verdicts if v.property_id in counted + bounded)
         # What a replay from the log can give back: margins, counted violations, their verdicts.
         answer = replace(full, violated=counted, verdicts=verdicts, trace=None)
         run = RunRecord(self.shard.family, phase, key, scenario.n_agents, len(scenario.obstacles), answer.margins,
                         counted, bounded, answer.steps, answer.wall_time, answer.error, answer.robustness)
-        self._record(run, verdicts=list(verdicts))
+        self._record(run, verdicts=[verdict_json(v) for v in verdicts])
         self._answers[key] = answer
         if counted:
             self._kept[key] = full
