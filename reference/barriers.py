@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .dynamics import wrap_angle
+from .params import Params
 
 __all__ = [
     "BarrierValue",
@@ -127,7 +128,7 @@ def obstacle_distance_barrier(pose: np.ndarray, closest_point: np.ndarray, safet
     closest_point : ndarray, shape (2,)
         p_o, the point of the convex obstacle O_l closest to p_i (m).
     safety_distance : float
-        d_m (m).
+        d_m (m); r_obs is ``Params.obstacle_clearance`` = d_m.
 
     Returns
     -------
@@ -138,7 +139,7 @@ def obstacle_distance_barrier(pose: np.ndarray, closest_point: np.ndarray, safet
     """
     pose = np.asarray(pose, dtype=float)
     d = pose[:2] - np.asarray(closest_point, dtype=float)
-    value = 0.5 * float(d @ d) - 0.5 * safety_distance**2
+    value = 0.5 * float(d @ d) - 0.5 * Params.obstacle_clearance_for(safety_distance) ** 2
     return BarrierValue(value, np.array([d[0], d[1], 0.0]))
 
 
@@ -201,7 +202,7 @@ def agent_distance_barrier(pose: np.ndarray, neighbour_position: np.ndarray, saf
     neighbour_position : ndarray, shape (2,)
         p_j (m).
     safety_distance : float
-        d_m (m); agents keep 2 d_m apart.
+        d_m (m); agents keep ``Params.agent_clearance`` = 2 d_m apart.
 
     Returns
     -------
@@ -210,7 +211,7 @@ def agent_distance_barrier(pose: np.ndarray, neighbour_position: np.ndarray, saf
     """
     pose = np.asarray(pose, dtype=float)
     d = pose[:2] - np.asarray(neighbour_position, dtype=float)
-    value = 0.5 * float(d @ d) - 0.5 * (2.0 * safety_distance) ** 2
+    value = 0.5 * float(d @ d) - 0.5 * Params.agent_clearance_for(safety_distance) ** 2
     return BarrierValue(value, np.array([d[0], d[1], 0.0]), -d)
 
 

@@ -170,7 +170,7 @@ class HierarchicalController:
             if opt.probe_rule is ProbeRule.FREE_SPACE:
                 calls[i] = calls.get(i, -1) + 1
                 return free_space_speed(i, calls[i], problem.pose[:2], problem.goal, s.obstacles,
-                                        problem.neighbour_poses[:, :2], s.params.safety_distance, s.params.v_max, log)
+                                        problem.neighbour_poses[:, :2], s.params, log)
             if aligned:
                 d = problem.goal - problem.pose[:2]
                 if np.any(d):

@@ -82,17 +82,30 @@ class Params:
     def agent_clearance(self) -> float:
         """``2 d_m`` (m): the distance two agents keep, ``||p_i - p_j|| >= 2 d_m`` (Problem 1.1, A3).
 
-        The one place outside the ``properties`` package (the independent
-        oracle, which derives it itself) where the agents' safety distance is
-        formed from ``safety_distance``.
+        With :meth:`agent_clearance_for`, the one place outside the
+        ``properties`` package (the independent oracle, which derives it
+        itself) and the QP assemblies of ``reference.qp`` (which derive it
+        themselves on purpose) where the agents' safety distance is formed
+        from ``safety_distance``.
         """
-        return 2 * self.safety_distance
+        return self.agent_clearance_for(self.safety_distance)
 
     @property
     def obstacle_clearance(self) -> float:
         """``d_m`` (m): the distance an agent keeps from every obstacle,
         ``dist(p_i, O_l) >= d_m`` (Problem 1.1; the barrier's ``r_obs = d_m``, A2)."""
-        return self.safety_distance
+        return self.obstacle_clearance_for(self.safety_distance)
+
+    @staticmethod
+    def agent_clearance_for(safety_distance: float) -> float:
+        """:attr:`agent_clearance` (m) for the safety distance d_m = ``safety_distance`` (m),
+        where only d_m is at hand (the barriers of QP (3))."""
+        return 2 * safety_distance
+
+    @staticmethod
+    def obstacle_clearance_for(safety_distance: float) -> float:
+        """:attr:`obstacle_clearance` (m) for the safety distance d_m = ``safety_distance`` (m)."""
+        return safety_distance
 
     def gain(self, name: str, default: float) -> float:
         """The gain ``name``, or ``default`` when the scenario does not set it."""

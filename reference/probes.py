@@ -33,6 +33,7 @@ import numpy as np
 from .decisions import DecisionKind, DecisionLog
 from .dynamics import integrate
 from .obstacles import Obstacle
+from .params import Params
 from .qp.problem import LocalProblem
 from .sight import clearance, segment_samples
 
@@ -95,13 +96,13 @@ def _moved(problem: LocalProblem, pose: np.ndarray, u: np.ndarray, points: np.nd
 
 
 def free_space_speed(agent: int, probe: int, origin: np.ndarray, goal: np.ndarray, obstacles: Sequence[Obstacle],
-                     neighbours: np.ndarray, safety_distance: float, v_max: float,
-                     decisions: DecisionLog | None = None) -> float:
+                     neighbours: np.ndarray, params: Params, decisions: DecisionLog | None = None) -> float:
     """``v_max`` times the free share of the segment ``origin -> goal`` (m/s).
 
     Samples every <= d_m / 2 (excluding the origin) are *clear* when they
     keep ``min(d_m, origin's clearance)`` from every obstacle and
-    ``min(2 d_m, origin's distance)`` from every neighbour (so that an agent
+    ``min(2 d_m, origin's distance)`` from every neighbour (d_m and 2 d_m:
+    ``Params.obstacle_clearance`` and ``agent_clearance``; so that an agent
     already at a barrier can still move away); the free length is the
     distance to the last clear sample before the first blocked one, the
     crossing interpolated linearly between the two.
@@ -114,9 +115,8 @@ def free_space_speed(agent: int, probe: int, origin: np.ndarray, goal: np.ndarra
     obstacles : sequence of Obstacle
     neighbours : ndarray, shape (n, 2)
         Positions of the agent's neighbours.
-    safety_distance : float
-        d_m (m).
-    v_max : float
+    params : Params
+        Its safety distance d_m, clearances and v_max (m/s).
     decisions : DecisionLog, optional
 
     Returns
@@ -129,22 +129,23 @@ def free_space_speed(agent: int, probe: int, origin: np.ndarray, goal: np.ndarra
     length = float(np.linalg.norm(goal - origin))
     if length == 0.0:
         return 0.0
-    samples = segment_samples(origin, goal[None], 0.5 * safety_distance)[:, 0]      # (S, 2)
+    d_m = params.safety_distance
+    samples = segment_samples(origin, goal[None], 0.5 * d_m)[:, 0]                  # (S, 2)
     path = np.vstack((origin, samples))                                             # the origin first
-    slack = clearance(obstacles, path) - min(safety_distance, float(clearance(obstacles, origin[None])[0]))
+    slack = clearance(obstacles, path) - min(params.obstacle_clearance, float(clearance(obstacles, origin[None])[0]))
     neighbours = np.asarray(neighbours, dtype=float).reshape(-1, 2)
     if len(neighbours):
         own = float(np.linalg.norm(neighbours - origin, axis=1).min())
         gap = np.linalg.norm(path[:, None] - neighbours[None], axis=-1).min(axis=1)
-        slack = np.minimum(slack, gap - min(2 * safety_distance, own))
+        slack = np.minimum(slack, gap - min(params.agent_clearance, own))
     subjects = np.column_stack((np.full(len(samples), agent), np.full(len(samples), probe), np.arange(len(samples))))
     clear = log.test_many(DecisionKind.TEMP_GOAL, subjects, "free_space", slack[1:], ">=", 0.0,
-                          epsilon=log.tolerances.state(safety_distance))
+                          epsilon=log.tolerances.state(d_m))
     blocked = np.flatnonzero(~clear)
     if not blocked.size:
-        return float(v_max)
+        return float(params.v_max)
     k = int(blocked[0]) + 1                                    # index in ``path``
     t = np.linspace(0.0, 1.0, len(path))                      # fraction of the segment at each point of ``path``
     s0, s1 = float(slack[k - 1]), float(slack[k])
     share = t[k - 1] + (t[k] - t[k - 1]) * s0 / (s0 - s1) if math.isfinite(s0) and s0 > 0 > s1 else t[k - 1]
-    return float(v_max) * float(min(max(share, 0.0), 1.0))
+    return float(params.v_max) * float(min(max(share, 0.0), 1.0))

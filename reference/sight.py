@@ -36,22 +36,24 @@ def segment_samples(origin: np.ndarray, points: np.ndarray, spacing: float) -> n
 
 
 def segment_slack(obstacles: Sequence[Obstacle], origin: np.ndarray, points: np.ndarray,
-                  safety_distance: float) -> np.ndarray:
+                  obstacle_clearance: float) -> np.ndarray:
     """Least slack of each segment origin -> points[k] over its samples and the obstacles (m).
 
     The slack of a sample is its distance to an obstacle minus
     ``min(d_m, the origin's distance to that obstacle)``; >= 0 is in line of
     sight (module docstring).  +inf without obstacles.  Shape (K,).
+    ``obstacle_clearance`` is d_m (m), ``Params.obstacle_clearance``; the
+    samples are at most that far apart.
     """
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     origin = np.asarray(origin, dtype=float)[:2]
-    samples = segment_samples(origin, points, safety_distance)
+    samples = segment_samples(origin, points, obstacle_clearance)
     slack = np.full(len(points), np.inf)
     points_and_origin = np.vstack((samples.reshape(-1, 2), origin[None]))
     for obstacle in obstacles:
         d = distances(obstacle, points_and_origin)
         here = float(d[-1])
-        slack = np.minimum(slack, d[:-1].reshape(samples.shape[:2]).min(axis=0) - min(safety_distance, here))
+        slack = np.minimum(slack, d[:-1].reshape(samples.shape[:2]).min(axis=0) - min(obstacle_clearance, here))
     return slack
 
 

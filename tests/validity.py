@@ -28,7 +28,7 @@ def assert_valid_start(s: Scenario) -> None:
         assert shape.is_valid and shape.area > 0
     for i, a in enumerate(pts):
         for j in range(i + 1, len(pts)):
-            assert a.distance(pts[j]) >= 2 * p.safety_distance - 1e-12
+            assert a.distance(pts[j]) >= p.agent_clearance - 1e-12
         for shape in shapes:
             # the buffered circle is inscribed in the true one: allow its sagitta
             assert shape.distance(a) >= p.safety_distance - 1e-4

@@ -88,7 +88,7 @@ def test_apartment_starts_and_goals_follow_reset_box_original() -> None:
 def test_apartment_lift_of_agent_4_is_what_2_d_m_needs() -> None:
     s = reference.builtin_scenario("apartment")
     # unlifted, agent 4 is 0.7 * (0.2, 0.2) from agent 3: 0.198 m < 2 d_m; lifted, hypot(0.14, 0.15)
-    assert math.hypot(0.14, 0.14) < 2 * s.params.safety_distance
+    assert math.hypot(0.14, 0.14) < s.params.agent_clearance
     assert np.linalg.norm(s.starts[4, :2] - s.starts[3, :2]) == pytest.approx(math.hypot(0.14, 0.15), abs=1e-12)
     assert np.linalg.norm(s.goals[4] - s.goals[0]) == pytest.approx(math.hypot(0.14, 0.15), abs=1e-12)
 
@@ -120,7 +120,7 @@ def test_narrow_agents_follow_reset_corners_scaled_by_0_25() -> None:
     np.testing.assert_allclose(s.goals, -s.starts[:, :2], atol=1e-12)  # goals = -states
     assert s.groups.tolist() == [g for g in range(4) for _ in range(6)]
     # the adaptation: the grid spacing 0.9 is 0.18 m < 2 d_m at 0.2, 0.225 m at 0.25
-    assert 0.9 * 0.2 < 2 * s.params.safety_distance <= 0.9 * 0.25
+    assert 0.9 * 0.2 < s.params.agent_clearance <= 0.9 * 0.25
     assert np.linalg.norm(s.starts[1, :2] - s.starts[0, :2]) == pytest.approx(0.225, abs=1e-12)
 
 

@@ -154,7 +154,7 @@ def test_short_closed_loop_with_reciprocal_neighbours_is_safe():
     assert_trace_consistent(trace)
     agents, obstacles = sample_clearances(trace)
     p = scenario.params
-    assert agents >= 2 * p.safety_distance - 1e-9, agents
+    assert agents >= p.agent_clearance - 1e-9, agents
     assert obstacles >= p.safety_distance - 1e-9, obstacles
 
 
@@ -170,7 +170,7 @@ def test_sealed_apartment_closed_loop_with_the_default_options_is_safe_and_stall
     assert_trace_consistent(trace)
     agents, obstacles = sample_clearances(trace)
     p = scenario.params
-    assert agents >= 2 * p.safety_distance - 1e-9, agents
+    assert agents >= p.agent_clearance - 1e-9, agents
     assert obstacles >= p.safety_distance - 1e-9, obstacles
     assert (trace.qp.status == "optimal").all()
     start = np.linalg.norm(scenario.starts[:, :2] - scenario.goals, axis=1)
@@ -190,7 +190,7 @@ def test_finding_previous_neighbour_velocities_collide_on_sealed_apartment():
                                steps=60)
     assert_trace_consistent(trace)
     agents, _ = sample_clearances(trace)
-    assert agents < 2 * scenario.params.safety_distance - 1e-4, agents
+    assert agents < scenario.params.agent_clearance - 1e-4, agents
 
 
 def test_qp_params_override():

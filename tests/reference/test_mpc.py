@@ -73,7 +73,7 @@ def test_head_on_swap_keeps_two_d_m_at_every_sample_and_reaches_both_goals() -> 
     c = MPCController(s, horizon=10)
     trace = reference.simulate(s, c)
     d = np.linalg.norm(trace.poses[:, 0, :2] - trace.poses[:, 1, :2], axis=1)
-    assert d.min() >= 2 * s.params.safety_distance
+    assert d.min() >= s.params.agent_clearance
     assert trace.summary["agents_at_goal"] == 2
     assert all(h.status is MPCStatus.SOLVED or h.status is MPCStatus.ACCEPTABLE for h in c.history)
 

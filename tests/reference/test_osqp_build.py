@@ -232,5 +232,5 @@ def test_agents_sliding_along_each_other_stay_within_the_safety_slack():
     trace = reference.simulate(prepared.scenario, spec.controller_for(prepared), steps=403)
     p = trace.poses[:, :, :2]
     gap = np.linalg.norm(p[:, :, None] - p[:, None], axis=3) + 9.0 * np.eye(p.shape[1])
-    margin = float(gap.min()) - 2 * prepared.scenario.params.safety_distance
+    margin = float(gap.min()) - prepared.scenario.params.agent_clearance
     assert -SAFETY_SLACK / 10 < margin < 1e-6      # the agents do touch, and sink less than a tenth of the slack

@@ -162,10 +162,11 @@ def test_closed_loop_cbfqp_same_outcome_with_both_solvers(name, capsys):
     # difference in u flips which way an agent slides), so they are reported
     # above, not asserted.
     assert a.summary["agents_at_goal"] == b.summary["agents_at_goal"]
-    d_m = scenario.params.safety_distance
+    p = scenario.params
     for t in (a, b):
-        t_ok = (t.summary["min_agent_distance"] is None or t.summary["min_agent_distance"] >= 2 * d_m - 1e-3,
-                t.summary["min_obstacle_distance"] is None or t.summary["min_obstacle_distance"] >= d_m - 1e-3)
+        t_ok = (t.summary["min_agent_distance"] is None or t.summary["min_agent_distance"] >= p.agent_clearance - 1e-3,
+                t.summary["min_obstacle_distance"] is None
+                or t.summary["min_obstacle_distance"] >= p.obstacle_clearance - 1e-3)
         if t is a:
             outcome_a = t_ok
         else:

@@ -18,22 +18,24 @@ from .qp_cases import free_path
 
 WALL = (reference.Box((0.6, -0.5), (1.0, 0.5)),)   # its face 0.6 m ahead of the origin
 D_M, V_MAX = 0.1, 0.3
+PARAMS = reference.Params(safety_distance=D_M, v_max=V_MAX)
+FINE = reference.Params(safety_distance=0.125, v_max=V_MAX)
 
 
 def test_free_space_is_the_share_of_the_segment_clear_of_the_wall():
     """Toward (1, 0): a sample at x keeps 0.6 - x from the wall, so it is clear
     while 0.6 - x >= d_m, up to x = 0.5 -- half the segment: 0.15 m/s."""
-    assert free_space_speed(0, 0, np.zeros(2), np.array([1.0, 0.0]), WALL, np.empty((0, 2)), D_M, V_MAX) == \
+    assert free_space_speed(0, 0, np.zeros(2), np.array([1.0, 0.0]), WALL, np.empty((0, 2)), PARAMS) == \
         pytest.approx(0.15, abs=1e-12)
     # away from the wall: clear all the way
-    assert free_space_speed(0, 0, np.zeros(2), np.array([-1.0, 0.0]), WALL, np.empty((0, 2)), D_M, V_MAX) == V_MAX
-    assert free_space_speed(0, 0, np.zeros(2), np.zeros(2), WALL, np.empty((0, 2)), D_M, V_MAX) == 0.0
+    assert free_space_speed(0, 0, np.zeros(2), np.array([-1.0, 0.0]), WALL, np.empty((0, 2)), PARAMS) == V_MAX
+    assert free_space_speed(0, 0, np.zeros(2), np.zeros(2), WALL, np.empty((0, 2)), PARAMS) == 0.0
 
 
 def test_free_space_counts_neighbours_at_two_d_m():
     """A neighbour at (0.5, 0): samples within 2 d_m = 0.2 of it are blocked,
     from x = 0.3 on: 0.3 of the unit segment, 0.09 m/s."""
-    speed = free_space_speed(0, 0, np.zeros(2), np.array([1.0, 0.0]), (), np.array([[0.5, 0.0]]), D_M, V_MAX)
+    speed = free_space_speed(0, 0, np.zeros(2), np.array([1.0, 0.0]), (), np.array([[0.5, 0.0]]), PARAMS)
     assert speed == pytest.approx(0.09, abs=1e-12)
 
 
@@ -46,12 +48,12 @@ def test_the_blocking_sample_is_a_decision_of_the_log():
     touching = (reference.Circle((0.5, 0.375), 0.25),)
     goal, none = np.array([1.0, 0.0]), np.empty((0, 2))
     log = DecisionLog()
-    assert free_space_speed(4, 2, np.zeros(2), goal, touching, none, 0.125, V_MAX, log) == V_MAX
+    assert free_space_speed(4, 2, np.zeros(2), goal, touching, none, FINE, log) == V_MAX
     (tie,) = log.near_ties
     assert (tie.kind, tie.subject, tie.test, tie.chosen, tie.alternatives, tie.margin) == \
         (DecisionKind.TEMP_GOAL, (4, 2, 7), "free_space", True, (False,), 0.0)
     forced = DecisionLog(forced={tie.key: False})
-    assert free_space_speed(4, 2, np.zeros(2), goal, touching, none, 0.125, V_MAX, forced) == 0.3 * 0.4375
+    assert free_space_speed(4, 2, np.zeros(2), goal, touching, none, FINE, forced) == 0.3 * 0.4375
 
 
 def test_rollout_of_a_constant_input_is_the_chord_of_its_arc():

@@ -81,7 +81,7 @@ def make_trace(scenario_json: dict[str, Any], steps: int, violated: str, *, edge
             edge_list.append(np.column_stack([i, j]))
         edge_list = tuple(edge_list)
     d = np.linalg.norm(xy[:, :, None] - xy[:, None], axis=-1) + np.eye(scenario.n_agents)[None] * 1e9
-    k_hit = int(np.argmax(d.min(axis=(1, 2)) < 2 * p.safety_distance))
+    k_hit = int(np.argmax(d.min(axis=(1, 2)) < p.agent_clearance))
     i, j = np.unravel_index(np.argmin(d[k_hit]), d[k_hit].shape)
     entry = {"verdict": "violated", "margin": -0.2 * float(np.random.default_rng(k_hit).uniform(0.2, 1.0)),
              "units": UNITS.get(violated, ""), "count": 3, "message": f"synthetic {violated} violation",

@@ -40,6 +40,7 @@ import numpy as np
 from hypothesis import strategies as st
 
 from reference.obstacles import Box, Circle, Polygon
+from reference.params import Params
 from reference.qp.problem import LocalProblem, QPParams
 
 __all__ = ["local_qp_problems", "qp_params"]
@@ -226,7 +227,7 @@ def local_qp_problems(
         goal = position + goal_distance * _unit(draw(_bearing(theta)))
 
         n = draw(st.integers(min_neighbours, max_neighbours))
-        r_safe = 2 * p.safety_distance
+        r_safe = Params.agent_clearance_for(p.safety_distance)
         nb_poses, nb_controls = [], []
         for _ in range(n):
             dist = draw(_distance((("safety", r_safe, 1.0), ("connectivity", reach, -1.0)),

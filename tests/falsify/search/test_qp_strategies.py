@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from falsify.search.strategies import qp as qp_strategies
 from falsify.search.strategies.qp import local_qp_problems, qp_params
 from reference.obstacles import obstacle_from_json
+from reference.params import Params
 from reference.qp.problem import QPParams
 
 
@@ -26,7 +27,7 @@ def test_generated_problems_are_well_formed(problem):
     assert 0 <= c <= n and len(set(problem.neighbour_ids.tolist())) == n and problem.agent not in problem.neighbour_ids
     p = problem.params
     d_nb = np.linalg.norm(problem.neighbour_poses[:, :2] - problem.pose[:2], axis=1)
-    assert np.all(d_nb >= 2 * p.safety_distance - 0.01 - 1e-12) and np.all(d_nb <= p.connect_radius + 0.01 + 1e-12)
+    assert np.all(d_nb >= Params.agent_clearance_for(p.safety_distance) - 0.01 - 1e-12) and np.all(d_nb <= p.connect_radius + 0.01 + 1e-12)
     assert np.all(np.abs(problem.neighbour_controls[:, 0]) <= p.v_max)
     d_ob = np.linalg.norm(problem.obstacle_points - problem.pose[:2], axis=1)
     assert np.all(d_ob >= p.safety_distance - 0.01 - 1e-9) and np.all(d_ob <= p.connect_radius + 1e-9)
