@@ -183,7 +183,7 @@ class _CachedEvaluator:
         return evaluate(scenario, self.problem.controller, property_ids=[self.problem.property_id])
 
     def __call__(self, scenario: Scenario, phase: RunPhase):
-        from ..search.shard import scenario_key
+        from ..search.engines.result import scenario_key
 
         key = scenario_key(scenario)
         if key not in self.answers:

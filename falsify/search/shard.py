@@ -12,8 +12,6 @@ the path of an uninterrupted one and records the same runs.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -28,9 +26,9 @@ from ..threads import default_one_blas_thread
 from .campaign_config import CampaignConfig, ShardSpec
 from .checkpoint import RunLog, log_path
 from .counterexample import Counterexample, confirm
-from .engines.result import Failure, RunPhase, RunRecord, SearchResult
+from .engines.result import Failure, RunPhase, RunRecord, SearchResult, scenario_key
 
-__all__ = ["StopRequested", "ShardRunner", "scenario_key", "draw_example", "family_example", "run_shard"]
+__all__ = ["StopRequested", "ShardRunner", "draw_example", "family_example", "run_shard"]
 
 
 class StopRequested(BaseException):
@@ -38,11 +36,6 @@ class StopRequested(BaseException):
 
     A BaseException, so that neither hypothesis nor SciPy takes it for a failure of the run.
     """
-
-
-def scenario_key(scenario: reference.Scenario) -> str:
-    """Content hash of a scenario (the identity of a run within a shard)."""
-    return hashlib.sha256(json.dumps(scenario.to_json(), sort_keys=True).encode()).hexdigest()[:16]
 
 
 def draw_example(strategy, seed_value: int) -> reference.Scenario:

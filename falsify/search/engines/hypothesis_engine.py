@@ -47,7 +47,7 @@ import reference
 
 from ...evaluate import Evaluation
 from ..seeded import without_local_constants
-from .result import Evaluator, Failure, RunPhase, SearchExit, SearchResult
+from .result import Evaluator, Failure, RunPhase, SearchExit, SearchResult, scenario_key
 
 __all__ = ["PropertyViolation", "hypothesis_search", "MAX_SHRINK_RUNS", "ROUND_EXAMPLES"]
 
@@ -196,8 +196,6 @@ def hypothesis_search(
     SearchResult
         One failure per violated property, in priority order.
     """
-    from ..shard import scenario_key  # shard imports the engines
-
     priority = list(property_ids)
     smallest: dict[str, tuple[Failure, int]] = {}  # with the round that found it
     seen: set[str] = set()

@@ -29,7 +29,7 @@ from reference import Agent, Scenario, ScenarioError
 from ...evaluate import Evaluation
 from ...premises import PREMISE_MARGIN, least_slack
 from .optimizers import DEFAULT_OPTIMIZER, make_optimizer
-from .result import Evaluator, Failure, RunPhase, SearchExit, SearchResult
+from .result import Evaluator, Failure, RunPhase, SearchExit, SearchResult, scenario_key
 
 __all__ = ["PerturbationBox", "perturb", "valid_scenario", "optimizer_search"]
 
@@ -119,8 +119,6 @@ class _Search:
         return found
 
     def objective(self, x: np.ndarray) -> float:
-        from ..shard import scenario_key  # shard imports the engines
-
         self.calls += 1
         if self.calls > _CALLS_PER_SIMULATION * self.budget:
             raise _BudgetSpent

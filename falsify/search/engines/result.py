@@ -4,6 +4,8 @@ evaluator the engines call, and the failures they keep."""
 from __future__ import annotations
 
 import enum
+import hashlib
+import json
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Protocol
 
@@ -12,7 +14,8 @@ from reference.json_numbers import json_number, number_from_json
 
 from ...evaluate import Evaluation
 
-__all__ = ["RunPhase", "RunRecord", "Evaluator", "Failure", "SearchExit", "SearchResult", "encode_margin", "decode_margin"]
+__all__ = ["RunPhase", "RunRecord", "Evaluator", "Failure", "SearchExit", "SearchResult", "encode_margin", "decode_margin",
+           "scenario_key"]
 
 
 class RunPhase(str, enum.Enum):
@@ -53,7 +56,7 @@ class RunRecord:
     family : str
     phase : RunPhase
     key : str
-        Content hash of the scenario (``falsify.search.shard.scenario_key``).
+        Content hash of the scenario (:func:`scenario_key`).
     agents, obstacles : int
     margins : dict of str to float
         Margin of every applicable property (negative = violated).
@@ -148,3 +151,8 @@ class SearchResult:
     simulations: int = 0
     first_violation: int | None = None
     exit: SearchExit = SearchExit.BUDGET
+
+
+def scenario_key(scenario: reference.Scenario) -> str:
+    """Content hash of a scenario (the identity of a run within a shard)."""
+    return hashlib.sha256(json.dumps(scenario.to_json(), sort_keys=True).encode()).hexdigest()[:16]
