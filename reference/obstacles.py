@@ -8,6 +8,7 @@ computes distances with its own code (shapely), not with these helpers.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence, Union
@@ -17,7 +18,8 @@ import numpy as np
 from .errors import ScenarioError
 from .fields import number, vector
 
-__all__ = ["Circle", "Box", "Polygon", "Obstacle", "obstacle_from_json", "closest_points", "distances"]
+__all__ = ["Circle", "Box", "Polygon", "Obstacle", "ObstacleArrays", "obstacle_arrays", "obstacle_from_json",
+           "closest_points", "distances"]
 
 
 @dataclass(frozen=True)
@@ -135,6 +137,54 @@ def distances(obstacle: Obstacle, points: np.ndarray) -> np.ndarray:
     """Euclidean distances (m) from ``points`` (..., 2) to ``obstacle`` (0 inside)."""
     points = np.asarray(points, dtype=float)
     return np.linalg.norm(points - obstacle.closest_point(points), axis=-1)
+
+
+class ObstacleArrays:
+    """The geometry of a scenario's obstacles as stacked arrays, for the closest
+    features of every obstacle to every agent at once (Sec. III-B: p_o and the
+    curvature distance of B_{l,p} for all l in M and all agents).
+
+    Circles and boxes are answered by one broadcast each, with the arithmetic
+    of their own ``closest_feature`` element by element (so the same floats);
+    polygons, whose vertex counts differ, one by one.
+    """
+
+    def __init__(self, obstacles: Sequence[Obstacle]) -> None:
+        self.count = len(obstacles)
+        self.circles = np.asarray([k for k, o in enumerate(obstacles) if isinstance(o, Circle)], dtype=int)
+        self.boxes = np.asarray([k for k, o in enumerate(obstacles) if isinstance(o, Box)], dtype=int)
+        self.polygons = [(k, o) for k, o in enumerate(obstacles) if isinstance(o, Polygon)]
+        self.centers = np.asarray([obstacles[k].center for k in self.circles], dtype=float).reshape(-1, 1, 2)
+        self.radii = np.asarray([obstacles[k].radius for k in self.circles], dtype=float).reshape(-1, 1, 1)
+        self.mins = np.asarray([obstacles[k].min for k in self.boxes], dtype=float).reshape(-1, 1, 2)
+        self.maxs = np.asarray([obstacles[k].max for k in self.boxes], dtype=float).reshape(-1, 1, 2)
+
+    def closest_features(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Closest points (M, P, 2) of every obstacle to ``points`` (P, 2) and the
+        distances (M, P) to the centre of curvature there (``closest_feature``)."""
+        p = np.asarray(points, dtype=float).reshape(-1, 2)
+        closest, curvature = np.empty((self.count, len(p), 2)), np.empty((self.count, len(p)))
+        if len(self.circles):  # Circle.closest_feature
+            d = p[None] - self.centers
+            r = np.linalg.norm(d, axis=-1, keepdims=True)
+            scale = np.where(r > self.radii, self.radii / np.where(r > 0, r, 1.0), 1.0)
+            closest[self.circles] = self.centers + d * scale
+            curvature[self.circles] = np.linalg.norm(p[None] - self.centers, axis=-1)
+        if len(self.boxes):  # Box.closest_feature
+            clipped_to = np.clip(p[None], self.mins, self.maxs)
+            corner = ((p[None] < self.mins) | (p[None] > self.maxs)).all(axis=-1)
+            closest[self.boxes] = clipped_to
+            curvature[self.boxes] = np.where(corner, np.linalg.norm(p[None] - clipped_to, axis=-1), np.inf)
+        for k, polygon in self.polygons:
+            closest[k], curvature[k] = polygon.closest_feature(p)
+        return closest, curvature
+
+
+@functools.lru_cache(maxsize=16)
+def obstacle_arrays(obstacles: tuple[Obstacle, ...]) -> ObstacleArrays:
+    """The :class:`ObstacleArrays` of ``obstacles``, built once per obstacle set
+    (obstacles are stationary, Sec. II)."""
+    return ObstacleArrays(obstacles)
 
 
 def _signed_area(v: np.ndarray) -> float:

@@ -11,6 +11,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from reference import Box, Circle, Polygon
+from reference.obstacles import obstacle_arrays
 
 points = st.tuples(st.floats(-3, 3), st.floats(-3, 3))
 
@@ -78,3 +79,14 @@ def test_box_corner_and_face() -> None:
     closest, rho = box.closest_feature(np.array([[2.0, 2.0], [2.0, 0.5], [0.5, 0.5]]))
     np.testing.assert_allclose(closest, [[1, 1], [1, 0.5], [0.5, 0.5]])
     np.testing.assert_allclose(rho, [math.sqrt(2), np.inf, np.inf])
+
+
+@given(st.lists(obstacles, max_size=6), st.lists(points, min_size=1, max_size=8))
+def test_all_obstacles_at_once_are_each_obstacle(obs, pts) -> None:
+    """ObstacleArrays.closest_features: each obstacle's closest_feature, bit for bit."""
+    pts = np.asarray(pts + [o.center for o in obs if isinstance(o, Circle)] + [o.min for o in obs if isinstance(o, Box)])
+    closest, rho = obstacle_arrays(tuple(obs)).closest_features(pts)
+    assert closest.shape == (len(obs), len(pts), 2) and rho.shape == (len(obs), len(pts))
+    for k, o in enumerate(obs):
+        want_closest, want_rho = o.closest_feature(pts)
+        assert closest[k].tobytes() == want_closest.tobytes() and rho[k].tobytes() == want_rho.tobytes()
