@@ -15,9 +15,10 @@ import enum
 import numpy as np
 
 from ..decisions import DecisionKind, DecisionLog
+from ..obstacles import obstacle_arrays
 from ..proximity import pairs_within
 from ..scenario import Scenario
-from .heading_scope import HeadingScopeRule, heading_masks
+from .heading_scope import HeadingScopeRule, heading_masks_all
 from .problem import LocalProblem, QPParams
 
 __all__ = ["NeighbourVelocity", "NEIGHBOUR_VELOCITIES", "neighbour_sets", "obstacle_features", "local_problems"]
@@ -56,11 +57,10 @@ def neighbour_sets(poses: np.ndarray, radius: float, decisions: DecisionLog | No
         keep = dist <= radius
     else:
         keep = decisions.test_many(DecisionKind.NEIGHBOUR, pairs, "within", dist, "<=", radius)
-    out: list[list[int]] = [[] for _ in range(len(points))]
-    for i, j in pairs[keep]:
-        out[i].append(int(j))
-        out[j].append(int(i))
-    return [np.asarray(sorted(nb), dtype=int) for nb in out]
+    both = np.concatenate((pairs[keep], pairs[keep][:, ::-1])).astype(int).reshape(-1, 2)
+    both = both[np.lexsort((both[:, 1], both[:, 0]))]
+    counts = np.bincount(both[:, 0], minlength=len(points))
+    return np.split(both[:, 1].copy(), np.cumsum(counts)[:-1])
 
 
 def obstacle_features(scenario: Scenario, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -73,10 +73,7 @@ def obstacle_features(scenario: Scenario, poses: np.ndarray) -> tuple[np.ndarray
     dist : ndarray, shape (M, N)
     """
     p = np.asarray(poses, dtype=float)[:, :2]
-    m, n = len(scenario.obstacles), len(p)
-    points, curvature = np.empty((m, n, 2)), np.empty((m, n))
-    for k, obstacle in enumerate(scenario.obstacles):
-        points[k], curvature[k] = obstacle.closest_feature(p)
+    points, curvature = obstacle_arrays(tuple(scenario.obstacles)).closest_features(p)
     dist = np.linalg.norm(points - p[None], axis=-1)
     return points, curvature, dist
 
@@ -133,46 +130,66 @@ def local_problems(
     poses = np.asarray(poses, dtype=float)
     n = len(poses)
     radius = scenario.params.sensing_radius
-    sets = neighbour_sets(poses, radius, decisions)
-    groups = scenario.groups
-    if connected_edges is None:
-        partners = [set(nb[groups[nb] == groups[i]].tolist()) for i, nb in enumerate(sets)]
-    else:
-        partners = [set() for _ in range(n)]
-        for i, j in np.asarray(connected_edges, dtype=int).reshape(-1, 2):
-            partners[i].add(int(j))
-            partners[j].add(int(i))
+    nb_agent, nb_ids, n_connected = _neighbour_rows(neighbour_sets(poses, radius, decisions), scenario.groups,
+                                                    connected_edges)
     ob_points, ob_curv, ob_dist = obstacle_features(scenario, poses)
-    in_range = _obstacles_in_range(ob_dist, radius, decisions)
+    ob_id, ob_agent = np.nonzero(_obstacles_in_range(ob_dist, radius, decisions).T)[::-1]
+    ob_points, ob_curv = ob_points[ob_id, ob_agent], ob_curv[ob_id, ob_agent]
+    obs_heading, nb_heading = heading_masks_all(scope, poses, (ob_agent, ob_id, ob_points),
+                                                (nb_agent, nb_ids, poses[nb_ids, :2]), decisions)
     velocities = (np.zeros_like(neighbour_controls) if neighbour_velocity == NeighbourVelocity.ZERO
                   else np.asarray(neighbour_controls, float))
+    nb_poses, nb_velocities = poses[nb_ids], velocities[nb_ids]
+    nb_bounds = np.searchsorted(nb_agent, np.arange(n + 1))
+    ob_bounds = np.searchsorted(ob_agent, np.arange(n + 1))
     problems = []
     for i in range(n):
-        nb = sets[i]
-        is_conn = np.array([j in partners[i] for j in nb], dtype=bool)
-        ordered = np.r_[nb[is_conn], nb[~is_conn]].astype(int)
-        obs = np.flatnonzero(in_range[:, i])
-        obs_heading, nb_heading = heading_masks(scope, i, poses[i], obs, ob_points[obs, i], ordered,
-                                                poses[ordered, :2], decisions)
+        nb, ob = slice(nb_bounds[i], nb_bounds[i + 1]), slice(ob_bounds[i], ob_bounds[i + 1])
         problems.append(
             LocalProblem(
                 agent=i,
                 pose=poses[i].copy(),
                 goal=np.asarray(goals[i], dtype=float).copy(),
                 u_prev=np.asarray(u_prev[i], dtype=float).copy(),
-                neighbour_ids=ordered,
-                neighbour_poses=poses[ordered].copy(),
-                neighbour_controls=velocities[ordered].copy(),
-                n_connected=int(is_conn.sum()),
-                obstacle_ids=obs,
-                obstacle_points=ob_points[obs, i].copy(),
-                obstacle_curvature=ob_curv[obs, i].copy(),
+                neighbour_ids=nb_ids[nb].copy(),
+                neighbour_poses=nb_poses[nb].copy(),
+                neighbour_controls=nb_velocities[nb].copy(),
+                n_connected=int(n_connected[i]),
+                obstacle_ids=ob_id[ob].copy(),
+                obstacle_points=ob_points[ob].copy(),
+                obstacle_curvature=ob_curv[ob].copy(),
                 params=qp,
-                obstacle_heading_active=obs_heading,
-                agent_heading_active=nb_heading,
+                obstacle_heading_active=obs_heading[ob].copy(),
+                agent_heading_active=nb_heading[nb].copy(),
             )
         )
     return problems
+
+
+def _neighbour_rows(sets: list[np.ndarray], groups: np.ndarray,
+                    connected_edges: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every agent's N_i in the order of ``LocalProblem.neighbour_ids``: the
+    connected neighbours N~_i first (the pairs of ``connected_edges``, or every
+    same-group neighbour), each part in increasing index.
+
+    Returns
+    -------
+    agents, ids : ndarray of int, shape (J,)
+        Row r is neighbour ``ids[r]`` of agent ``agents[r]``; agents in increasing order.
+    n_connected : ndarray of int, shape (N,)
+        |N~_i|.
+    """
+    n = len(sets)
+    agents = np.repeat(np.arange(n), [len(nb) for nb in sets])
+    ids = np.concatenate([np.empty(0, dtype=int), *sets]).astype(int)
+    if connected_edges is None:
+        connected = groups[ids] == groups[agents]
+    else:
+        edges = np.asarray(connected_edges, dtype=int).reshape(-1, 2)
+        keys = np.concatenate((edges[:, 0] * n + edges[:, 1], edges[:, 1] * n + edges[:, 0]))
+        connected = np.isin(agents * n + ids, keys)
+    order = np.lexsort((~connected, agents))  # stable: each part keeps its increasing order
+    return agents, ids[order], np.bincount(agents[connected], minlength=n)
 
 
 def _obstacles_in_range(dist: np.ndarray, radius: float, decisions: DecisionLog | None) -> np.ndarray:

@@ -34,7 +34,7 @@ import numpy as np
 
 from ..decisions import DecisionKind, DecisionLog
 
-__all__ = ["HeadingScope", "HeadingScopeRule", "heading_masks"]
+__all__ = ["HeadingScope", "HeadingScopeRule", "heading_masks", "heading_masks_all"]
 
 
 class HeadingScope(enum.Enum):
@@ -84,6 +84,24 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
+def _scope_values(rule: HeadingScopeRule, poses: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """The quantity each row's test compares (module docstring): ``||q||`` (m)
+    under ``radius``, ``|wrap(theta_i - atan2(q))|`` (rad, 0 at ``q = 0``) under
+    ``cone``; ``q`` from each row's pose (K, 3) to its target (K, 2)."""
+    q = np.asarray(targets, dtype=float).reshape(-1, 2) - poses[:, :2]
+    if rule.scope is HeadingScope.RADIUS:
+        return np.linalg.norm(q, axis=1)
+    ahead = np.linalg.norm(q, axis=1) == 0.0
+    return np.where(ahead, 0.0, np.abs(_wrap(poses[:, 2] - np.arctan2(q[:, 1], q[:, 0]))))
+
+
+def _scope_test(rule: HeadingScopeRule) -> tuple[str, float, str]:
+    """The test name, bound and units of ``rule``'s decisions."""
+    if rule.scope is HeadingScope.RADIUS:
+        return "heading_radius", rule.radius, "m"
+    return "heading_cone", rule.cone, "rad"
+
+
 def heading_masks(rule: HeadingScopeRule, agent: int, pose: np.ndarray, obstacle_ids: np.ndarray,
                   obstacle_points: np.ndarray, neighbour_ids: np.ndarray, neighbour_positions: np.ndarray,
                   decisions: DecisionLog | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -112,16 +130,52 @@ def heading_masks(rule: HeadingScopeRule, agent: int, pose: np.ndarray, obstacle
         return np.ones(m, dtype=bool), np.ones(n, dtype=bool)
     log = decisions or DecisionLog()
     p = np.asarray(pose, dtype=float)
+    test, bound, units = _scope_test(rule)
     out = []
     for kind, ids, targets in ((DecisionKind.OBSTACLE, obstacle_ids, obstacle_points),
                                (DecisionKind.NEIGHBOUR, neighbour_ids, neighbour_positions)):
-        q = np.asarray(targets, dtype=float).reshape(-1, 2) - p[:2]
         subjects = np.column_stack((np.full(len(ids), agent), np.asarray(ids, dtype=int))).reshape(-1, 2)
-        if rule.scope is HeadingScope.RADIUS:
-            mask = log.test_many(kind, subjects, "heading_radius", np.linalg.norm(q, axis=1), "<=", rule.radius)
-        else:
-            ahead = np.linalg.norm(q, axis=1) == 0.0
-            off = np.where(ahead, 0.0, np.abs(_wrap(p[2] - np.arctan2(q[:, 1], q[:, 0]))))
-            mask = log.test_many(kind, subjects, "heading_cone", off, "<=", rule.cone, units="rad")
-        out.append(np.asarray(mask, dtype=bool))
+        values = _scope_values(rule, np.broadcast_to(p, (len(ids), 3)), targets)
+        out.append(np.asarray(log.test_many(kind, subjects, test, values, "<=", bound, units=units), dtype=bool))
     return out[0], out[1]
+
+
+def heading_masks_all(rule: HeadingScopeRule, poses: np.ndarray, obstacle_rows: tuple[np.ndarray, ...],
+                      neighbour_rows: tuple[np.ndarray, ...],
+                      decisions: DecisionLog | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`heading_masks` of every agent at once.
+
+    Parameters
+    ----------
+    rule : HeadingScopeRule
+    poses : ndarray, shape (N, 3)
+    obstacle_rows : (agents, ids, points), shapes (K,), (K,), (K, 2)
+        The rows (3c) of every agent -- agent i, obstacle l in M_i, its closest
+        point p_o --, agents in increasing order.
+    neighbour_rows : (agents, ids, positions), shapes (J,), (J,), (J, 2)
+        Likewise for the rows (3e).
+    decisions : DecisionLog, optional
+        Takes every test, agent by agent, in the order of :func:`heading_masks`.
+
+    Returns
+    -------
+    obstacles, neighbours : ndarray of bool, shapes (K,) and (J,)
+    """
+    rows = ((DecisionKind.OBSTACLE, *obstacle_rows), (DecisionKind.NEIGHBOUR, *neighbour_rows))
+    if rule.scope is HeadingScope.ALL:
+        return np.ones(len(obstacle_rows[0]), dtype=bool), np.ones(len(neighbour_rows[0]), dtype=bool)
+    log = decisions or DecisionLog()
+    p = np.asarray(poses, dtype=float)
+    test, bound, units = _scope_test(rule)
+    eps = log.tolerances.state(bound)
+    values = [_scope_values(rule, p[agents], targets) for _, agents, _, targets in rows]
+    masks = [v <= bound for v in values]
+    # test_many decides a subject differently only at a near-tie (or records every test)
+    near = [agents[np.abs(v - bound) <= eps] for (_, agents, _, _), v in zip(rows, values)]
+    logged = range(len(p)) if log.record_all else np.unique(np.concatenate(near))
+    for agent in logged:
+        for (kind, agents, ids, _), v, mask in zip(rows, values, masks):
+            lo, hi = np.searchsorted(agents, [agent, agent + 1])
+            subjects = np.column_stack((agents[lo:hi], ids[lo:hi])).astype(int).reshape(-1, 2)
+            mask[lo:hi] = log.test_many(kind, subjects, test, v[lo:hi], "<=", bound, units=units)
+    return masks[0], masks[1]

@@ -7,11 +7,13 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import reference
 from reference.decisions import DecisionKind, DecisionLog
 from reference.qp.build import local_problems
-from reference.qp.heading_scope import HeadingScope, HeadingScopeRule, heading_masks
+from reference.qp.heading_scope import HeadingScope, HeadingScopeRule, heading_masks, heading_masks_all
 
 POSE = np.array([0.0, 0.0, 0.0])
 # obstacle points: 0.4 m dead ahead; 0.8 m to the left (exactly 90 degrees); 0.3 m behind
@@ -105,3 +107,39 @@ def test_the_rule_named_by_options_or_readings():
     assert (rule.scope, rule.radius, rule.cone) == (HeadingScope.RADIUS, 1.5, math.pi / 2)
     with pytest.raises(ValueError):
         HeadingScopeRule.from_values({"heading_scope": "custom"})
+
+
+def _rows(rng, n, per_agent):
+    """Rows (agents, ids, targets) of ``n`` agents, some targets exactly 0.5 m
+    away along an axis or exactly at the agent (near-ties and q = 0)."""
+    counts = rng.integers(0, per_agent + 1, n)
+    agents = np.repeat(np.arange(n), counts)
+    ids = np.concatenate([np.sort(rng.choice(20, c, replace=False)) for c in counts]).astype(int)
+    offsets = rng.uniform(-1.0, 1.0, (len(agents), 2))
+    special = rng.integers(0, 4, len(agents))
+    offsets[special == 1] = [0.5, 0.0]
+    offsets[special == 2] = [0.0, 0.0]
+    return agents, ids, offsets
+
+
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 6),
+       scope=st.sampled_from([HeadingScope.RADIUS, HeadingScope.CONE, HeadingScope.ALL]),
+       record_all=st.booleans())
+@settings(max_examples=60, deadline=None)
+def test_all_agents_at_once_is_agent_by_agent(seed, n, scope, record_all):
+    """heading_masks_all: the masks and decision records of heading_masks
+    called agent by agent, bit for bit and in the same order."""
+    rng = np.random.default_rng(seed)
+    poses = np.column_stack((rng.uniform(-2, 2, (n, 2)), rng.choice([0.0, math.pi / 2, 1.0], n)))
+    rule = HeadingScopeRule(scope, radius=0.5, cone=math.pi / 2)
+    ob_agent, ob_ids, ob_off = _rows(rng, n, 3)
+    nb_agent, nb_ids, nb_off = _rows(rng, n, 4)
+    ob_points, nb_positions = poses[ob_agent, :2] + ob_off, poses[nb_agent, :2] + nb_off
+    log_all, log_each = DecisionLog(record_all=record_all), DecisionLog(record_all=record_all)
+    obs, nbs = heading_masks_all(rule, poses, (ob_agent, ob_ids, ob_points), (nb_agent, nb_ids, nb_positions), log_all)
+    for i in range(n):
+        o, b = ob_agent == i, nb_agent == i
+        want_obs, want_nb = heading_masks(rule, i, poses[i], ob_ids[o], ob_points[o], nb_ids[b], nb_positions[b],
+                                          log_each)
+        assert obs[o].tolist() == want_obs.tolist() and nbs[b].tolist() == want_nb.tolist()
+    assert [r.to_json() for r in log_all.records] == [r.to_json() for r in log_each.records]
