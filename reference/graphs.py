@@ -50,7 +50,12 @@ def normalize_edges(edges: Iterable[Sequence[int]] | np.ndarray) -> np.ndarray:
         k = int(np.flatnonzero(arr[:, 0] == arr[:, 1])[0])
         raise ValueError(f"edge {arr[k].tolist()} is a self-loop")
     pairs = np.column_stack((arr.min(axis=1), arr.max(axis=1)))
-    return np.unique(pairs, axis=0).reshape(-1, 2) if len(pairs) else np.empty((0, 2), dtype=int)
+    if not len(pairs):
+        return np.empty((0, 2), dtype=int)
+    pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+    first = np.ones(len(pairs), dtype=bool)  # the rows np.unique(pairs, axis=0) keeps
+    first[1:] = (pairs[1:] != pairs[:-1]).any(axis=1)
+    return pairs[first]
 
 
 def adjacency(n: int, edges: Iterable[Sequence[int]] | np.ndarray) -> list[frozenset[int]]:
@@ -132,11 +137,10 @@ def lambda2(adj: Adjacency, nodes: Iterable[int], *, without_edge: tuple[int, in
         return float("inf")
     index = {v: k for k, v in enumerate(nodes)}
     a = np.zeros((len(nodes), len(nodes)))
-    banned = None if without_edge is None else frozenset(without_edge)
+    banned = None if without_edge is None else set(without_edge)
     for v in nodes:
-        for w in adj[v]:
-            if w in index and (banned is None or frozenset((v, w)) != banned):
-                a[index[v], index[w]] = 1.0
+        row = [index[w] for w in adj[v] if w in index and not (banned is not None and {v, w} == banned)]
+        a[index[v], row] = 1.0
     lap = np.diag(a.sum(axis=1)) - a
     value = float(np.linalg.eigvalsh(lap)[1])
     return max(value, 0.0) if abs(value) < 1e-12 else value

@@ -104,3 +104,27 @@ def test_lambda2_and_connectivity_of_small_graphs():
     assert lambda2(complete, range(4)) == pytest.approx(4.0)
     assert diameter(path, range(4)) == 3
     assert hop_neighbourhood(path, 0, 2) == frozenset({0, 1, 2})
+
+
+@given(st.lists(st.tuples(st.integers(0, 6), st.integers(0, 6)).filter(lambda e: e[0] != e[1]), max_size=25))
+def test_normalize_edges_is_the_unique_sorted_rows(edges):
+    arr = np.asarray(edges, dtype=int).reshape(-1, 2)
+    want = np.unique(np.sort(arr, axis=1), axis=0).reshape(-1, 2)
+    got = normalize_edges(edges)
+    assert got.dtype == want.dtype and got.tolist() == want.tolist()
+
+
+@given(st.lists(st.tuples(st.integers(0, 6), st.integers(0, 6)).filter(lambda e: e[0] != e[1]), max_size=25),
+       st.sets(st.integers(0, 6)), st.integers(0, 6), st.integers(0, 6))
+def test_lambda2_is_that_of_the_induced_laplacian(edges, nodes, a, b):
+    """Bit for bit the second eigenvalue of D - A of the induced subgraph minus (a, b)."""
+    adj = adjacency(7, edges)
+    order = sorted(nodes)
+    kept = {frozenset(e) for e in edges} - {frozenset((a, b))}
+    got = lambda2(adj, nodes, without_edge=(a, b))
+    if len(order) <= 1:
+        assert got == float("inf")
+    else:
+        mat = np.array([[1.0 if frozenset((v, w)) in kept else 0.0 for w in order] for v in order])
+        value = float(np.linalg.eigvalsh(np.diag(mat.sum(axis=1)) - mat)[1])
+        assert got == (max(value, 0.0) if abs(value) < 1e-12 else value)
