@@ -140,27 +140,29 @@ def local_problems(
     velocities = (np.zeros_like(neighbour_controls) if neighbour_velocity == NeighbourVelocity.ZERO
                   else np.asarray(neighbour_controls, float))
     nb_poses, nb_velocities = poses[nb_ids], velocities[nb_ids]
-    nb_bounds = np.searchsorted(nb_agent, np.arange(n + 1))
-    ob_bounds = np.searchsorted(ob_agent, np.arange(n + 1))
+    goals, u_prev = np.asarray(goals, dtype=float), np.asarray(u_prev, dtype=float)
+    nb_bounds = np.searchsorted(nb_agent, np.arange(n + 1)).tolist()
+    ob_bounds = np.searchsorted(ob_agent, np.arange(n + 1)).tolist()
     problems = []
     for i in range(n):
+        # the row arrays are this step's own: each problem takes its disjoint slice of them
         nb, ob = slice(nb_bounds[i], nb_bounds[i + 1]), slice(ob_bounds[i], ob_bounds[i + 1])
         problems.append(
             LocalProblem(
                 agent=i,
                 pose=poses[i].copy(),
-                goal=np.asarray(goals[i], dtype=float).copy(),
-                u_prev=np.asarray(u_prev[i], dtype=float).copy(),
-                neighbour_ids=nb_ids[nb].copy(),
-                neighbour_poses=nb_poses[nb].copy(),
-                neighbour_controls=nb_velocities[nb].copy(),
+                goal=goals[i].copy(),
+                u_prev=u_prev[i].copy(),
+                neighbour_ids=nb_ids[nb],
+                neighbour_poses=nb_poses[nb],
+                neighbour_controls=nb_velocities[nb],
                 n_connected=int(n_connected[i]),
-                obstacle_ids=ob_id[ob].copy(),
-                obstacle_points=ob_points[ob].copy(),
-                obstacle_curvature=ob_curv[ob].copy(),
+                obstacle_ids=ob_id[ob],
+                obstacle_points=ob_points[ob],
+                obstacle_curvature=ob_curv[ob],
                 params=qp,
-                obstacle_heading_active=obs_heading[ob].copy(),
-                agent_heading_active=nb_heading[nb].copy(),
+                obstacle_heading_active=obs_heading[ob],
+                agent_heading_active=nb_heading[nb],
             )
         )
     return problems
