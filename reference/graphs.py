@@ -137,10 +137,11 @@ def lambda2(adj: Adjacency, nodes: Iterable[int], *, without_edge: tuple[int, in
         return float("inf")
     index = {v: k for k, v in enumerate(nodes)}
     a = np.zeros((len(nodes), len(nodes)))
-    banned = None if without_edge is None else set(without_edge)
     for v in nodes:
-        row = [index[w] for w in adj[v] if w in index and not (banned is not None and {v, w} == banned)]
-        a[index[v], row] = 1.0
+        a[index[v], [index[w] for w in adj[v] if w in index]] = 1.0
+    if without_edge is not None and all(v in index for v in without_edge):
+        p, q = index[without_edge[0]], index[without_edge[1]]
+        a[p, q] = a[q, p] = 0.0
     lap = np.diag(a.sum(axis=1)) - a
     value = float(np.linalg.eigvalsh(lap)[1])
     return max(value, 0.0) if abs(value) < 1e-12 else value
