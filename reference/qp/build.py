@@ -50,6 +50,14 @@ def neighbour_sets(poses: np.ndarray, radius: float, decisions: DecisionLog | No
         (i, j), i < j); the relation is symmetric, so one decision serves
         both agents' sets.
     """
+    agents, ids = _neighbour_pairs(poses, radius, decisions)
+    bounds = np.searchsorted(agents, np.arange(len(poses) + 1)).tolist()
+    return [ids[lo:hi] for lo, hi in zip(bounds[:-1], bounds[1:])]
+
+
+def _neighbour_pairs(poses: np.ndarray, radius: float, decisions: DecisionLog | None) -> tuple[np.ndarray, np.ndarray]:
+    """The sets of :func:`neighbour_sets` as rows: neighbour ``ids[r]`` of agent
+    ``agents[r]``, sorted by agent, then by neighbour."""
     points = np.asarray(poses, dtype=float)[:, :2]
     eps = 0.0 if decisions is None else decisions.tolerances.state(radius)
     pairs, dist = pairs_within(points, radius, slack=eps)
@@ -59,8 +67,7 @@ def neighbour_sets(poses: np.ndarray, radius: float, decisions: DecisionLog | No
         keep = decisions.test_many(DecisionKind.NEIGHBOUR, pairs, "within", dist, "<=", radius)
     both = np.concatenate((pairs[keep], pairs[keep][:, ::-1])).astype(int).reshape(-1, 2)
     both = both[np.lexsort((both[:, 1], both[:, 0]))]
-    counts = np.bincount(both[:, 0], minlength=len(points))
-    return np.split(both[:, 1].copy(), np.cumsum(counts)[:-1])
+    return both[:, 0], both[:, 1]
 
 
 def obstacle_features(scenario: Scenario, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -130,7 +137,7 @@ def local_problems(
     poses = np.asarray(poses, dtype=float)
     n = len(poses)
     radius = scenario.params.sensing_radius
-    nb_agent, nb_ids, n_connected = _neighbour_rows(neighbour_sets(poses, radius, decisions), scenario.groups,
+    nb_agent, nb_ids, n_connected = _neighbour_rows(*_neighbour_pairs(poses, radius, decisions), scenario.groups,
                                                     connected_edges)
     ob_points, ob_curv, ob_dist = obstacle_features(scenario, poses)
     ob_id, ob_agent = np.nonzero(_obstacles_in_range(ob_dist, radius, decisions).T)[::-1]
@@ -168,11 +175,12 @@ def local_problems(
     return problems
 
 
-def _neighbour_rows(sets: list[np.ndarray], groups: np.ndarray,
+def _neighbour_rows(agents: np.ndarray, ids: np.ndarray, groups: np.ndarray,
                     connected_edges: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every agent's N_i in the order of ``LocalProblem.neighbour_ids``: the
-    connected neighbours N~_i first (the pairs of ``connected_edges``, or every
-    same-group neighbour), each part in increasing index.
+    """Every agent's N_i (rows of :func:`_neighbour_pairs`) in the order of
+    ``LocalProblem.neighbour_ids``: the connected neighbours N~_i first (the
+    pairs of ``connected_edges``, or every same-group neighbour), each part in
+    increasing index.
 
     Returns
     -------
@@ -181,9 +189,7 @@ def _neighbour_rows(sets: list[np.ndarray], groups: np.ndarray,
     n_connected : ndarray of int, shape (N,)
         |N~_i|.
     """
-    n = len(sets)
-    agents = np.repeat(np.arange(n), [len(nb) for nb in sets])
-    ids = np.concatenate([np.empty(0, dtype=int), *sets]).astype(int)
+    n = len(groups)
     if connected_edges is None:
         connected = groups[ids] == groups[agents]
     else:
