@@ -14,6 +14,8 @@ same rule with its own code, and a test compares the two.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -23,6 +25,9 @@ __all__ = ["distance", "candidate_pairs", "pairs_within"]
 # that no pair the rule accepts is lost to the tree's own arithmetic
 _SEARCH_SLACK = 1e-6
 
+# below this many points every pair is a candidate: cheaper than building a tree
+_ALL_PAIRS_UP_TO = 48
+
 
 def distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``||a - b||`` along the last axis (m): the distance of the rule."""
@@ -30,7 +35,8 @@ def distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def candidate_pairs(points: np.ndarray, radius: float) -> np.ndarray:
-    """Pairs (i < j) that may be within ``radius``: a superset of the rule's pairs.
+    """Pairs (i < j) that may be within ``radius``: a superset of the rule's pairs
+    (a k-d tree's, or every pair of a few points).
 
     Parameters
     ----------
@@ -45,9 +51,19 @@ def candidate_pairs(points: np.ndarray, radius: float) -> np.ndarray:
     p = np.asarray(points, dtype=float)[:, :2]
     if len(p) < 2:
         return np.empty((0, 2), dtype=int)
+    if len(p) <= _ALL_PAIRS_UP_TO:
+        return _all_pairs(len(p))
     pairs = cKDTree(p).query_pairs(radius * (1 + _SEARCH_SLACK) + 1e-12, output_type="ndarray")
     pairs = np.sort(np.asarray(pairs, dtype=int).reshape(-1, 2), axis=1)
     return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+@functools.lru_cache(maxsize=None)
+def _all_pairs(n: int) -> np.ndarray:
+    """Every pair (i < j) of n points, sorted (read-only)."""
+    pairs = np.column_stack(np.triu_indices(n, 1)).astype(int).reshape(-1, 2)
+    pairs.setflags(write=False)
+    return pairs
 
 
 def pairs_within(points: np.ndarray, radius: float, *, slack: float = 0.0) -> tuple[np.ndarray, np.ndarray]:

@@ -45,3 +45,18 @@ def test_controller_and_checker_agree_on_boundary_points(centres, radius, angle)
     assert pairs_within(p, radius)[0].tolist() == expected
     assert checker_edges(p, radius).tolist() == expected
     assert controller_edges(p, np.zeros(len(p), int), radius).tolist() == expected
+
+
+@given(st.integers(0, 2**32 - 1), st.integers(2, 60), st.floats(0.1, 3.0))
+def test_every_pair_of_a_few_points_and_the_tree_give_the_same_pairs(seed, n, radius):
+    import reference.proximity as proximity
+
+    points = np.random.default_rng(seed).uniform(-3, 3, (n, 2))
+    points[1] = points[0] + [radius, 0.0]  # one pair at the radius (as rounded)
+    few = pairs_within(points, radius, slack=1e-9)
+    saved, proximity._ALL_PAIRS_UP_TO = proximity._ALL_PAIRS_UP_TO, 0
+    try:
+        tree = pairs_within(points, radius, slack=1e-9)
+    finally:
+        proximity._ALL_PAIRS_UP_TO = saved
+    assert few[0].tolist() == tree[0].tolist() and few[1].tobytes() == tree[1].tobytes()
