@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["wrap_angle", "clip_controls", "integrate", "arc"]
+__all__ = ["wrap_angle", "clip_controls", "integrate", "arc", "normalized_sinc"]
+
+_EPS = float(np.finfo(float).eps)
 
 
 def wrap_angle(theta: np.ndarray | float) -> np.ndarray:
@@ -54,10 +56,21 @@ def arc(poses: np.ndarray, controls: np.ndarray, tau: np.ndarray | float) -> np.
     x, y, theta = poses[:, 0], poses[:, 1], poses[:, 2]
     v, omega = controls[:, 0], controls[:, 1]
     half = omega * t / 2
-    chord = v * t * np.sinc(half / np.pi)  # np.sinc(s) = sin(pi s) / (pi s)
+    chord = v * t * normalized_sinc(half / np.pi)
     heading = theta + half
-    out = np.stack((x + chord * np.cos(heading), y + chord * np.sin(heading), theta + omega * t), axis=-1)
+    end_x, end_y, end_theta = x + chord * np.cos(heading), y + chord * np.sin(heading), theta + omega * t
+    out = np.empty(end_x.shape + (3,))
+    out[..., 0], out[..., 1], out[..., 2] = end_x, end_y, end_theta
     return out
+
+
+def normalized_sinc(s: np.ndarray) -> np.ndarray:
+    """``np.sinc(s)`` = sin(pi s) / (pi s) of a float array, with NumPy's own
+    arithmetic (pi s replaced by machine epsilon where it is 0), without its
+    per-call dtype lookup."""
+    y = np.pi * np.asarray(s, dtype=float)
+    y = np.where(y, y, _EPS)
+    return np.sin(y) / y
 
 
 def integrate(poses: np.ndarray, controls: np.ndarray, dt: float) -> np.ndarray:

@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from reference import arc, clip_controls, integrate, wrap_angle
+from reference.dynamics import normalized_sinc
 
 
 def _ode(t, z, v, w):
@@ -57,3 +58,26 @@ def test_clip_and_wrap() -> None:
     np.testing.assert_allclose(clip_controls(np.array([[1.0, -5.0], [-0.1, 0.5]]), 0.3, 2.0), [[0.3, -2.0], [-0.1, 0.5]])
     assert wrap_angle(np.pi) == -np.pi
     np.testing.assert_allclose(wrap_angle(np.array([3 * np.pi / 2, -3 * np.pi / 2])), [-np.pi / 2, np.pi / 2])
+
+
+@given(st.lists(st.one_of(st.floats(-1e3, 1e3), st.just(0.0), st.floats(-1e-300, 1e-300)), min_size=1, max_size=20))
+def test_normalized_sinc_is_numpys_bit_for_bit(values):
+    s = np.asarray(values, dtype=float)
+    assert normalized_sinc(s).tobytes() == np.sinc(s).tobytes()
+
+
+@given(st.integers(0, 2**32 - 1), st.integers(0, 6), st.booleans())
+def test_arc_is_the_stacked_closed_form_bit_for_bit(seed, n, many):
+    rng = np.random.default_rng(seed)
+    poses = rng.uniform(-3, 3, (n, 3))
+    controls = np.column_stack((rng.uniform(-0.3, 0.3, n), rng.choice([0.0, 1e-9, 2.0, -1.3], n)))
+    tau = rng.uniform(0, 0.5, 4) if many else 0.1
+    t = np.asarray(tau).reshape(-1, 1) if many else np.asarray(tau)
+    v, omega = controls[:, 0], controls[:, 1]
+    half = omega * t / 2
+    chord = v * t * np.sinc(half / np.pi)
+    heading = poses[:, 2] + half
+    want = np.stack((poses[:, 0] + chord * np.cos(heading), poses[:, 1] + chord * np.sin(heading),
+                     poses[:, 2] + omega * t), axis=-1)
+    got = arc(poses, controls, tau)
+    assert got.shape == want.shape and got.tobytes() == want.tobytes()
