@@ -140,6 +140,7 @@ def local_problems(
     nb_agent, nb_ids, n_connected = _neighbour_rows(*_neighbour_pairs(poses, radius, decisions), scenario.groups,
                                                     connected_edges)
     ob_points, ob_curv, ob_dist = obstacle_features(scenario, poses)
+    # M_i of every agent as rows (obstacle ob_id[r] of agent ob_agent[r]), agent by agent
     ob_id, ob_agent = np.nonzero(_obstacles_in_range(ob_dist, radius, decisions).T)[::-1]
     ob_points, ob_curv = ob_points[ob_id, ob_agent], ob_curv[ob_id, ob_agent]
     obs_heading, nb_heading = heading_masks_all(scope, poses, (ob_agent, ob_id, ob_points),
