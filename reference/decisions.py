@@ -247,6 +247,24 @@ class DecisionLog:
                            units, True)
         return result
 
+    def test_many_lazy(self, kind: DecisionKind, subjects_of: Callable[[np.ndarray], np.ndarray], test: str,
+                       values: np.ndarray, relation: str, bound: float, *, epsilon: float | None = None,
+                       units: str = "m") -> np.ndarray:
+        """:meth:`test_many` with the subjects built only for the tests it records.
+
+        ``subjects_of(rows)`` gives the subjects (K', s) of the tests ``rows``
+        (indices into ``values``): the near-ties, or every test when
+        ``record_all``.  Results and records are those of :meth:`test_many`.
+        """
+        eps = self.tolerances.state(bound) if epsilon is None else float(epsilon)
+        values = np.asarray(values, dtype=float)
+        result = _RELATIONS[relation](values, float(bound)).astype(bool)
+        rows = np.arange(len(values)) if self.record_all else np.flatnonzero(np.abs(values - bound) <= eps)
+        if len(rows):
+            result[rows] = self.test_many(kind, subjects_of(rows), test, values[rows], relation, bound,
+                                          epsilon=eps, units=units)
+        return result
+
     def choose(self, kind: DecisionKind, subject: Sequence[int], test: str, options: Sequence[Any],
                scores: Sequence[float], *, uncertainty: float | Sequence[float] | None = None, best: str = "min",
                units: str = "", record: bool = True) -> Any:

@@ -207,6 +207,9 @@ def _obstacles_in_range(dist: np.ndarray, radius: float, decisions: DecisionLog 
     if decisions is None or not dist.size:
         return dist <= radius
     m, n = dist.shape
-    subjects = np.column_stack((np.tile(np.arange(n), m), np.repeat(np.arange(m), n)))  # (i, l)
-    flat = decisions.test_many(DecisionKind.OBSTACLE, subjects, "within", dist.ravel(), "<=", radius)
+
+    def subjects(rows: np.ndarray) -> np.ndarray:  # (i, l) of the flat index l * n + i
+        return np.column_stack((rows % n, rows // n))
+
+    flat = decisions.test_many_lazy(DecisionKind.OBSTACLE, subjects, "within", dist.ravel(), "<=", radius)
     return flat.reshape(m, n)

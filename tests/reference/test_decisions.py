@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from reference.decisions import DecisionKind, DecisionLog, DecisionRecord, TieTolerances
 
@@ -110,3 +112,22 @@ def test_records_survive_json():
 def test_tolerances_must_be_non_negative():
     with pytest.raises(ValueError):
         TieTolerances(relative=-1.0)
+
+
+@given(st.lists(st.sampled_from([0.2, 0.5, 0.5 + 1e-12, 0.5 - 1e-12, 0.9, float("inf")]), max_size=12),
+       st.booleans(), st.sampled_from(["<=", "<", ">=", ">"]), st.booleans())
+def test_lazy_subjects_give_the_results_and_records_of_test_many(values, record_all, relation, force):
+    subjects = np.column_stack((np.arange(len(values)), 10 + np.arange(len(values)))).reshape(-1, 2)
+    forced = {("obstacle", (1, 11), "within"): False} if force else None
+    eager, lazy = DecisionLog(forced=forced, record_all=record_all), DecisionLog(forced=forced, record_all=record_all)
+    want = eager.test_many(DecisionKind.OBSTACLE, subjects, "within", np.asarray(values), relation, 0.5)
+    asked: list[list[int]] = []
+
+    def subjects_of(rows):
+        asked.append(rows.tolist())
+        return subjects[rows]
+
+    got = lazy.test_many_lazy(DecisionKind.OBSTACLE, subjects_of, "within", np.asarray(values), relation, 0.5)
+    assert got.tolist() == want.tolist()
+    assert [r.to_json() for r in lazy.records] == [r.to_json() for r in eager.records]
+    assert sum(map(len, asked)) <= (len(values) if record_all else len(lazy.records))
