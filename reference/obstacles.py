@@ -172,7 +172,8 @@ class ObstacleArrays:
             curvature[self.circles] = np.linalg.norm(p[None] - self.centers, axis=-1)
         if len(self.boxes):  # Box.closest_feature
             clipped_to = np.clip(p[None], self.mins, self.maxs)
-            corner = ((p[None] < self.mins) | (p[None] > self.maxs)).all(axis=-1)
+            clipped = (p[None] < self.mins) | (p[None] > self.maxs)
+            corner = clipped[..., 0] & clipped[..., 1]
             closest[self.boxes] = clipped_to
             curvature[self.boxes] = np.where(corner, np.linalg.norm(p[None] - clipped_to, axis=-1), np.inf)
         for k, polygon in self.polygons:

@@ -195,8 +195,11 @@ def _neighbour_rows(agents: np.ndarray, ids: np.ndarray, groups: np.ndarray,
         connected = groups[ids] == groups[agents]
     else:
         edges = np.asarray(connected_edges, dtype=int).reshape(-1, 2)
-        keys = np.concatenate((edges[:, 0] * n + edges[:, 1], edges[:, 1] * n + edges[:, 0]))
-        connected = np.isin(agents * n + ids, keys)
+        keys = np.sort(np.concatenate((edges[:, 0] * n + edges[:, 1], edges[:, 1] * n + edges[:, 0])))
+        rows = agents * n + ids
+        # membership of each row's key among the sorted edge keys
+        found = keys[np.minimum(np.searchsorted(keys, rows), len(keys) - 1)] if len(keys) else np.full(len(rows), -1)
+        connected = found == rows
     order = np.lexsort((~connected, agents))  # stable: each part keeps its increasing order
     return agents, ids[order], np.bincount(agents[connected], minlength=n)
 

@@ -172,7 +172,8 @@ def heading_masks_all(rule: HeadingScopeRule, poses: np.ndarray, obstacle_rows: 
     masks = [v <= bound for v in values]
     # test_many decides a subject differently only at a near-tie (or records every test)
     near = [agents[np.abs(v - bound) <= eps] for (_, agents, _, _), v in zip(rows, values)]
-    logged = range(len(p)) if log.record_all else np.unique(np.concatenate(near))
+    near_agents = np.concatenate(near)
+    logged = range(len(p)) if log.record_all else (np.unique(near_agents) if len(near_agents) else ())
     for agent in logged:
         for (kind, agents, ids, _), v, mask in zip(rows, values, masks):
             lo, hi = np.searchsorted(agents, [agent, agent + 1])
