@@ -9,6 +9,7 @@ package checks the same facts with its own code, docs/architecture.md).
 
 from __future__ import annotations
 
+import functools
 from collections import deque
 from typing import Iterable, Sequence
 
@@ -136,12 +137,21 @@ def lambda2(adj: Adjacency, nodes: Iterable[int], *, without_edge: tuple[int, in
     if len(nodes) <= 1:
         return float("inf")
     index = {v: k for k, v in enumerate(nodes)}
-    a = np.zeros((len(nodes), len(nodes)))
-    for v in nodes:
-        a[index[v], [index[w] for w in adj[v] if w in index]] = 1.0
-    if without_edge is not None and all(v in index for v in without_edge):
-        p, q = index[without_edge[0]], index[without_edge[1]]
-        a[p, q] = a[q, p] = 0.0
+    banned = None if without_edge is None else frozenset(without_edge)
+    arcs = sorted((index[v], index[w]) for v in nodes for w in adj[v]
+                  if w in index and (banned is None or frozenset((v, w)) != banned))
+    return _laplacian_lambda2(len(nodes), tuple(arcs))
+
+
+@functools.lru_cache(maxsize=4096)
+def _laplacian_lambda2(m: int, arcs: tuple[tuple[int, int], ...]) -> float:
+    """lambda2 of D - A for A[p, q] = 1 on ``arcs`` of nodes 0..m-1.  The local
+    graphs of the auction are few shapes that recur from step to step, so each
+    spectrum is computed once."""
+    a = np.zeros((m, m))
+    if arcs:
+        p, q = np.asarray(arcs).T
+        a[p, q] = 1.0
     lap = np.diag(a.sum(axis=1)) - a
     value = float(np.linalg.eigvalsh(lap)[1])
     return max(value, 0.0) if abs(value) < 1e-12 else value
