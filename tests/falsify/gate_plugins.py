@@ -169,7 +169,8 @@ def rounding_the_other_way(scenario):
 
 class _FlippedRow:
     """The OSQP build with one assembly bug: the v coefficient of the agent-distance
-    barrier row (3d) of neighbour slot 1 has the wrong sign."""
+    barrier row (3d) of neighbour slot 1 has the wrong sign (in the build's NumPy path, whose
+    assembly is a step of its own; the compiled kernel assembles and solves in one call)."""
 
     def __init__(self):
         from reference.qp.osqp_build import OSQPBuildSolver
@@ -182,7 +183,7 @@ class _FlippedRow:
                 batch.A[:, pattern.pos_v[row]] *= -1.0
                 return batch
 
-        self.inner = Flipped()
+        self.inner = Flipped(kernel="numpy")
 
     def solve(self, problem):
         return self.inner.solve(problem)
