@@ -84,7 +84,7 @@ def valid_scenario(base: Scenario, shift: np.ndarray) -> Scenario | None:
 
 
 class _Search:
-    """The optimizers' :class:`~.optimizers.SearchProblem`: repair, simulate, count, keep failures."""
+    """The optimizers' :class:`~.optimizer_protocol.SearchProblem`: repair, simulate, count, keep failures."""
 
     def __init__(self, base: Scenario, evaluate: Evaluator, target: str, watched: Sequence[str], budget: int,
                  box: PerturbationBox) -> None:

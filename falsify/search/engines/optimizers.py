@@ -41,11 +41,12 @@ generator: every optimizer sees random's first points before it climbs.
 
 from __future__ import annotations
 
-from typing import Callable, Protocol
+from typing import Callable
 
 import numpy as np
 
 from . import staliro_peers
+from .optimizer_protocol import Optimizer, SearchProblem
 
 __all__ = ["SearchProblem", "Optimizer", "OPTIMIZERS", "DEFAULT_OPTIMIZER", "make_optimizer",
            "UniformRandom", "DifferentialEvolution", "CMAES", "DualAnnealing"]
@@ -61,28 +62,6 @@ stay near a point that does not violate, where uniform sampling reaches the
 corners at once; in the falsification benchmark that made it slower than
 random on the problems random solves in a few simulations
 (docs/search-bench.md)."""
-
-
-class SearchProblem(Protocol):
-    """What an optimizer sees: the dimension, the objective and the validity of a point."""
-
-    dim: int
-
-    def objective(self, x: np.ndarray) -> float:  # pragma: no cover - protocol
-        """The value to minimise at ``x`` in [0, 1]^dim (one simulation); raises to end the search."""
-        ...
-
-    def valid(self, x: np.ndarray) -> bool:  # pragma: no cover - protocol
-        ...
-
-
-class Optimizer(Protocol):
-    """``run(problem, rng)``: call ``problem.objective`` until it raises."""
-
-    name: str
-
-    def run(self, problem: SearchProblem, rng: np.random.Generator) -> None:  # pragma: no cover - protocol
-        ...
 
 
 def _uniform_valid(problem: SearchProblem, rng: np.random.Generator) -> np.ndarray:

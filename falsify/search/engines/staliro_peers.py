@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 
 if TYPE_CHECKING:
-    from .optimizers import SearchProblem
+    from .optimizer_protocol import SearchProblem
 
 __all__ = ["PEERS", "available", "PsyTaliroOptimizer"]
 
@@ -40,7 +40,7 @@ def available() -> bool:
 
 
 class PsyTaliroOptimizer:
-    """One of psy-taliro's optimizers behind the :class:`~falsify.search.engines.optimizers.Optimizer` protocol."""
+    """One of psy-taliro's optimizers behind the :class:`~falsify.search.engines.optimizer_protocol.Optimizer` protocol."""
 
     def __init__(self, kind: str) -> None:
         if kind not in ("random", "annealing"):
