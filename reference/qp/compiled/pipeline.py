@@ -150,6 +150,8 @@ def _pipeline(head, params, two, counts, points, curvature, nb_poses, nb_control
               Mp, Np, Cp, alpha_bounds, template, pos_v, pos_w, pos_alpha, theta_rows, row_slot, row_sign, row_kind,
               row_local, row_count, row_pos, row_col, indptr, row_of, y_last, has_last, threshold,
               tol_primal, tol_dual, tol_comp, violation_tol, max_iter):
+    """The kernel of :func:`solve_problems`: the arguments of ``_assemble_blocks``, the pattern's row
+    tables, the previous multipliers and the tolerances in; the blocks, the answers and their spec order out."""
     status, P, q, A, lo, hi, var_mask, row_mask = _assemble_blocks(
         head, params, two, counts, points, curvature, nb_poses, nb_controls, obstacle_active, agent_active,
         Mp, Np, Cp, alpha_bounds, template, pos_v, pos_w, pos_alpha, theta_rows, row_slot, row_sign, row_kind,
