@@ -20,6 +20,7 @@ connectivity constraints (the first c neighbours, see ``LocalProblem``).
 
 from __future__ import annotations
 
+import copy
 import enum
 import math
 from dataclasses import dataclass, field
@@ -211,10 +212,14 @@ class LocalProblem:
         )
 
     def with_goal(self, goal: np.ndarray) -> "LocalProblem":
-        """The same instance driving toward ``goal`` (for temporary-goal probes)."""
-        import dataclasses
+        """The same instance driving toward ``goal`` (for temporary-goal probes).
 
-        return dataclasses.replace(self, goal=np.asarray(goal, dtype=float))
+        A copy with the goal replaced: the other fields were checked when this
+        instance was made, and the goal takes part in no check.
+        """
+        twin = copy.copy(self)
+        object.__setattr__(twin, "goal", np.asarray(goal, dtype=float))
+        return twin
 
     def to_json(self) -> dict[str, Any]:
         """A JSON object that :meth:`from_json` reads back exactly (the heading
