@@ -237,7 +237,7 @@ class DecisionLog:
         eps = self.tolerances.state(bound) if epsilon is None else float(epsilon)
         values = np.asarray(values, dtype=float)
         result = _RELATIONS[relation](values, float(bound)).astype(bool)
-        near = np.flatnonzero(np.abs(values - bound) <= eps)
+        near = self.near_tie_rows(values, bound, epsilon=eps)
         for k in near:
             result[k] = self._take(kind, tuple(subjects[k]), test, bool(result[k]), (not bool(result[k]),),
                                    abs(float(values[k]) - bound), eps, units, False)
@@ -246,6 +246,12 @@ class DecisionLog:
                 self._take(kind, tuple(subjects[k]), test, bool(result[k]), (), abs(float(values[k]) - bound), eps,
                            units, True)
         return result
+
+    def near_tie_rows(self, values: np.ndarray, bound: float, *, epsilon: float | None = None) -> np.ndarray:
+        """Indices of the ``values`` within ``epsilon`` (default: the state epsilon of ``bound``) of
+        ``bound``: the tests :meth:`test_many` records as near-ties and may decide either way."""
+        eps = self.tolerances.state(bound) if epsilon is None else float(epsilon)
+        return np.flatnonzero(np.abs(np.asarray(values, dtype=float) - bound) <= eps)
 
     def test_many_lazy(self, kind: DecisionKind, subjects_of: Callable[[np.ndarray], np.ndarray], test: str,
                        values: np.ndarray, relation: str, bound: float, *, epsilon: float | None = None,
@@ -259,7 +265,7 @@ class DecisionLog:
         eps = self.tolerances.state(bound) if epsilon is None else float(epsilon)
         values = np.asarray(values, dtype=float)
         result = _RELATIONS[relation](values, float(bound)).astype(bool)
-        rows = np.arange(len(values)) if self.record_all else np.flatnonzero(np.abs(values - bound) <= eps)
+        rows = np.arange(len(values)) if self.record_all else self.near_tie_rows(values, bound, epsilon=eps)
         if len(rows):
             result[rows] = self.test_many(kind, subjects_of(rows), test, values[rows], relation, bound,
                                           epsilon=eps, units=units)

@@ -169,7 +169,7 @@ class ObstacleArrays:
             r = np.linalg.norm(d, axis=-1, keepdims=True)
             scale = np.where(r > self.radii, self.radii / np.where(r > 0, r, 1.0), 1.0)
             closest[self.circles] = self.centers + d * scale
-            curvature[self.circles] = np.linalg.norm(p[None] - self.centers, axis=-1)
+            curvature[self.circles] = r[..., 0]
         if len(self.boxes):  # Box.closest_feature
             clipped_to = np.clip(p[None], self.mins, self.maxs)
             clipped = (p[None] < self.mins) | (p[None] > self.maxs)

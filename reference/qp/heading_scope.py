@@ -167,11 +167,10 @@ def heading_masks_all(rule: HeadingScopeRule, poses: np.ndarray, obstacle_rows: 
     log = decisions or DecisionLog()
     p = np.asarray(poses, dtype=float)
     test, bound, units = _scope_test(rule)
-    eps = log.tolerances.state(bound)
     values = [_scope_values(rule, p[agents], targets) for _, agents, _, targets in rows]
     masks = [v <= bound for v in values]
     # test_many decides a subject differently only at a near-tie (or records every test)
-    near = [agents[np.abs(v - bound) <= eps] for (_, agents, _, _), v in zip(rows, values)]
+    near = [agents[log.near_tie_rows(v, bound)] for (_, agents, _, _), v in zip(rows, values)]
     near_agents = np.concatenate(near)
     logged = range(len(p)) if log.record_all else (np.unique(near_agents) if len(near_agents) else ())
     for agent in logged:

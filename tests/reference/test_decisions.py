@@ -131,3 +131,12 @@ def test_lazy_subjects_give_the_results_and_records_of_test_many(values, record_
     assert got.tolist() == want.tolist()
     assert [r.to_json() for r in lazy.records] == [r.to_json() for r in eager.records]
     assert sum(map(len, asked)) <= (len(values) if record_all else len(lazy.records))
+
+
+@given(values=st.lists(st.floats(0.9, 1.1), min_size=1, max_size=20), bound=st.sampled_from([1.0, 1.05]))
+def test_the_near_tie_rows_are_the_tests_test_many_records(values, bound) -> None:
+    log = DecisionLog()
+    near = log.near_tie_rows(values, bound)
+    log.test_many(DecisionKind.NEIGHBOUR, np.arange(len(values))[:, None], "within", values, "<=", bound)
+    assert [r.subject[0] for r in log.records] == near.tolist()
+    assert all(abs(values[k] - bound) <= log.tolerances.state(bound) for k in near)
