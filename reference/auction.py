@@ -376,6 +376,7 @@ def run_auction(
     group: int = 0,
     decisions: DecisionLog | None = None,
     position_uncertainty: float = 0.0,
+    prepare: Callable[[Sequence[tuple[int, int]]], None] | None = None,
 ) -> AuctionOutcome:
     """Run the three steps of Sec. III-C for one group.
 
@@ -397,6 +398,10 @@ def run_auction(
         acceptance against ``min_bid`` (A37 near-ties).
     position_uncertainty : float
         Uncertainty (m) of each d_next (see :func:`select_and_bid`).
+    prepare : callable(pairs), optional
+        Called once, before the first ``evaluate``, with every (i, j) the
+        auction will evaluate, in the order it evaluates them (so that a
+        caller can solve their QPs together).
 
     Returns
     -------
@@ -409,8 +414,11 @@ def run_auction(
     members = sorted(int(v) for v in members)
     bids: dict[int, AgentBid] = {}
     widths: dict[int, float] = {}
+    safe_sets = {i: safe_neighbours(adj, i, params.safe_hops) for i in members}
+    if prepare is not None:
+        prepare([(i, j) for i in members for j in safe_sets[i]])
     for i in members:
-        safe = safe_neighbours(adj, i, params.safe_hops)
+        safe = safe_sets[i]
         outcomes = [evaluate(i, j) for j in safe]
         speeds = [o[1] for o in outcomes]
         bids[i] = select_and_bid(

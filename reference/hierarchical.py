@@ -153,6 +153,18 @@ class HierarchicalController:
         """One solve; the input the agent would apply (A13 fallback) and whether it failed."""
         self.extra_solves += 1
         sol = self.solver.solve(problem)
+        return (*self._applied(problem, sol),)
+
+    def _solve_together(self, problems: list[LocalProblem]) -> list[tuple[np.ndarray, LocalSolution, bool]]:
+        """:meth:`_solve` of each problem, in one call of the solver's ``solve_many`` when it has one."""
+        many = getattr(self.solver, "solve_many", None)
+        if not callable(many) or not problems:
+            return [self._solve(p) for p in problems]
+        self.extra_solves += len(problems)
+        return [self._applied(p, sol) for p, sol in zip(problems, many(problems))]
+
+    def _applied(self, problem: LocalProblem, sol: LocalSolution) -> tuple[np.ndarray, LocalSolution, bool]:
+        """The input the agent would apply under ``sol`` (A13 fallback), ``sol``, and whether it failed."""
         if sol.status.ok:
             return np.asarray(sol.u, dtype=float), sol, False
         u = problem.u_prev if self.options.fallback == Fallback.PREVIOUS else np.zeros(2)
@@ -310,14 +322,27 @@ class HierarchicalController:
         adj = self.graph.adjacency
         cache: dict[tuple[int, int], tuple[LocalProblem, LocalSolution, np.ndarray, bool]] = {}
 
-        def without(i: int, j: int) -> tuple[LocalProblem, LocalSolution | None, np.ndarray, bool]:
-            """QP(N~_i minus j): its problem, solution, the input applied, failed."""
+        def dropped(i: int, j: int) -> int | None:
+            """The place of j among i's connected neighbours; None when j is out of range (no
+            constraint to drop, A12)."""
             pr = problems[i]
             connected = pr.neighbour_ids[: pr.n_connected].tolist()
-            if j not in connected:  # j out of range: no constraint to drop (A12)
-                return pr, None, controls[i], False
+            return connected.index(j) if j in connected else None
+
+        def prepare(pairs: list[tuple[int, int]]) -> None:
+            """Solve QP(N~_i minus j) of every pair the auction evaluates, together."""
+            todo = [(i, j, k) for i, j in pairs if (i, j) not in cache and (k := dropped(i, j)) is not None]
+            subs = [problems[i].without_connection(k) for i, _, k in todo]
+            for (i, j, _), sub, (u, sol, failed) in zip(todo, subs, self._solve_together(subs)):
+                cache[(i, j)] = (sub, sol, u, failed)
+
+        def without(i: int, j: int) -> tuple[LocalProblem, LocalSolution | None, np.ndarray, bool]:
+            """QP(N~_i minus j): its problem, solution, the input applied, failed."""
+            k = dropped(i, j)
+            if k is None:
+                return problems[i], None, controls[i], False
             if (i, j) not in cache:
-                sub = pr.without_connection(connected.index(j))
+                sub = problems[i].without_connection(k)
                 u, sol, failed = self._solve(sub)
                 cache[(i, j)] = (sub, sol, u, failed)
             return cache[(i, j)]
@@ -331,7 +356,7 @@ class HierarchicalController:
         speed_with = {i: abs(float(controls[i, 0])) for i in members}
         # one-step distances carry the QP speed accuracy over one period (A37)
         outcome = run_auction(adj, members, d_now, speed_with, evaluate, self.options.auction, group=group,
-                              decisions=log, position_uncertainty=2 * dt * log.tolerances.qp_speed)
+                              decisions=log, position_uncertainty=2 * dt * log.tolerances.qp_speed, prepare=prepare)
         events.append(outcome.event())
         if outcome.removed is None:
             return controls, records

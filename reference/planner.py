@@ -246,11 +246,12 @@ class Planner:
         return out, leaders
 
     def _trigger(self, s: GroupState, p: np.ndarray, goals: np.ndarray, measured_speeds: np.ndarray,
-                 log: DecisionLog) -> tuple[int, bool, float, np.ndarray]:
+                 log: DecisionLog) -> tuple[int, bool, float, int]:
         """The trigger of group ``s`` this step (A19), on the history that ends with ``p``.
 
         Returns the new count of slow steps, whether the trigger fires, the
-        mean speed it compared with u_min and the speeds Algorithm 1 reads.
+        mean speed it compared with u_min and the window of the speeds
+        Algorithm 1 reads (:meth:`_speeds`).
         """
         prm = self.params
         g = s.group
@@ -266,15 +267,18 @@ class Planner:
             slow = s.slow_steps + 1 if not done else 0
             fire = w >= prm.trigger_window and log.test(DecisionKind.TRIGGER, (g,), "mean_speed", mean, "<",
                                                         prm.u_min, units="m/s")
-            speeds_used = (np.linalg.norm(p - self.history[-1 - w], axis=1) / (w * prm.dt)
-                           if w > 0 else measured_speeds)
-        else:
-            speeds_used = measured_speeds
-            mean = group_mean_speed(measured_speeds, members)
-            below = log.test(DecisionKind.TRIGGER, (g,), "mean_speed", mean, "<", prm.u_min, units="m/s")
-            slow = s.slow_steps + 1 if (below and not done) else 0
-            fire = slow >= prm.trigger_window
-        return slow, fire, mean, speeds_used
+            return slow, fire, mean, w
+        mean = group_mean_speed(measured_speeds, members)
+        below = log.test(DecisionKind.TRIGGER, (g,), "mean_speed", mean, "<", prm.u_min, units="m/s")
+        slow = s.slow_steps + 1 if (below and not done) else 0
+        return slow, slow >= prm.trigger_window, mean, 0
+
+    def _speeds(self, p: np.ndarray, window: int, measured_speeds: np.ndarray) -> np.ndarray:
+        """The speeds Algorithm 1 reads: the net speeds over the trigger's ``window`` (steps of history),
+        or the measured speeds when it is 0."""
+        if window > 0:
+            return np.linalg.norm(p - self.history[-1 - window], axis=1) / (window * self.params.dt)
+        return measured_speeds
 
     def update(
         self,
@@ -325,22 +329,29 @@ class Planner:
                     events.append(ModeEndEvent(int(g), reason))
                     s = replace(s, mode=GroupMode.FREE, mode_steps=0, assignment=None, slow_steps=0)
             self.states[g] = s
-        in_force, _ = self.goals_in_force(p, goals, log, sight)
+        targets, leaders = self._targets(p, goals, log, sight)
+        in_force = self._goals_from(targets, p, goals)
         self.history = [*self.history[-prm.trigger_window:], p.copy()]
+        assigned = False
         for g in self.group_ids:
             s = self.states[g]
             members = self.members[g]
-            slow, fire, mean, speeds_used = self._trigger(s, p, goals, measured_speeds, log)
+            slow, fire, mean, window = self._trigger(s, p, goals, measured_speeds, log)
             s = replace(s, slow_steps=slow)
             if step >= prm.trigger_grace and fire:
                 events.append(TriggerEvent(int(g), float(mean)))
-                a = assign(g, members, p, goals, in_force, speeds_used, probe, prm, step, free, self.rng, log)
+                a = assign(g, members, p, goals, in_force, self._speeds(p, window, measured_speeds), probe, prm,
+                           step, free, self.rng, log)
                 events.append(a.event())
                 s = GroupState(g, GroupMode.LEADER_FOLLOWER, 0, 0, a)
+                assigned = True
             self.states[g] = s
-        # one evaluation of the targets per step: the sight tests it logs are the step's decisions
-        targets, leaders = self._targets(p, goals, log, sight)
-        qp_goals = self._goals_from(targets, p, goals)
+        # the targets depend only on the modes and assignments: only a new assignment changes them
+        # (the sight tests they log are the step's decisions, each recorded once)
+        qp_goals = in_force
+        if assigned:
+            targets, leaders = self._targets(p, goals, log, sight)
+            qp_goals = self._goals_from(targets, p, goals)
         if prm.follow_point is FollowPoint.SIGHT:
             for g, s in self.states.items():
                 if s.mode is GroupMode.LEADER_FOLLOWER and s.assignment is not None:

@@ -4,6 +4,7 @@ fallback for failed solves (A13) and one ``qp.csv`` record per solve."""
 from __future__ import annotations
 
 import enum
+import math
 from typing import Any, Sequence
 
 import numpy as np
@@ -28,24 +29,26 @@ FALLBACKS = tuple(f.value for f in Fallback)
 
 def qp_record(problem: LocalProblem, solution: LocalSolution, applied: np.ndarray, fallback: bool) -> dict[str, Any]:
     """The ``qp.csv`` row of one solve (without the step)."""
-    layout = problem.layout
-    alphas = solution.z[layout.alphas] if solution.z is not None and layout.alphas.stop > layout.alphas.start else np.empty(0)
-    delta = solution.block(layout, "delta")
+    z = solution.z
+    # z holds u, every alpha, then delta (``VariableLayout``), whatever the counts
+    alphas = np.empty(0) if z is None else z[2:-2]
+    delta_p, delta_theta = (math.nan, math.nan) if z is None else z[-2:].tolist()
+    v, omega = np.asarray(applied, dtype=float).tolist()
     return {
         "agent": problem.agent,
         "status": solution.status.value,
         "objective": float(solution.objective),
         "solve_time": float(solution.solve_time),
         "fallback": int(fallback),
-        "v": float(applied[0]),
-        "omega": float(applied[1]),
+        "v": v,
+        "omega": omega,
         "n_neighbours": problem.n_neighbours,
         "n_connected": problem.n_connected,
         "n_obstacles": problem.n_obstacles,
-        "delta_p": float(delta[0]),
-        "delta_theta": float(delta[1]),
-        "alpha_min": float(alphas.min()) if alphas.size else float("nan"),
-        "alpha_max": float(alphas.max()) if alphas.size else float("nan"),
+        "delta_p": delta_p,
+        "delta_theta": delta_theta,
+        "alpha_min": float(alphas.min()) if alphas.size else math.nan,
+        "alpha_max": float(alphas.max()) if alphas.size else math.nan,
     }
 
 

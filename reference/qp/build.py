@@ -148,19 +148,19 @@ def local_problems(
     velocities = (np.zeros_like(neighbour_controls) if neighbour_velocity == NeighbourVelocity.ZERO
                   else np.asarray(neighbour_controls, float))
     nb_poses, nb_velocities = poses[nb_ids], velocities[nb_ids]
-    goals, u_prev = np.asarray(goals, dtype=float), np.asarray(u_prev, dtype=float)
+    # the row arrays are this step's own copies: each problem takes its disjoint rows and slices of them
+    own_poses, goals, u_prev = (np.array(a, dtype=float) for a in (poses, goals, u_prev))
     nb_bounds = np.searchsorted(nb_agent, np.arange(n + 1)).tolist()
     ob_bounds = np.searchsorted(ob_agent, np.arange(n + 1)).tolist()
     problems = []
     for i in range(n):
-        # the row arrays are this step's own: each problem takes its disjoint slice of them
         nb, ob = slice(nb_bounds[i], nb_bounds[i + 1]), slice(ob_bounds[i], ob_bounds[i + 1])
         problems.append(
             LocalProblem(
                 agent=i,
-                pose=poses[i].copy(),
-                goal=goals[i].copy(),
-                u_prev=u_prev[i].copy(),
+                pose=own_poses[i],
+                goal=goals[i],
+                u_prev=u_prev[i],
                 neighbour_ids=nb_ids[nb],
                 neighbour_poses=nb_poses[nb],
                 neighbour_controls=nb_velocities[nb],

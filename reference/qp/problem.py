@@ -20,7 +20,6 @@ connectivity constraints (the first c neighbours, see ``LocalProblem``).
 
 from __future__ import annotations
 
-import copy
 import enum
 import math
 from dataclasses import dataclass, field
@@ -174,6 +173,8 @@ class LocalProblem:
         for name, size in (("obstacle_heading_active", len(self.obstacle_ids)),
                            ("agent_heading_active", len(self.neighbour_ids))):
             value = getattr(self, name)
+            if isinstance(value, np.ndarray) and value.dtype == np.bool_ and value.shape == (size,):
+                continue  # already a mask of the right size (the step's sensing hands out such slices)
             mask = np.ones(size, dtype=bool) if value is None else np.asarray(value, dtype=bool).reshape(-1)
             if mask.shape != (size,):
                 raise ValueError(f"{name}: expected {size} entries, got {mask.size}")
@@ -217,8 +218,8 @@ class LocalProblem:
         A copy with the goal replaced: the other fields were checked when this
         instance was made, and the goal takes part in no check.
         """
-        twin = copy.copy(self)
-        object.__setattr__(twin, "goal", np.asarray(goal, dtype=float))
+        twin = object.__new__(type(self))
+        twin.__dict__.update(self.__dict__, goal=np.asarray(goal, dtype=float))
         return twin
 
     def to_json(self) -> dict[str, Any]:

@@ -243,6 +243,24 @@ def test_hand_built_auction_removes_the_winners_choice():
     assert set(ev) >= {"group", "safe_sets", "choices", "bids", "rounds", "winner", "removed"}
 
 
+def test_prepare_sees_every_evaluated_pair_once_and_in_order_before_the_first_evaluation():
+    adj = adjacency(4, [(0, 1), (1, 2), (2, 3), (0, 3), (0, 2)])
+    calls: list[tuple[int, int]] = []
+    prepared: list[list[tuple[int, int]]] = []
+
+    def evaluate(i, j):
+        assert prepared, "evaluate before prepare"
+        calls.append((i, j))
+        return (0.5, 0.3) if (i, j) == (1, 2) else (1.0, 0.1)
+
+    out = run_auction(adj, [3, 1, 0, 2], {i: 1.0 for i in range(4)}, {i: 0.1 for i in range(4)}, evaluate,
+                      AuctionParams(epsilon=0.1), prepare=prepared.append)
+    assert prepared == [calls] and len(calls) == len(set(calls)) == 10
+    assert [i for i, _ in calls] == sorted(i for i, _ in calls)      # members in increasing order
+    assert out.removed == run_auction(adj, range(4), {i: 1.0 for i in range(4)}, {i: 0.1 for i in range(4)},
+                                      evaluate, AuctionParams(epsilon=0.1)).removed == (1, 2)
+
+
 def test_auction_on_a_tree_removes_nothing():
     adj = adjacency(3, [(0, 1), (1, 2)])
     out = run_auction(adj, range(3), {i: 1.0 for i in range(3)}, {i: 0.1 for i in range(3)}, lambda i, j: (1.0, 0.3))

@@ -309,7 +309,7 @@ class _Recorder:
 
     def __init__(self, inner):
         self.inner = inner
-        self.steps: list[list[LocalProblem]] = []
+        self.steps: list[list[LocalProblem]] = []     # the problems of each solve_many call
         self.single: list[LocalProblem] = []
 
     def solve_many(self, problems):
@@ -355,7 +355,9 @@ def test_the_closed_loop_runs_cover_the_builtin_scenarios():
 @pytest.mark.parametrize("run", sorted(_RUNS))
 def test_every_problem_of_a_closed_loop(run):
     recorder = _harvest(run)
-    assert len(recorder.steps) == 30
+    n_agents = len(recorder.steps[0])
+    # one call per step with every agent's QP (3), and the auctions' calls with their QP(N~_i minus j)
+    assert sum(len(step) == n_agents for step in recorder.steps) >= 30 and len(recorder.steps) > 30
     for step in recorder.steps:
         _assert_same(step, _build_padding(step))
         for problem in step:

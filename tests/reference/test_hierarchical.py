@@ -325,3 +325,45 @@ def test_closed_loop_cbfqp_stalls(name):
 def test_closed_loop_hierarchical_reaches_every_goal(name):
     trace = closed_loop(name, "hierarchical")
     assert trace.summary["agents_at_goal"] == trace.n_agents, _describe(trace)
+
+
+class _SolveOnly:
+    """The exact solver without its ``solve_many``: every QP is solved on its own."""
+
+    def __init__(self) -> None:
+        from reference.qp.exact import ExactKernelSolver
+
+        self.inner = ExactKernelSolver()
+
+    def solve(self, problem: LocalProblem) -> LocalSolution:
+        return self.inner.solve(problem)
+
+
+class _CountingMany(_SolveOnly):
+    """The exact solver, counting the problems it is handed together."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.together: list[int] = []
+
+    def solve_many(self, problems):
+        self.together.append(len(problems))
+        return self.inner.solve_many(problems)
+
+
+def test_auction_qps_solved_together_decide_as_when_solved_one_by_one():
+    """The auction hands its QP(N~_i minus j) to ``solve_many`` in one call; with a stateless
+    solver every control, event and decision is the one of the one-by-one solves."""
+    s = reference.builtin_scenario("narrow")
+    together, alone = _CountingMany(), _SolveOnly()
+    a = reference.simulate(s, HierarchicalController(s, solver=together), steps=22, stop_at_goal=False)
+    b = reference.simulate(s, HierarchicalController(s, solver=alone), steps=22, stop_at_goal=False)
+    assert np.array_equal(a.controls, b.controls) and np.array_equal(a.poses, b.poses)
+    assert a.events == b.events and a.decisions == b.decisions
+    assert all(np.array_equal(x, y) for x, y in zip(a.edges, b.edges))
+    auctions = [e for e in a.events if e["kind"] == "auction"]
+    evaluated = sum(len(v) for e in auctions for v in e["safe_sets"].values())
+    assert len(auctions) >= 4 and evaluated > 0
+    # besides the 22 steps' calls of every agent's QP, the auctions' calls hold several problems each
+    batched = [k for k in together.together if k != s.n_agents]
+    assert max(batched) > 1 and sum(batched) >= evaluated

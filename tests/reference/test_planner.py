@@ -329,3 +329,22 @@ def test_follow_standoff_stops_short_of_the_leader():
     q[0] = [0.3, 0.0]  # already within the stand-off: hold position
     s = planner.update(1, q, goals, np.zeros(4), lambda i, g: 0.1)
     assert np.allclose(s.qp_goals[0], [0.3, 0.0])
+
+
+@pytest.mark.parametrize("speed_rule", [TriggerSpeed.INSTANT, TriggerSpeed.NET])
+@pytest.mark.parametrize("follow", [FollowTarget.TRACK, FollowTarget.FIXED])
+def test_each_steps_qp_goals_and_leaders_are_the_goals_in_force_of_its_modes(speed_rule, follow):
+    """``update`` evaluates the targets again only after a new assignment; what it returns is
+    always what ``goals_in_force`` gives for the modes it leaves."""
+    rng = np.random.default_rng(7)
+    p, goals = _line_group()
+    planner = Planner(np.zeros(4, int), PlannerParams(trigger_window=2, trigger_grace=0, trigger_speed=speed_rule,
+                                                       follow=follow, max_mode_steps=6))
+    assigned = 0
+    for k in range(60):
+        p = p + rng.normal(0.0, 0.001, p.shape) + (0.02 if k % 20 > 12 else 0.0)
+        s = planner.update(k, p, goals, np.abs(rng.normal(0.0, 0.02, 4)), lambda i, g: 0.1 * (i + 1))
+        assigned += sum(e.kind.value == "planner.assign" for e in s.events)
+        qp_goals, leaders = planner.goals_in_force(p, goals)
+        assert np.array_equal(s.qp_goals, qp_goals) and np.array_equal(s.leaders, leaders)
+    assert assigned >= 2
