@@ -99,10 +99,11 @@ def find_swaps(
     to_goal = goals - p
     dist_goal = np.linalg.norm(to_goal, axis=1)
     ready = (step - np.asarray(last_swap)) >= params.cooldown
-    candidates = [i for i in range(n) if ready[i] and slow_steps[i] >= params.window]
+    candidates = np.flatnonzero(ready & (np.asarray(slow_steps) >= params.window)).tolist()
     if not candidates:
         return []
     at_goal = log.test_many(swap, np.arange(n)[:, None], "at_goal", dist_goal, "<=", params.at_goal_radius)
+    blockers = np.flatnonzero(ready & at_goal).tolist()    # the agents that may block a stuck one
     used: set[int] = set()
     swaps: list[tuple[int, int]] = []
     cos_max = math.cos(params.block_angle)
@@ -110,8 +111,8 @@ def find_swaps(
         if i in used or not log.test(swap, (i,), "stuck_far", dist_goal[i], ">=", params.stuck_radius):
             continue
         partners, reach = [], []
-        for j in range(n):
-            if j == i or j in used or not ready[j] or not at_goal[j]:
+        for j in blockers:
+            if j == i or j in used:
                 continue
             if params.same_group and groups[j] != groups[i]:
                 continue

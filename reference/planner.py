@@ -224,6 +224,7 @@ class Planner:
         p = np.asarray(positions, dtype=float)[:, :2]
         out: dict[int, tuple[np.ndarray, bool]] = {}
         leaders = np.full(len(p), -1, dtype=int)
+        to_goal = np.linalg.norm(p - terminal_goals, axis=1)
         for g, s in self.states.items():
             a = s.assignment
             if s.mode is not GroupMode.LEADER_FOLLOWER or a is None:
@@ -233,8 +234,7 @@ class Planner:
             for k, parent in a.parents.items():
                 leaders[k] = parent
                 if prm.follow is FollowTarget.TRACK:
-                    far = float(np.linalg.norm(p[k] - terminal_goals[k]))
-                    if not log.test(DecisionKind.TEMP_GOAL, (k,), "follower_far", far, ">=", prm.d_min):
+                    if not log.test(DecisionKind.TEMP_GOAL, (k,), "follower_far", float(to_goal[k]), ">=", prm.d_min):
                         continue
                     target = p[parent]
                     if prm.follow_point is FollowPoint.SIGHT:

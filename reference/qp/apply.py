@@ -31,7 +31,7 @@ def qp_record(problem: LocalProblem, solution: LocalSolution, applied: np.ndarra
     """The ``qp.csv`` row of one solve (without the step)."""
     z = solution.z
     # z holds u, every alpha, then delta (``VariableLayout``), whatever the counts
-    alphas = np.empty(0) if z is None else z[2:-2]
+    alpha_min, alpha_max = _value_range([] if z is None else z[2:-2].tolist())
     delta_p, delta_theta = (math.nan, math.nan) if z is None else z[-2:].tolist()
     v, omega = np.asarray(applied, dtype=float).tolist()
     return {
@@ -47,9 +47,16 @@ def qp_record(problem: LocalProblem, solution: LocalSolution, applied: np.ndarra
         "n_obstacles": problem.n_obstacles,
         "delta_p": delta_p,
         "delta_theta": delta_theta,
-        "alpha_min": float(alphas.min()) if alphas.size else math.nan,
-        "alpha_max": float(alphas.max()) if alphas.size else math.nan,
+        "alpha_min": alpha_min,
+        "alpha_max": alpha_max,
     }
+
+
+def _value_range(values: list[float]) -> tuple[float, float]:
+    """(min, max) of ``values`` as NumPy's ``min``/``max`` give them: NaN when one is NaN or there is none."""
+    if not values or any(map(math.isnan, values)):
+        return math.nan, math.nan
+    return min(values), max(values)
 
 
 def solve_all(

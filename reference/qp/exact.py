@@ -56,6 +56,7 @@ class ExactKernelSolver:
         if not problems:
             return []
         from .compiled.pipeline import solve_problems
+        from .compiled.step import Settled
 
         began = time.perf_counter()
         bounded = any(math.isfinite(p.params.alpha_min) or math.isfinite(p.params.alpha_max) for p in problems)
@@ -63,11 +64,9 @@ class ExactKernelSolver:
                               max(p.n_connected for p in problems), bounded)
         K = len(problems)
         run = solve_problems(problems, padding, np.zeros((K, 0)), np.zeros(K, bool), ARBITER_TOLERANCES)
-        step = run.step
-        accepted = step.accepted.tolist()
+        accepted = (run.settled != Settled.NO).tolist()
         objective = run.objective.tolist()
-        res = step.residuals
-        residuals = zip(res.primal.tolist(), res.dual.tolist(), res.complementarity.tolist())
+        residuals = run.residuals.tolist()      # rows (primal, dual, complementarity)
         shared = (time.perf_counter() - began) / K
         out: list[LocalSolution] = []
         for k, (problem, ok, f, (r_p, r_d, r_c)) in enumerate(zip(problems, accepted, objective, residuals)):
