@@ -125,5 +125,5 @@ class CBFQPController:
             qp=records,
             qp_status=tuple(s.status.value for s in solutions),
             decisions=tuple(log.records),
-            problems=tuple(problems),
+            problems=problems,
         )

@@ -9,7 +9,7 @@ optional diagnostics that the simulator writes into the trace.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Protocol, runtime_checkable
+from typing import Any, Callable, Mapping, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
@@ -67,9 +67,10 @@ class Decision:
     decisions : tuple of DecisionRecord
         The step's discrete decisions that were near-ties or produced an
         event, with their margins (``reference.decisions``; ``decisions.csv``).
-    problems : tuple of LocalProblem, optional
+    problems : sequence of LocalProblem, optional
         In memory only: the QP (3) instance each agent's control came from
-        (after any auction re-solve), for checks that re-solve it.
+        (after any auction re-solve), for checks that re-solve it; item i is
+        agent i's (a ``reference.qp.StepProblems`` makes each on first use).
     """
 
     controls: np.ndarray
@@ -81,7 +82,7 @@ class Decision:
     events: tuple[Any, ...] = field(default_factory=tuple)
     columns: Mapping[str, np.ndarray] = field(default_factory=dict)
     decisions: tuple[Any, ...] = field(default_factory=tuple)
-    problems: tuple[Any, ...] | None = None
+    problems: Sequence[Any] | None = None
 
 
 @runtime_checkable

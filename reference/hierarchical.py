@@ -282,15 +282,15 @@ class HierarchicalController:
         triggered = {e.group for e in plan.events if isinstance(e, TriggerEvent)}
 
         # 4. QP(N~_i) for every agent
-        problems = [b.with_goal(plan.qp_goals[i]) for i, b in enumerate(base)]
+        problems = base.with_goals(plan.qp_goals)
         controls, _solutions, records_t = solve_all(self.solver, problems, fallback=opt.fallback)
         records = list(records_t)
-        final_problems = list(problems)
+        replaced: dict[int, LocalProblem] = {}   # the problems whose auction answer is applied
 
         # 5. auctions (Sec. III-C)
         for g in self._auction_groups(state.step, triggered):
             controls, records = self._auction(g, problems, controls, records, plan.qp_goals, events, log,
-                                              final_problems)
+                                              replaced)
 
         self.u_prev = controls.copy()
         return Decision(
@@ -303,7 +303,7 @@ class HierarchicalController:
             events=tuple(events),
             columns={"temp_goal_x": plan.qp_goals[:, 0].copy(), "temp_goal_y": plan.qp_goals[:, 1].copy()},
             decisions=tuple(log.records),
-            problems=tuple(final_problems),
+            problems=tuple(replaced.get(i, p) for i, p in enumerate(problems)) if replaced else problems,
         )
 
     def _auction(
@@ -315,7 +315,7 @@ class HierarchicalController:
         qp_goals: np.ndarray,
         events: list[Event],
         log: DecisionLog,
-        final_problems: list[LocalProblem],
+        replaced: dict[int, LocalProblem],
     ) -> tuple[np.ndarray, list[Mapping[str, Any]]]:
         dt = self.scenario.params.dt
         members = self.scenario.group_members(group).tolist()
@@ -369,5 +369,5 @@ class HierarchicalController:
                 if sol is not None:
                     controls[a] = u
                     records[a] = qp_record(sub, sol, u, failed)
-                    final_problems[a] = sub
+                    replaced[a] = sub
         return controls, records

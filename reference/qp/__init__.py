@@ -4,11 +4,12 @@ from .apply import FALLBACKS, Fallback, qp_record, solve_all
 from .build import NEIGHBOUR_VELOCITIES, NeighbourVelocity, local_problems, neighbour_sets, obstacle_features
 from .certificate import Certificate, DenseQP, certify, dense_qp, row_labels
 from .problem import LocalProblem, LocalQPSolver, LocalSolution, QPParams, SolveStatus, VariableLayout
+from .step_problems import StepProblems
 
 __all__ = [
     "FALLBACKS", "Fallback", "NEIGHBOUR_VELOCITIES", "NeighbourVelocity",
     "qp_record", "solve_all", "LocalProblem", "LocalQPSolver", "LocalSolution", "QPParams", "SolveStatus",
-    "VariableLayout", "local_problems", "neighbour_sets", "obstacle_features",
+    "StepProblems", "VariableLayout", "local_problems", "neighbour_sets", "obstacle_features",
     "Certificate", "DenseQP", "certify", "dense_qp", "row_labels",
 ]
 # The cvxpy reference solver (reference.qp.cvxpy_ref.CvxpyReferenceSolver) is

@@ -10,6 +10,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from .problem import LocalProblem, LocalQPSolver, LocalSolution
+from .step_problems import problem_agents, problem_counts
 
 __all__ = ["Fallback", "FALLBACKS", "solve_all", "qp_record"]
 
@@ -29,22 +30,30 @@ FALLBACKS = tuple(f.value for f in Fallback)
 
 def qp_record(problem: LocalProblem, solution: LocalSolution, applied: np.ndarray, fallback: bool) -> dict[str, Any]:
     """The ``qp.csv`` row of one solve (without the step)."""
+    return _record(problem.agent, (problem.n_obstacles, problem.n_neighbours, problem.n_connected), solution,
+                   applied, fallback)
+
+
+def _record(agent: int, counts: Sequence[int], solution: LocalSolution, applied: np.ndarray,
+            fallback: bool) -> dict[str, Any]:
+    """:func:`qp_record` of agent ``agent``'s problem with (m, n, c) = ``counts``."""
     z = solution.z
     # z holds u, every alpha, then delta (``VariableLayout``), whatever the counts
     alpha_min, alpha_max = _value_range([] if z is None else z[2:-2].tolist())
     delta_p, delta_theta = (math.nan, math.nan) if z is None else z[-2:].tolist()
     v, omega = np.asarray(applied, dtype=float).tolist()
+    m, n, c = counts
     return {
-        "agent": problem.agent,
+        "agent": agent,
         "status": solution.status.value,
         "objective": float(solution.objective),
         "solve_time": float(solution.solve_time),
         "fallback": int(fallback),
         "v": v,
         "omega": omega,
-        "n_neighbours": problem.n_neighbours,
-        "n_connected": problem.n_connected,
-        "n_obstacles": problem.n_obstacles,
+        "n_neighbours": n,
+        "n_connected": c,
+        "n_obstacles": m,
         "delta_p": delta_p,
         "delta_theta": delta_theta,
         "alpha_min": alpha_min,
@@ -88,11 +97,12 @@ def solve_all(
     solutions = list(many(problems)) if callable(many) else [solver.solve(p) for p in problems]
     controls = np.zeros((len(problems), 2))
     records = []
-    for k, (problem, solution) in enumerate(zip(problems, solutions)):
+    for k, (agent, counts, solution) in enumerate(zip(problem_agents(problems), problem_counts(problems).tolist(),
+                                                      solutions)):
         failed = not solution.status.ok
         if not failed:
             controls[k] = solution.u
         elif fallback == Fallback.PREVIOUS:
-            controls[k] = problem.u_prev
-        records.append(qp_record(problem, solution, controls[k], failed))
+            controls[k] = problems[k].u_prev
+        records.append(_record(agent, counts, solution, controls[k], failed))
     return controls, solutions, tuple(records)

@@ -19,7 +19,8 @@ from ..obstacles import obstacle_arrays
 from ..proximity import pairs_within
 from ..scenario import Scenario
 from .heading_scope import HeadingScopeRule, heading_masks_all
-from .problem import LocalProblem, QPParams
+from .problem import QPParams
+from .step_problems import StepProblems
 
 __all__ = ["NeighbourVelocity", "NEIGHBOUR_VELOCITIES", "neighbour_sets", "obstacle_features", "local_problems"]
 
@@ -97,7 +98,7 @@ def local_problems(
     neighbour_velocity: NeighbourVelocity | str = NeighbourVelocity.ZERO,
     decisions: DecisionLog | None = None,
     heading_scope: HeadingScopeRule | None = None,
-) -> list[LocalProblem]:
+) -> StepProblems:
     """The QP (3) instance of every agent at one step.
 
     Parameters
@@ -128,7 +129,8 @@ def local_problems(
 
     Returns
     -------
-    list of LocalProblem, length N
+    StepProblems, length N
+        Agent i's ``LocalProblem`` is item i.
     """
     if neighbour_velocity not in NEIGHBOUR_VELOCITIES:
         raise ValueError(f"neighbour_velocity must be one of {NEIGHBOUR_VELOCITIES}, got {neighbour_velocity!r}")
@@ -147,33 +149,15 @@ def local_problems(
                                                 (nb_agent, nb_ids, poses[nb_ids, :2]), decisions)
     velocities = (np.zeros_like(neighbour_controls) if neighbour_velocity == NeighbourVelocity.ZERO
                   else np.asarray(neighbour_controls, float))
-    nb_poses, nb_velocities = poses[nb_ids], velocities[nb_ids]
     # the row arrays are this step's own copies: each problem takes its disjoint rows and slices of them
-    own_poses, goals, u_prev = (np.array(a, dtype=float) for a in (poses, goals, u_prev))
-    nb_bounds = np.searchsorted(nb_agent, np.arange(n + 1)).tolist()
-    ob_bounds = np.searchsorted(ob_agent, np.arange(n + 1)).tolist()
-    problems = []
-    for i in range(n):
-        nb, ob = slice(nb_bounds[i], nb_bounds[i + 1]), slice(ob_bounds[i], ob_bounds[i + 1])
-        problems.append(
-            LocalProblem(
-                agent=i,
-                pose=own_poses[i],
-                goal=goals[i],
-                u_prev=u_prev[i],
-                neighbour_ids=nb_ids[nb],
-                neighbour_poses=nb_poses[nb],
-                neighbour_controls=nb_velocities[nb],
-                n_connected=int(n_connected[i]),
-                obstacle_ids=ob_id[ob],
-                obstacle_points=ob_points[ob],
-                obstacle_curvature=ob_curv[ob],
-                params=qp,
-                obstacle_heading_active=obs_heading[ob],
-                agent_heading_active=nb_heading[nb],
-            )
-        )
-    return problems
+    return StepProblems(
+        poses=np.array(poses, dtype=float), goals=np.array(goals, dtype=float), u_prev=np.array(u_prev, dtype=float),
+        neighbour_ids=nb_ids, neighbour_poses=poses[nb_ids], neighbour_controls=velocities[nb_ids],
+        agent_heading_active=nb_heading, neighbour_bounds=tuple(np.searchsorted(nb_agent, np.arange(n + 1)).tolist()),
+        n_connected=n_connected, obstacle_ids=ob_id, obstacle_points=ob_points, obstacle_curvature=ob_curv,
+        obstacle_heading_active=obs_heading, obstacle_bounds=tuple(np.searchsorted(ob_agent, np.arange(n + 1)).tolist()),
+        params=qp,
+    )
 
 
 def _neighbour_rows(agents: np.ndarray, ids: np.ndarray, groups: np.ndarray,

@@ -18,7 +18,6 @@ nothing with the kernel.
 
 from __future__ import annotations
 
-import math
 import time
 from typing import Sequence
 
@@ -27,6 +26,7 @@ import numpy as np
 from .arbiter import ARBITER_TOLERANCES, DAQPArbiter
 from .osqp_assembly import padding_for
 from .problem import LocalProblem, LocalSolution, SolveStatus
+from .step_problems import alpha_bounded, problem_counts
 
 __all__ = ["ExactKernelSolver"]
 
@@ -59,9 +59,7 @@ class ExactKernelSolver:
         from .compiled.step import Settled
 
         began = time.perf_counter()
-        bounded = any(math.isfinite(p.params.alpha_min) or math.isfinite(p.params.alpha_max) for p in problems)
-        padding = padding_for(max(p.n_obstacles for p in problems), max(p.n_neighbours for p in problems),
-                              max(p.n_connected for p in problems), bounded)
+        padding = padding_for(*problem_counts(problems).max(axis=0).tolist(), alpha_bounded(problems))
         K = len(problems)
         run = solve_problems(problems, padding, np.zeros((K, 0)), np.zeros(K, bool), ARBITER_TOLERANCES)
         accepted = (run.settled != Settled.NO).tolist()
@@ -69,9 +67,9 @@ class ExactKernelSolver:
         residuals = run.residuals.tolist()      # rows (primal, dual, complementarity)
         shared = (time.perf_counter() - began) / K
         out: list[LocalSolution] = []
-        for k, (problem, ok, f, (r_p, r_d, r_c)) in enumerate(zip(problems, accepted, objective, residuals)):
+        for k, (ok, f, (r_p, r_d, r_c)) in enumerate(zip(accepted, objective, residuals)):
             if not ok:
-                out.append(self.fallback.solve(problem))
+                out.append(self.fallback.solve(problems[k]))
                 self.stats["fallback"] += 1
                 continue
             self.stats["kernel"] += 1

@@ -53,7 +53,6 @@ with the exact solution to ~1e-12.  When it does not, the KKT check at
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, Sequence
@@ -69,6 +68,7 @@ from .osqp_settings import OSQPBuildSettings
 from .osqp_submap import SubMap, capped, submap, within
 from .osqp_workspace import EXACT_INFO, Workspace, osqp_info, solve_status, solved
 from .problem import LocalProblem, LocalSolution, SolveStatus
+from .step_problems import alpha_bounded, problem_agents, problem_counts
 
 if TYPE_CHECKING:
     from .compiled.pipeline import PipelineResult
@@ -270,8 +270,8 @@ class OSQPBuildSolver:
     def _settled_by_kernel(self, problems: Sequence[LocalProblem], run: "PipelineResult",
                            shared: float) -> list[LocalSolution]:
         """The solutions of a step whose every block the compiled kernel settled (``solve_many``'s result)."""
-        for k, problem in enumerate(problems):
-            self._last[problem.agent] = (run.z[k], run.y[k])
+        for k, agent in enumerate(problem_agents(problems)):
+            self._last[agent] = (run.z[k], run.y[k])
         settled_by = self._count_settled(run.settled)
         objective = run.objective.tolist()
         mode = self.settings.mode
@@ -282,10 +282,8 @@ class OSQPBuildSolver:
 
     def _fit(self, problems: Sequence[LocalProblem]) -> Padding:
         """The assembly's padding, grown (and the stored solutions re-padded) until every problem fits."""
-        m = max(p.n_obstacles for p in problems)
-        n = max(p.n_neighbours for p in problems)
-        c = max(p.n_connected for p in problems)
-        bounded = any(math.isfinite(p.params.alpha_min) or math.isfinite(p.params.alpha_max) for p in problems)
+        m, n, c = problem_counts(problems).max(axis=0).tolist()
+        bounded = alpha_bounded(problems)
         if not self._assembly.fits(m, n, c, bounded):
             old, self._assembly = self._assembly, self._assembly.grown(m, n, c, bounded)
             self._repad_last(old)
@@ -323,8 +321,8 @@ class OSQPBuildSolver:
         """Each problem's previous multipliers on the current padding (zeros where none), and which have them."""
         y_last = np.zeros((len(problems), n_con))
         known = np.zeros(len(problems), bool)
-        for k, problem in enumerate(problems):
-            entry = self._last.get(problem.agent)
+        for k, agent in enumerate(problem_agents(problems)):
+            entry = self._last.get(agent)
             if entry is not None:
                 y_last[k] = entry[1]
                 known[k] = True

@@ -43,6 +43,7 @@ import numpy as np
 from ..osqp_assembly import Padding, QPBatch, pattern_for
 from ..osqp_pattern import BlockPattern
 from ..problem import LocalProblem
+from ..step_problems import StepProblems
 from ._jit import jit
 from .slots import AV, AW, BB, LO, block_slots
 
@@ -342,7 +343,13 @@ COUNTS = 3
 
 
 def gather(problems: Sequence[LocalProblem]) -> tuple:
-    """The problems' data as the first ten arguments of :func:`_assemble_blocks` (head .. agent_active)."""
+    """The problems' data as the first ten arguments of :func:`_assemble_blocks` (head .. agent_active).
+
+    A whole step (:class:`~reference.qp.step_problems.StepProblems`) hands over its row arrays as they
+    are: they are the concatenation of its problems' arrays, agent by agent.
+    """
+    if isinstance(problems, StepProblems):
+        return _gather_step(problems)
     K = len(problems)
     first = problems[0].params
     shared = all(p.params is first for p in problems) or all(p.params == first for p in problems)
@@ -359,6 +366,18 @@ def gather(problems: Sequence[LocalProblem]) -> tuple:
     obstacle_active = np.concatenate([p.obstacle_heading_active for p in problems], dtype=np.bool_)
     agent_active = np.concatenate([p.agent_heading_active for p in problems], dtype=np.bool_)
     return head, params, 2.0, counts, points, curvature, nb_poses, nb_controls, obstacle_active, agent_active
+
+
+def _gather_step(step: StepProblems) -> tuple:
+    """:func:`gather` of a whole step, from its row arrays."""
+    K = len(step)
+    head = np.concatenate((step.poses, step.goals, step.u_prev), axis=1, dtype=np.float64).reshape(K, 7)
+    return (head, np.array([_param_row(step.params)], dtype=np.float64), 2.0, step.counts,
+            np.asarray(step.obstacle_points, np.float64).reshape(-1, 2),
+            np.asarray(step.obstacle_curvature, np.float64).reshape(-1),
+            np.asarray(step.neighbour_poses, np.float64).reshape(-1, 3),
+            np.asarray(step.neighbour_controls, np.float64).reshape(-1, 2),
+            np.asarray(step.obstacle_heading_active, np.bool_), np.asarray(step.agent_heading_active, np.bool_))
 
 
 def pattern_arguments(pat: BlockPattern) -> tuple:
