@@ -164,15 +164,14 @@ class Planner:
         self.history = list(snapshot.history)
         self.rng.bit_generator.state = snapshot.rng_state
 
-    def _end_reason(self, s: GroupState, p: np.ndarray, goals: np.ndarray, speeds: np.ndarray,
-                    log: DecisionLog) -> EndReason | None:
+    def _end_reason(self, s: GroupState, p: np.ndarray, goals: np.ndarray, to_goal: np.ndarray,
+                    speeds: np.ndarray, log: DecisionLog) -> EndReason | None:
         a = s.assignment
         assert a is not None
         prm = self.params
         end = DecisionKind.MODE_END
         members = self.members[s.group]
-        dist = np.linalg.norm(p[members] - goals[members], axis=1)
-        near = log.test_many(end, np.asarray(members)[:, None], "at_goal", dist, "<", self.params.d_min)
+        near = log.test_many(end, np.asarray(members)[:, None], "at_goal", to_goal[members], "<", self.params.d_min)
         if np.all(near):
             return EndReason.GROUP_AT_GOALS
         if prm.mode_end is ModeEnd.NEVER:
@@ -218,13 +217,15 @@ class Planner:
         return goals
 
     def _targets(self, positions: np.ndarray, terminal_goals: np.ndarray, log: DecisionLog,
-                 sight: Sight | None) -> tuple[dict[int, tuple[np.ndarray, bool]], np.ndarray]:
-        """Agent -> (temporary target before the standoff, is a follower), and the leaders."""
+                 sight: Sight | None, to_goal: np.ndarray | None = None
+                 ) -> tuple[dict[int, tuple[np.ndarray, bool]], np.ndarray]:
+        """Agent -> (temporary target before the standoff, is a follower), and the leaders
+        (``to_goal``: each agent's distance to its terminal goal, when the caller has it)."""
         prm = self.params
         p = np.asarray(positions, dtype=float)[:, :2]
         out: dict[int, tuple[np.ndarray, bool]] = {}
         leaders = np.full(len(p), -1, dtype=int)
-        to_goal = np.linalg.norm(p - terminal_goals, axis=1)
+        to_goal = np.linalg.norm(p - terminal_goals, axis=1) if to_goal is None else to_goal
         for g, s in self.states.items():
             a = s.assignment
             if s.mode is not GroupMode.LEADER_FOLLOWER or a is None:
@@ -245,7 +246,7 @@ class Planner:
                     out[k] = (np.asarray(a.temp_goals[k], dtype=float), True)
         return out, leaders
 
-    def _trigger(self, s: GroupState, p: np.ndarray, goals: np.ndarray, measured_speeds: np.ndarray,
+    def _trigger(self, s: GroupState, p: np.ndarray, to_goal: np.ndarray, measured_speeds: np.ndarray,
                  log: DecisionLog) -> tuple[int, bool, float, int]:
         """The trigger of group ``s`` this step (A19), on the history that ends with ``p``.
 
@@ -256,8 +257,8 @@ class Planner:
         prm = self.params
         g = s.group
         members = self.members[g]
-        at_goal = log.test_many(DecisionKind.TRIGGER, np.asarray(members)[:, None], "at_goal",
-                                np.linalg.norm(p[members] - goals[members], axis=1), "<=", prm.goal_tolerance)
+        at_goal = log.test_many(DecisionKind.TRIGGER, np.asarray(members)[:, None], "at_goal", to_goal[members], "<=",
+                                prm.goal_tolerance)
         done = bool(np.all(at_goal))
         if prm.trigger_speed is TriggerSpeed.NET:
             # net speed over the window since the last trigger (slow_steps counts steps of history)
@@ -319,24 +320,25 @@ class Planner:
         prm = self.params
         p = np.asarray(positions, dtype=float)[:, :2]
         goals = np.asarray(terminal_goals, dtype=float)
+        to_goal = np.linalg.norm(p - goals, axis=1)     # each agent's distance to its terminal goal
         events: list[ModeEndEvent | TriggerEvent | AssignEvent] = []
         for g in self.group_ids:
             s = self.states[g]
             if s.mode is GroupMode.LEADER_FOLLOWER:
                 s = replace(s, mode_steps=s.mode_steps + 1)
-                reason = self._end_reason(s, p, goals, np.asarray(measured_speeds, dtype=float), log)
+                reason = self._end_reason(s, p, goals, to_goal, np.asarray(measured_speeds, dtype=float), log)
                 if reason is not None:
                     events.append(ModeEndEvent(int(g), reason))
                     s = replace(s, mode=GroupMode.FREE, mode_steps=0, assignment=None, slow_steps=0)
             self.states[g] = s
-        targets, leaders = self._targets(p, goals, log, sight)
+        targets, leaders = self._targets(p, goals, log, sight, to_goal)
         in_force = self._goals_from(targets, p, goals)
         self.history = [*self.history[-prm.trigger_window:], p.copy()]
         assigned = False
         for g in self.group_ids:
             s = self.states[g]
             members = self.members[g]
-            slow, fire, mean, window = self._trigger(s, p, goals, measured_speeds, log)
+            slow, fire, mean, window = self._trigger(s, p, to_goal, measured_speeds, log)
             s = replace(s, slow_steps=slow)
             if step >= prm.trigger_grace and fire:
                 events.append(TriggerEvent(int(g), float(mean)))
@@ -350,7 +352,7 @@ class Planner:
         # (the sight tests they log are the step's decisions, each recorded once)
         qp_goals = in_force
         if assigned:
-            targets, leaders = self._targets(p, goals, log, sight)
+            targets, leaders = self._targets(p, goals, log, sight, to_goal)
             qp_goals = self._goals_from(targets, p, goals)
         if prm.follow_point is FollowPoint.SIGHT:
             for g, s in self.states.items():
