@@ -164,8 +164,10 @@ class Planner:
         self.history = list(snapshot.history)
         self.rng.bit_generator.state = snapshot.rng_state
 
-    def _end_reason(self, s: GroupState, p: np.ndarray, goals: np.ndarray, to_goal: np.ndarray,
-                    speeds: np.ndarray, log: DecisionLog) -> EndReason | None:
+    def _end_reason(self, s: GroupState, p: np.ndarray, to_goal: np.ndarray, speeds: np.ndarray,
+                    log: DecisionLog) -> EndReason | None:
+        """Why group ``s``'s leader-follower mode ends this step (A20), if it does; ``to_goal``: each
+        agent's distance to its terminal goal."""
         a = s.assignment
         assert a is not None
         prm = self.params
@@ -191,8 +193,8 @@ class Planner:
             gap = float(np.linalg.norm(p[a.leader] - np.asarray(a.leader_goal)))
             if log.test(end, (a.leader,), "temp_goal_reached", gap, "<=", self.params.reach_radius):
                 return EndReason.TEMP_GOAL_REACHED
-        elif a.leader_far and log.test(end, (a.leader,), "goal_reached", float(np.linalg.norm(p[a.leader] - goals[a.leader])),
-                                       "<", self.params.d_min):
+        elif a.leader_far and log.test(end, (a.leader,), "goal_reached", float(to_goal[a.leader]), "<",
+                                       self.params.d_min):
             return EndReason.GOAL_REACHED
         if s.mode_steps >= self.params.max_mode_steps:
             return EndReason.TIMEOUT
@@ -326,7 +328,7 @@ class Planner:
             s = self.states[g]
             if s.mode is GroupMode.LEADER_FOLLOWER:
                 s = replace(s, mode_steps=s.mode_steps + 1)
-                reason = self._end_reason(s, p, goals, to_goal, np.asarray(measured_speeds, dtype=float), log)
+                reason = self._end_reason(s, p, to_goal, np.asarray(measured_speeds, dtype=float), log)
                 if reason is not None:
                     events.append(ModeEndEvent(int(g), reason))
                     s = replace(s, mode=GroupMode.FREE, mode_steps=0, assignment=None, slow_steps=0)
