@@ -347,8 +347,9 @@ def check_maintained_connectivity(trace, options: Options | None = None) -> Verd
         between = _between_samples(trace, opts, facts, groups, (ck, ci, cj), radius, w, extra,
                                    lambda k, g: sample_ok[(k, g)], " (maintained edges within R_s)")
     verdict = _verdict(pid, facts, samples, between, opts, extra, "maintained graph")
-    widest = max((maintained_bottleneck(pos[k][facts.members[g]], facts.local[e[groups[e[:, 0]] == g]])
-                  for k, e in enumerate(per_step) for g in multi), default=None)
+    # the maintained edges never leave a group: one forest per step, a tree per group
+    widest = max((maintained_bottleneck(pos[k], e, parts=len(facts.members)) for k, e in enumerate(per_step)),
+                 default=None) if multi else None
     return verdict if widest is None else verdict.graded(radius - min(widest, 2.0 * radius))
 
 

@@ -52,8 +52,8 @@ def arc_bottleneck(trace, members: np.ndarray, substeps: int = ROBUSTNESS_SUBSTE
     return float(bottlenecks(np.concatenate((pos, between))).max(initial=0.0))
 
 
-def maintained_bottleneck(points: np.ndarray, edges: np.ndarray) -> float:
-    """Bottleneck (m) of ``points`` (n, 2) over the graph ``edges`` (E, 2, local indices).
+def maintained_bottleneck(points: np.ndarray, edges: np.ndarray, parts: int = 1) -> float:
+    """Bottleneck (m) of ``points`` (n, 2) over the graph ``edges`` (E, 2, indices into ``points``).
 
     The longest edge of the minimum spanning tree of the graph weighted by
     edge length; ``inf`` when the edges do not connect the points.  Found
@@ -61,9 +61,15 @@ def maintained_bottleneck(points: np.ndarray, edges: np.ndarray) -> float:
     each joining two components until one is left; the edge that joins the
     last two is the longest of the tree (every minimum spanning tree has
     that longest edge length, the minimax length of the graph).
+
+    With ``parts`` > 1, the points fall into that many disjoint sets that no
+    edge joins (the groups of a maintained graph): Kruskal's algorithm then
+    stops at ``parts`` components, and the edge that leaves that many is the
+    longest of every set's tree, i.e. the largest of their bottlenecks
+    (``inf`` when some set is not connected).
     """
     n = len(points)
-    if n < 2:
+    if n <= parts:
         return 0.0
     edges = np.asarray(edges, dtype=int).reshape(-1, 2)
     length = np.linalg.norm(points[edges[:, 0]] - points[edges[:, 1]], axis=1)
@@ -82,6 +88,6 @@ def maintained_bottleneck(points: np.ndarray, edges: np.ndarray) -> float:
         if a != b:
             parent[a] = b
             components -= 1
-            if components == 1:
+            if components == parts:
                 return float(length[e])
     return float("inf")

@@ -251,7 +251,7 @@ class DecisionLog:
         """Indices of the ``values`` within ``epsilon`` (default: the state epsilon of ``bound``) of
         ``bound``: the tests :meth:`test_many` records as near-ties and may decide either way."""
         eps = self.tolerances.state(bound) if epsilon is None else float(epsilon)
-        return np.flatnonzero(np.abs(np.asarray(values, dtype=float) - bound) <= eps)
+        return (np.abs(np.asarray(values, dtype=float) - bound) <= eps).ravel().nonzero()[0]
 
     def test_many_lazy(self, kind: DecisionKind, subjects_of: Callable[[np.ndarray], np.ndarray], test: str,
                        values: np.ndarray, relation: str, bound: float, *, epsilon: float | None = None,

@@ -47,7 +47,7 @@ def normalize_edges(edges: Iterable[Sequence[int]] | np.ndarray) -> np.ndarray:
         For a self-loop.
     """
     arr = np.asarray(list(edges) if not isinstance(edges, np.ndarray) else edges, dtype=int).reshape(-1, 2)
-    if np.any(arr[:, 0] == arr[:, 1]):
+    if (arr[:, 0] == arr[:, 1]).any():
         k = int(np.flatnonzero(arr[:, 0] == arr[:, 1])[0])
         raise ValueError(f"edge {arr[k].tolist()} is a self-loop")
     pairs = np.column_stack((arr.min(axis=1), arr.max(axis=1)))

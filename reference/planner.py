@@ -174,7 +174,7 @@ class Planner:
         end = DecisionKind.MODE_END
         members = self.members[s.group]
         near = log.test_many(end, np.asarray(members)[:, None], "at_goal", to_goal[members], "<", self.params.d_min)
-        if np.all(near):
+        if near.all():
             return EndReason.GROUP_AT_GOALS
         if prm.mode_end is ModeEnd.NEVER:
             return None
@@ -261,7 +261,7 @@ class Planner:
         members = self.members[g]
         at_goal = log.test_many(DecisionKind.TRIGGER, np.asarray(members)[:, None], "at_goal", to_goal[members], "<=",
                                 prm.goal_tolerance)
-        done = bool(np.all(at_goal))
+        done = bool(at_goal.all())
         if prm.trigger_speed is TriggerSpeed.NET:
             # net speed over the window since the last trigger (slow_steps counts steps of history)
             w = min(s.slow_steps, prm.trigger_window, len(self.history) - 1)

@@ -118,6 +118,27 @@ def test_the_maintained_bottleneck_is_the_longest_edge_of_scipys_spanning_tree(n
     assert maintained_bottleneck(points, edges) == _scipy_bottleneck(points, edges)
 
 
+@given(sizes=st.lists(st.integers(1, 6), min_size=1, max_size=4), seed=st.integers(0, 2**32 - 1),
+       density=st.floats(0.0, 1.0), grid=st.booleans())
+def test_a_forest_of_groups_has_the_largest_of_the_groups_bottlenecks(sizes, seed, density, grid) -> None:
+    """``parts`` = the number of groups, edges only within groups: the largest per-group bottleneck
+    (inf when a group is cut), bit for bit, with the groups' agents interleaved."""
+    rng = np.random.default_rng(seed)
+    n = sum(sizes)
+    group = rng.permutation(np.repeat(np.arange(len(sizes)), sizes))
+    points = rng.integers(0, 3, (n, 2)).astype(float) if grid else rng.normal(size=(n, 2)) * 2.0
+    pairs = np.array([(i, j) for i in range(n) for j in range(i + 1, n) if group[i] == group[j]],
+                     dtype=int).reshape(-1, 2)
+    edges = pairs[rng.random(len(pairs)) < density]
+    per_group = []
+    for g in range(len(sizes)):
+        members = np.flatnonzero(group == g)
+        local = {int(a): k for k, a in enumerate(members)}
+        inside = np.array([[local[a], local[b]] for a, b in edges.tolist() if group[a] == g], dtype=int).reshape(-1, 2)
+        per_group.append(maintained_bottleneck(points[members], inside))
+    assert maintained_bottleneck(points, edges, parts=len(sizes)) == max(per_group)
+
+
 def _team(speeds: np.ndarray, goal_x: float = 5.0):
     """Two agents driving along +x at ``speeds`` (m/s, one per period of 0.1 s) towards goals at ``goal_x``."""
     u = np.zeros((len(speeds), 2, 2))
