@@ -23,7 +23,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -152,8 +152,7 @@ class HierarchicalController:
     def _solve(self, problem: LocalProblem) -> tuple[np.ndarray, LocalSolution, bool]:
         """One solve; the input the agent would apply (A13 fallback) and whether it failed."""
         self.extra_solves += 1
-        sol = self.solver.solve(problem)
-        return (*self._applied(problem, sol),)
+        return self._applied(problem, self.solver.solve(problem))
 
     def _solve_together(self, problems: list[LocalProblem]) -> list[tuple[np.ndarray, LocalSolution, bool]]:
         """:meth:`_solve` of each problem, in one call of the solver's ``solve_many`` when it has one."""
@@ -170,7 +169,7 @@ class HierarchicalController:
         u = problem.u_prev if self.options.fallback == Fallback.PREVIOUS else np.zeros(2)
         return np.asarray(u, dtype=float), sol, True
 
-    def _probe(self, base: list[LocalProblem], log: DecisionLog):
+    def _probe(self, base: Sequence[LocalProblem], log: DecisionLog):
         """The speed probe ||p_dot_i|_p|| of Algorithm 1 under the reading in force (A21)."""
         opt = self.options
         aligned = opt.probe_heading is ProbeHeading.ALIGNED
@@ -309,7 +308,7 @@ class HierarchicalController:
     def _auction(
         self,
         group: int,
-        problems: list[LocalProblem],
+        problems: Sequence[LocalProblem],
         controls: np.ndarray,
         records: list[Mapping[str, Any]],
         qp_goals: np.ndarray,
