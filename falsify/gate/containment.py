@@ -186,9 +186,20 @@ def _serve(conn: Connection, build: Callable[[dict], Any], answer: Callable[[Any
             _send(conn, {"ok": False, "error": _error_text(exc)})
 
 
+def _warmed(implementation: Any) -> Any:
+    """``implementation`` after its QP solver (itself, or a controller's ``solver``) compiled what it
+    compiles on first use (``warm()``, as the OSQP build's kernel): at init, under the init timeout,
+    so that a cold compile cache is not taken for a step that hangs."""
+    solver = getattr(implementation, "solver", implementation)
+    warm = getattr(solver, "warm", None)
+    if callable(warm):
+        warm()
+    return implementation
+
+
 def _build_controller(message: dict) -> Any:
     scenario = reference.scenario_from_json(message["scenario"])
-    return ControllerSpec.from_json(message["controller"]).build(scenario)
+    return _warmed(ControllerSpec.from_json(message["controller"]).build(scenario))
 
 
 def _controller_step(controller: Any, message: dict) -> dict:
@@ -214,7 +225,7 @@ def _build_solver(message: dict) -> Any:
     from ..controllers import load_factory
 
     name = message["solver"]
-    return load_factory(name)() if ":" in name else reference.make_solver(name)
+    return _warmed(load_factory(name)() if ":" in name else reference.make_solver(name))
 
 
 def _solver_solve(solver: Any, message: dict) -> dict:

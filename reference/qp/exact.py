@@ -40,6 +40,13 @@ class ExactKernelSolver:
         self.fallback = DAQPArbiter()
         self.stats = {"kernel": 0, "fallback": 0}
 
+    def warm(self) -> None:
+        """Compile the kernel (or load it from numba's on-disk cache) now, so that the first solve
+        does not pay it."""
+        from .compiled import warm
+
+        warm()
+
     def solve(self, problem: LocalProblem) -> LocalSolution:
         return self.solve_many([problem])[0]
 

@@ -145,6 +145,14 @@ class OSQPBuildSolver:
         self._last.clear()
         self._block = None
 
+    def warm(self) -> None:
+        """Compile the kernel this build uses (or load it from numba's on-disk cache) now, so that
+        the first solve does not pay it; nothing to do with the NumPy kernel."""
+        if self.settings.kernel == "compiled":
+            from .compiled import warm
+
+            warm()
+
     def solve(self, problem: LocalProblem) -> LocalSolution:
         """Solve one local QP (3) (see :meth:`solve_many`)."""
         return self.solve_many([problem])[0]

@@ -51,3 +51,38 @@ def test_a_bad_answer_names_what_is_wrong(answer, kind, words) -> None:
     with pytest.raises(ContainedFault) as caught:
         decision_from_json(answer, 2, 3)
     assert caught.value.fault.kind is kind and words in caught.value.fault.message
+
+
+class _Warming:
+    """A solver plug-in that counts its warm-ups and solves nothing."""
+
+    warmed = 0
+
+    def warm(self) -> None:
+        type(self).warmed += 1
+
+    def solve(self, problem):  # pragma: no cover - never reached here
+        raise AssertionError
+
+
+def test_a_started_plug_in_is_warmed_before_its_first_step(monkeypatch) -> None:
+    """The OSQP build's kernel compiles at start-up, under the init timeout, not in the first
+    step's: a cold compile cache is not a hanging step."""
+    import reference
+    import reference.qp.compiled as compiled
+    from falsify.controllers import ControllerSpec
+    from falsify.gate import containment
+
+    warmed: list[str] = []
+    monkeypatch.setattr(compiled, "warm", lambda: warmed.append("kernel") or 0.0)
+    for name in ("osqp", "exact", "osqp-numpy", "daqp"):
+        containment._build_solver({"solver": name})
+    assert warmed == ["kernel", "kernel"]                   # the build with its kernel and the exact path only
+    scenario = reference.builtin_scenario("crossing")
+    for solver in ("osqp", "daqp"):
+        containment._build_controller({"scenario": scenario.to_json(),
+                                       "controller": ControllerSpec("hierarchical", solver).to_json()})
+    assert warmed == ["kernel"] * 3
+    monkeypatch.setitem(reference.registry._SOLVERS, "warming-test", _Warming)
+    containment._build_solver({"solver": "warming-test"})
+    assert _Warming.warmed == 1
