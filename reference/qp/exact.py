@@ -74,13 +74,12 @@ class ExactKernelSolver:
         residuals = run.residuals.tolist()      # rows (primal, dual, complementarity)
         shared = (time.perf_counter() - began) / K
         out: list[LocalSolution] = []
-        for k, (ok, f, (r_p, r_d, r_c)) in enumerate(zip(accepted, objective, residuals)):
+        for k, (ok, f, (r_p, r_d, r_c), (z, duals)) in enumerate(zip(accepted, objective, residuals, run.answers())):
             if not ok:
                 out.append(self.fallback.solve(problems[k]))
                 self.stats["fallback"] += 1
                 continue
             self.stats["kernel"] += 1
-            z, duals = run.answer(k)
             out.append(LocalSolution(u=z[:2].copy(), status=SolveStatus.OPTIMAL, objective=f, z=z, duals=duals,
                                      solve_time=shared, info={"method": "kernel", "prim_res": r_p, "dual_res": r_d,
                                                               "comp_res": r_c}))

@@ -283,8 +283,8 @@ class OSQPBuildSolver:
         settled_by = self._count_settled(run.settled)
         objective = run.objective.tolist()
         mode = self.settings.mode
-        return [_exact_solution(*run.answer(k), f, how, r, shared, mode)
-                for k, (f, how, r) in enumerate(zip(objective, settled_by, run.residuals.tolist()))]
+        return [_exact_solution(z, d, f, how, r, shared, mode)
+                for (z, d), f, how, r in zip(run.answers(), objective, settled_by, run.residuals.tolist())]
 
     # -- assembly ---------------------------------------------------------------------------
 

@@ -64,10 +64,13 @@ def test_the_pipeline_is_the_two_call_path_bit_for_bit(problems, extra, hot, see
     assert one.unsettled == int((two.settled == Settled.NO).sum())
     _same(one.objective, batch.objective(two.z))
     zs, duals = batch.spec_all(two.z, two.y)
-    for k in range(K):
+    assert len(one.answers()) == K
+    for k, (z_all, d_all) in enumerate(one.answers()):
         z, d = one.answer(k)
         _same(z, zs[k])
         _same(d, duals[k])
+        _same(z_all, zs[k])
+        _same(d_all, duals[k])
 
 
 def test_the_step_view_is_the_kernel_answer():

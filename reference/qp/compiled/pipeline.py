@@ -93,6 +93,11 @@ class PipelineResult:
         """(z, duals) of block ``k`` in the spec's order (views, shapes (n_var[k],), (n_dual[k],))."""
         return self.spec_z[k, :self.n_var[k]], self.spec_duals[k, :self.n_dual[k]]
 
+    def answers(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """:meth:`answer` of every block, in order."""
+        return [(self.spec_z[k, :nv], self.spec_duals[k, :nd])
+                for k, (nv, nd) in enumerate(zip(self.n_var.tolist(), self.n_dual.tolist()))]
+
 
 @jit
 def _objective_terms(P, q, z, var_mask):
