@@ -337,13 +337,9 @@ class HierarchicalController:
 
         def without(i: int, j: int) -> tuple[LocalProblem, LocalSolution | None, np.ndarray, bool]:
             """QP(N~_i minus j): its problem, solution, the input applied, failed."""
-            k = dropped(i, j)
-            if k is None:
+            if dropped(i, j) is None:
                 return problems[i], None, controls[i], False
-            if (i, j) not in cache:
-                sub = problems[i].without_connection(k)
-                u, sol, failed = self._solve(sub)
-                cache[(i, j)] = (sub, sol, u, failed)
+            prepare([(i, j)])
             return cache[(i, j)]
 
         def evaluate(i: int, j: int) -> tuple[float, float]:

@@ -21,6 +21,7 @@ import numpy as np
 from .osqp_batch import QPBatch
 from .osqp_pattern import INF, BlockPattern, Padding, padding_for, pattern_for
 from .problem import LocalProblem, QPParams
+from .step_problems import problem_counts
 
 __all__ = ["Padding", "BlockPattern", "QPBatch", "pattern_for", "assemble", "padding_for", "INF", "GOAL_RESOLUTION"]
 
@@ -143,9 +144,8 @@ def assemble(problems: Sequence[LocalProblem], padding: Padding) -> QPBatch:
 
 def _counts(problems: Sequence[LocalProblem], padding: Padding) -> np.ndarray:
     """(m, n, c) of every problem, shape (K, 3); a ValueError if one does not fit ``padding``."""
-    K = len(problems)
     Mp, Np, Cp = padding.obstacles, padding.neighbours, padding.connected
-    counts = np.array([(len(p.obstacle_ids), len(p.neighbour_ids), p.n_connected) for p in problems], dtype=int).reshape(K, 3)
+    counts = problem_counts(problems)
     if (counts > np.array([Mp, Np, Cp])).any():
         raise ValueError(f"a problem does not fit {padding}")
     return counts

@@ -65,12 +65,9 @@ def test_the_pipeline_is_the_two_call_path_bit_for_bit(problems, extra, hot, see
     _same(one.objective, batch.objective(two.z))
     zs, duals = batch.spec_all(two.z, two.y)
     assert len(one.answers()) == K
-    for k, (z_all, d_all) in enumerate(one.answers()):
-        z, d = one.answer(k)
+    for k, (z, d) in enumerate(one.answers()):
         _same(z, zs[k])
         _same(d, duals[k])
-        _same(z_all, zs[k])
-        _same(d_all, duals[k])
 
 
 def test_the_step_view_is_the_kernel_answer():
@@ -81,7 +78,7 @@ def test_the_step_view_is_the_kernel_answer():
     _same(step.z, run.z)
     _same(step.residuals.dual, run.residuals[:, 1])
     assert step.accepted.tolist() == [True, True, True] and run.unsettled == 0
-    assert run.answer(0)[0][0] == pytest.approx(HEAD_ON_V, abs=1e-13)
+    assert run.answers()[0][0][0] == pytest.approx(HEAD_ON_V, abs=1e-13)
 
 
 def test_a_problem_that_does_not_fit_is_refused_as_by_the_assembly():

@@ -43,7 +43,7 @@ import numpy as np
 from ..osqp_assembly import Padding, QPBatch, pattern_for
 from ..osqp_pattern import BlockPattern
 from ..problem import LocalProblem
-from ..step_problems import StepProblems
+from ..step_problems import StepProblems, problem_counts
 from ._jit import jit
 from .slots import AV, AW, BB, LO, block_slots
 
@@ -355,8 +355,7 @@ def gather(problems: Sequence[LocalProblem]) -> tuple:
     shared = all(p.params is first for p in problems) or all(p.params == first for p in problems)
     rows = [_param_row(first)] if shared else [_param_row(p.params) for p in problems]
     params = np.array(rows, dtype=np.float64)
-    counts = np.array([(len(p.obstacle_ids), len(p.neighbour_ids), p.n_connected) for p in problems],
-                      dtype=int).reshape(K, 3)
+    counts = problem_counts(problems)
     head = np.concatenate([a for p in problems for a in (p.pose, p.goal, p.u_prev)],
                           dtype=np.float64).reshape(K, 7)
     points = np.concatenate([p.obstacle_points for p in problems], dtype=np.float64).reshape(-1, 2)
@@ -372,7 +371,7 @@ def _gather_step(step: StepProblems) -> tuple:
     """:func:`gather` of a whole step, from its row arrays."""
     K = len(step)
     head = np.concatenate((step.poses, step.goals, step.u_prev), axis=1, dtype=np.float64).reshape(K, 7)
-    return (head, np.array([_param_row(step.params)], dtype=np.float64), 2.0, step.counts,
+    return (head, np.array([_param_row(step.params)], dtype=np.float64), 2.0, problem_counts(step),
             np.asarray(step.obstacle_points, np.float64).reshape(-1, 2),
             np.asarray(step.obstacle_curvature, np.float64).reshape(-1),
             np.asarray(step.neighbour_poses, np.float64).reshape(-1, 3),

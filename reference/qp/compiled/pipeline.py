@@ -89,12 +89,9 @@ class PipelineResult:
         residuals = KKTResiduals(primal=res[:, 0].copy(), dual=res[:, 1].copy(), complementarity=res[:, 2].copy())
         return StepResult(z=self.z, y=self.y, held=self.held, residuals=residuals, settled=self.settled)
 
-    def answer(self, k: int) -> tuple[np.ndarray, np.ndarray]:
-        """(z, duals) of block ``k`` in the spec's order (views, shapes (n_var[k],), (n_dual[k],))."""
-        return self.spec_z[k, :self.n_var[k]], self.spec_duals[k, :self.n_dual[k]]
-
     def answers(self) -> list[tuple[np.ndarray, np.ndarray]]:
-        """:meth:`answer` of every block, in order."""
+        """(z, duals) of every block in the spec's order: views of ``spec_z`` and ``spec_duals``, shapes
+        (n_var[k],) and (n_dual[k],)."""
         return [(self.spec_z[k, :nv], self.spec_duals[k, :nd])
                 for k, (nv, nd) in enumerate(zip(self.n_var.tolist(), self.n_dual.tolist()))]
 
