@@ -117,13 +117,13 @@ class CBFQPController:
             connected_edges=None, qp_params=self.qp_params, neighbour_velocity=self.neighbour_velocity,
             decisions=log, heading_scope=self.heading,
         )
-        controls, solutions, records = solve_all(self.solver, problems, fallback=self.fallback)
+        controls, _solutions, records = solve_all(self.solver, problems, fallback=self.fallback)
         self._u_prev = controls.copy()
         return Decision(
             controls=controls,
             goals=goals.copy(),
             qp=records,
-            qp_status=tuple(s.status.value for s in solutions),
+            qp_status=tuple(r["status"] for r in records),
             decisions=tuple(log.records),
             problems=problems,
         )

@@ -87,6 +87,9 @@ class TimingSolver:
     """Wraps a QP plug-in and records the time of every problem it solves."""
 
     def __init__(self, inner: Any) -> None:
+        from reference.qp.step_solutions import StepSolutions, solution_sequence   # not at `bench --help`
+
+        self._arrays, self._sequence = StepSolutions, solution_sequence
         self.inner = inner
         self.times: list[float] = []
         self.cpu: list[float] = []
@@ -97,11 +100,14 @@ class TimingSolver:
             self.solve_many = self._solve_many
 
     def _record(self, solutions: Sequence[LocalSolution]) -> None:
-        for s in solutions:
-            self.statuses[s.status.value] = self.statuses.get(s.status.value, 0) + 1
-            if isinstance(s.info, dict):
-                self.recovered += bool(s.info.get("recovered_by"))
-                self.hot_started += bool(s.info.get("hot_start"))
+        # a StepSolutions is read from its arrays, as the simulator reads it, without an object per answer
+        pairs = (zip(solutions.statuses, solutions.notes) if isinstance(solutions, self._arrays)
+                 else ((s.status, s.info) for s in solutions))
+        for status, info in pairs:
+            self.statuses[status.value] = self.statuses.get(status.value, 0) + 1
+            if isinstance(info, Mapping):
+                self.recovered += bool(info.get("recovered_by"))
+                self.hot_started += bool(info.get("hot_start"))
 
     def solve(self, problem: LocalProblem) -> LocalSolution:
         began, cpu = time.perf_counter(), time.thread_time()
@@ -111,9 +117,9 @@ class TimingSolver:
         self._record([sol])
         return sol
 
-    def _solve_many(self, problems: Sequence[LocalProblem]) -> list[LocalSolution]:
+    def _solve_many(self, problems: Sequence[LocalProblem]) -> Sequence[LocalSolution]:
         began, cpu = time.perf_counter(), time.thread_time()
-        sols = list(self.inner.solve_many(problems))
+        sols = self._sequence(self.inner.solve_many(problems))
         if problems:
             self.times.extend([(time.perf_counter() - began) / len(problems)] * len(problems))
             self.cpu.extend([(time.thread_time() - cpu) / len(problems)] * len(problems))
@@ -125,6 +131,9 @@ class TimingController:
     """Wraps a controller and records the wall and CPU time of every step."""
 
     def __init__(self, inner: Any) -> None:
+        from reference.qp.step_solutions import StepSolutions, solution_sequence   # not at `bench --help`
+
+        self._arrays, self._sequence = StepSolutions, solution_sequence
         self.inner = inner
         self.times: list[float] = []
         self.cpu: list[float] = []

@@ -9,8 +9,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .problem import LocalProblem, LocalQPSolver, LocalSolution
+from .problem import LocalProblem, LocalQPSolver, LocalSolution, SolveStatus
 from .step_problems import problem_agents, problem_counts
+from .step_solutions import StepSolutions, solution_sequence
 
 __all__ = ["Fallback", "FALLBACKS", "solve_all", "qp_record"]
 
@@ -27,27 +28,31 @@ class Fallback(enum.StrEnum):
 FALLBACKS = tuple(f.value for f in Fallback)
 """The values of :class:`Fallback`, in its order."""
 
+OPTIMAL = SolveStatus.OPTIMAL.value
+
 
 def qp_record(problem: LocalProblem, solution: LocalSolution, applied: np.ndarray, fallback: bool) -> dict[str, Any]:
     """The ``qp.csv`` row of one solve (without the step)."""
-    return _record(problem.agent, (problem.n_obstacles, problem.n_neighbours, problem.n_connected), solution,
-                   applied, fallback)
+    return _record(problem.agent, (problem.n_obstacles, problem.n_neighbours, problem.n_connected),
+                   solution.status.value, solution.objective, solution.solve_time,
+                   None if solution.z is None else solution.z.tolist(), np.asarray(applied, dtype=float).tolist(),
+                   fallback)
 
 
-def _record(agent: int, counts: Sequence[int], solution: LocalSolution, applied: np.ndarray,
-            fallback: bool) -> dict[str, Any]:
-    """:func:`qp_record` of agent ``agent``'s problem with (m, n, c) = ``counts``."""
-    z = solution.z
+def _record(agent: int, counts: Sequence[int], status: str, objective: float, solve_time: float,
+            z: list[float] | None, applied: Sequence[float], fallback: bool) -> dict[str, Any]:
+    """:func:`qp_record` of agent ``agent``'s problem with (m, n, c) = ``counts``, from the answer's
+    status value, objective, solve time and z (None: no z), and the applied (v, omega)."""
     # z holds u, every alpha, then delta (``VariableLayout``), whatever the counts
-    alpha_min, alpha_max = _value_range([] if z is None else z[2:-2].tolist())
-    delta_p, delta_theta = (math.nan, math.nan) if z is None else z[-2:].tolist()
-    v, omega = np.asarray(applied, dtype=float).tolist()
+    alpha_min, alpha_max = _value_range([] if z is None else z[2:-2])
+    delta_p, delta_theta = (math.nan, math.nan) if z is None else z[-2:]
+    v, omega = applied
     m, n, c = counts
     return {
         "agent": agent,
-        "status": solution.status.value,
-        "objective": float(solution.objective),
-        "solve_time": float(solution.solve_time),
+        "status": status,
+        "objective": float(objective),
+        "solve_time": float(solve_time),
         "fallback": int(fallback),
         "v": v,
         "omega": omega,
@@ -70,7 +75,7 @@ def _value_range(values: list[float]) -> tuple[float, float]:
 
 def solve_all(
     solver: LocalQPSolver, problems: Sequence[LocalProblem], *, fallback: Fallback | str = Fallback.STOP
-) -> tuple[np.ndarray, list[LocalSolution], tuple[dict[str, Any], ...]]:
+) -> tuple[np.ndarray, Sequence[LocalSolution], tuple[dict[str, Any], ...]]:
     """Solve every agent's QP; failed solves get the fallback input (A13).
 
     Parameters
@@ -87,22 +92,32 @@ def solve_all(
     Returns
     -------
     controls : ndarray, shape (N, 2)
-    solutions : list of LocalSolution
+    solutions : sequence of LocalSolution
+        As the solver returned them (a list, or the solver's
+        :class:`~reference.qp.step_solutions.StepSolutions`).
     records : tuple of dict
         One ``qp.csv`` row per agent.
     """
     if fallback not in FALLBACKS:
         raise ValueError(f"fallback must be one of {FALLBACKS}, got {fallback!r}")
     many = getattr(solver, "solve_many", None)
-    solutions = list(many(problems)) if callable(many) else [solver.solve(p) for p in problems]
+    solutions = solution_sequence(many(problems)) if callable(many) else [solver.solve(p) for p in problems]
+    agents, counts = problem_agents(problems), problem_counts(problems).tolist()
+    if isinstance(solutions, StepSolutions):     # every answer OPTIMAL, read from the step's arrays
+        controls = solutions.u.copy()
+        time = float(solutions.solve_time)
+        return controls, solutions, tuple(
+            _record(agent, c, OPTIMAL, f, time, z, applied, False)
+            for agent, c, f, z, applied in zip(agents, counts, solutions.objective.tolist(), solutions.z_rows(),
+                                               controls.tolist()))
     controls = np.zeros((len(problems), 2))
     records = []
-    for k, (agent, counts, solution) in enumerate(zip(problem_agents(problems), problem_counts(problems).tolist(),
-                                                      solutions)):
+    for k, (agent, c, solution) in enumerate(zip(agents, counts, solutions)):
         failed = not solution.status.ok
         if not failed:
             controls[k] = solution.u
         elif fallback == Fallback.PREVIOUS:
             controls[k] = problems[k].u_prev
-        records.append(_record(agent, counts, solution, controls[k], failed))
+        records.append(_record(agent, c, solution.status.value, solution.objective, solution.solve_time,
+                               None if solution.z is None else solution.z.tolist(), controls[k].tolist(), failed))
     return controls, solutions, tuple(records)

@@ -19,16 +19,21 @@ nothing with the kernel.
 from __future__ import annotations
 
 import time
+from types import MappingProxyType
 from typing import Sequence
 
 import numpy as np
 
 from .arbiter import ARBITER_TOLERANCES, DAQPArbiter
+from .compiled import kernel
 from .osqp_assembly import padding_for
 from .problem import LocalProblem, LocalSolution, SolveStatus
 from .step_problems import alpha_bounded, problem_counts
 
 __all__ = ["ExactKernelSolver"]
+
+_KERNEL_NOTE = MappingProxyType({"method": "kernel"})
+"""The ``info`` of an answer the kernel settled, but its residuals."""
 
 
 class ExactKernelSolver:
@@ -50,37 +55,38 @@ class ExactKernelSolver:
     def solve(self, problem: LocalProblem) -> LocalSolution:
         return self.solve_many([problem])[0]
 
-    def solve_many(self, problems: Sequence[LocalProblem]) -> list[LocalSolution]:
+    def solve_many(self, problems: Sequence[LocalProblem]) -> Sequence[LocalSolution]:
         """Solve the local QPs of one step (see the module docstring).
 
         Returns
         -------
-        list of LocalSolution
-            As the arbiter's: ``z`` in ``VariableLayout`` order, ``duals`` in
+        sequence of LocalSolution
+            A :class:`~reference.qp.step_solutions.StepSolutions` when the
+            kernel settled every problem, else a list.  As the arbiter's: ``z`` in ``VariableLayout`` order, ``duals`` in
             the spec's row order (OSQP sign convention), ``info`` with the
             ``method`` (``"kernel"`` or the arbiter's) and the KKT residuals.
         """
         if not problems:
             return []
-        from .compiled.pipeline import solve_problems
-        from .compiled.step import Settled
-
         began = time.perf_counter()
         padding = padding_for(*problem_counts(problems).max(axis=0).tolist(), alpha_bounded(problems))
         K = len(problems)
-        run = solve_problems(problems, padding, np.zeros((K, 0)), np.zeros(K, bool), ARBITER_TOLERANCES)
-        accepted = (run.settled != Settled.NO).tolist()
+        run = kernel().solve_problems(problems, padding, np.zeros((K, 0)), np.zeros(K, bool), ARBITER_TOLERANCES)
+        shared = (time.perf_counter() - began) / K
+        if not run.unsettled:                          # the common case: one array of answers
+            self.stats["kernel"] += K
+            return run.solutions(shared, (_KERNEL_NOTE,) * K)
         objective = run.objective.tolist()
         residuals = run.residuals.tolist()      # rows (primal, dual, complementarity)
-        shared = (time.perf_counter() - began) / K
         out: list[LocalSolution] = []
-        for k, (ok, f, (r_p, r_d, r_c), (z, duals)) in enumerate(zip(accepted, objective, residuals, run.answers())):
-            if not ok:
+        for k, (settled, f, (r_p, r_d, r_c), (z, duals)) in enumerate(zip(run.settled.tolist(), objective, residuals,
+                                                                          run.answers())):
+            if not settled:                            # Settled.NO
                 out.append(self.fallback.solve(problems[k]))
                 self.stats["fallback"] += 1
                 continue
             self.stats["kernel"] += 1
             out.append(LocalSolution(u=z[:2].copy(), status=SolveStatus.OPTIMAL, objective=f, z=z, duals=duals,
-                                     solve_time=shared, info={"method": "kernel", "prim_res": r_p, "dual_res": r_d,
+                                     solve_time=shared, info={**_KERNEL_NOTE, "prim_res": r_p, "dual_res": r_d,
                                                               "comp_res": r_c}))
         return out

@@ -55,11 +55,13 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 import scipy.sparse as sp
 
+from .compiled import kernel
 from .hot_start import active_signs, solve_on_active_set
 from .kkt import kkt_residuals
 from .osqp_assembly import Padding, QPBatch, assemble, pattern_for
@@ -69,6 +71,7 @@ from .osqp_submap import SubMap, capped, submap, within
 from .osqp_workspace import EXACT_INFO, Workspace, osqp_info, solve_status, solved
 from .problem import LocalProblem, LocalSolution, SolveStatus
 from .step_problems import alpha_bounded, problem_agents, problem_counts
+from .step_solutions import StepSolutions
 
 if TYPE_CHECKING:
     from .compiled.pipeline import PipelineResult
@@ -157,7 +160,7 @@ class OSQPBuildSolver:
         """Solve one local QP (3) (see :meth:`solve_many`)."""
         return self.solve_many([problem])[0]
 
-    def solve_many(self, problems: Sequence[LocalProblem]) -> list[LocalSolution]:
+    def solve_many(self, problems: Sequence[LocalProblem]) -> Sequence[LocalSolution]:
         """Solve the local QPs of one step, assembled together.
 
         Parameters
@@ -168,7 +171,9 @@ class OSQPBuildSolver:
 
         Returns
         -------
-        list of LocalSolution
+        sequence of LocalSolution
+            A :class:`~reference.qp.step_solutions.StepSolutions` when the
+            compiled kernel settled every problem, else a list.
             ``z`` in ``VariableLayout`` order, ``objective`` =
             1/2 z^T Q z + F^T z (3a), ``duals`` in the order of the rows of
             ``docs/formalization.md`` -- (3b)-(3i), the box (3j), the alpha
@@ -276,15 +281,12 @@ class OSQPBuildSolver:
                 for z, d, f, how, r in zip(zs, duals, objective, hot.settled_by, residuals)]
 
     def _settled_by_kernel(self, problems: Sequence[LocalProblem], run: "PipelineResult",
-                           shared: float) -> list[LocalSolution]:
+                           shared: float) -> StepSolutions:
         """The solutions of a step whose every block the compiled kernel settled (``solve_many``'s result)."""
-        for k, agent in enumerate(problem_agents(problems)):
-            self._last[agent] = (run.z[k], run.y[k])
-        settled_by = self._count_settled(run.settled)
-        objective = run.objective.tolist()
-        mode = self.settings.mode
-        return [_exact_solution(z, d, f, how, r, shared, mode)
-                for (z, d), f, how, r in zip(run.answers(), objective, settled_by, run.residuals.tolist())]
+        for agent, z, y in zip(problem_agents(problems), run.z, run.y):
+            self._last[agent] = (z, y)
+        notes = tuple(EXACT_INFO[how] for how in self._count_settled(run.settled))
+        return run.solutions(shared, notes, MappingProxyType({"kkt_passed": True, "mode": self.settings.mode}))
 
     # -- assembly ---------------------------------------------------------------------------
 
@@ -338,11 +340,9 @@ class OSQPBuildSolver:
 
     def _run_kernel(self, problems: Sequence[LocalProblem]) -> "PipelineResult":
         """The compiled kernel on a step: assembly, hot start, dual active set, KKT check (one call)."""
-        from .compiled.pipeline import solve_problems
-
         padding = self._fit(problems)
         y_last, known = self._previous(problems, pattern_for(padding).n_con)
-        return solve_problems(problems, padding, y_last, known, self.settings.kkt)
+        return kernel().solve_problems(problems, padding, y_last, known, self.settings.kkt)
 
     def _hot_from_kernel(self, run: "PipelineResult") -> "_HotStart":
         """The kernel's answers as the exact solves of a step it did not settle in full."""
@@ -354,9 +354,8 @@ class OSQPBuildSolver:
 
     def _count_settled(self, settled: np.ndarray) -> tuple[str | None, ...]:
         """The method that settled each block (``info["settled_by"]``), counted in ``stats``."""
-        from .compiled.step import SETTLED_BY
-
-        names = tuple(SETTLED_BY[s] for s in settled.tolist())
+        by = kernel().SETTLED_BY
+        names = tuple(by[s] for s in settled.tolist())
         self.stats["hot_starts"] += names.count("hot-start")
         self.stats["active_set"] += names.count("active-set")
         return names

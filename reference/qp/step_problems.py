@@ -14,17 +14,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from functools import cached_property
-from typing import Iterator, Sequence, overload
+from typing import Sequence
 
 import numpy as np
 
+from .made_on_use import MadeOnUse
 from .problem import LocalProblem, QPParams
 
 __all__ = ["StepProblems", "alpha_bounded", "problem_agents", "problem_counts"]
 
 
 @dataclass(frozen=True, eq=False)
-class StepProblems(Sequence[LocalProblem]):
+class StepProblems(MadeOnUse[LocalProblem]):
     """Every agent's QP (3) instance at one step, agent i being item i.
 
     Attributes
@@ -82,24 +83,6 @@ class StepProblems(Sequence[LocalProblem]):
     def __len__(self) -> int:
         return len(self.poses)
 
-    @overload
-    def __getitem__(self, i: int) -> LocalProblem: ...
-
-    @overload
-    def __getitem__(self, i: slice) -> list[LocalProblem]: ...
-
-    def __getitem__(self, i: int | slice) -> LocalProblem | list[LocalProblem]:
-        if isinstance(i, slice):
-            return [self[k] for k in range(len(self))[i]]
-        k = range(len(self))[i]           # an IndexError out of range, negative indices as for a list
-        made = self._made.get(k)
-        if made is None:
-            made = self._made[k] = self._make(k)
-        return made
-
-    def __iter__(self) -> Iterator[LocalProblem]:
-        return (self[k] for k in range(len(self)))
-
     def _make(self, i: int) -> LocalProblem:
         nb = slice(self.neighbour_bounds[i], self.neighbour_bounds[i + 1])
         ob = slice(self.obstacle_bounds[i], self.obstacle_bounds[i + 1])
@@ -123,8 +106,11 @@ class StepProblems(Sequence[LocalProblem]):
     @cached_property
     def counts(self) -> np.ndarray:
         """(m, n, c) of every agent: |M_i|, |N_i|, |N~_i|, shape (N, 3), int."""
-        return np.column_stack((np.diff(self.obstacle_bounds), np.diff(self.neighbour_bounds),
-                                self.n_connected)).astype(int)
+        bounds = np.array((self.obstacle_bounds, self.neighbour_bounds))
+        counts = np.empty((len(self), 3), int)
+        counts[:, :2] = (bounds[:, 1:] - bounds[:, :-1]).T
+        counts[:, 2] = self.n_connected
+        return counts
 
     def with_goals(self, goals: np.ndarray) -> "StepProblems":
         """The same instances driving toward ``goals`` (N, 2) (:meth:`LocalProblem.with_goal` of each)."""

@@ -12,8 +12,18 @@ never use this package.
 from __future__ import annotations
 
 import time
+from functools import cache
+from types import ModuleType
 
-__all__ = ["warm"]
+__all__ = ["kernel", "warm"]
+
+
+@cache
+def kernel() -> ModuleType:
+    """:mod:`reference.qp.compiled.pipeline`, imported on the first call (the first that imports numba)."""
+    from . import pipeline
+
+    return pipeline
 
 
 def warm() -> float:

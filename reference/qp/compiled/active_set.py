@@ -208,19 +208,29 @@ def _held_residual(data: np.ndarray, l: np.ndarray, u: np.ndarray, row_pos: np.n
 
 
 @jit
-def _most_violated(data: np.ndarray, l: np.ndarray, u: np.ndarray, row_mask: np.ndarray, row_pos: np.ndarray,
+def _row_norms(data: np.ndarray, row_pos: np.ndarray, row_mask: np.ndarray) -> np.ndarray:
+    """``row_norm`` of every active row of a block (0 for the inactive ones), shape (n_con,)."""
+    norms = np.zeros(row_mask.shape[0])
+    for r in range(row_mask.shape[0]):
+        if row_mask[r]:
+            norms[r] = row_norm(data, row_pos, r)
+    return norms
+
+
+@jit
+def _most_violated(data: np.ndarray, l: np.ndarray, u: np.ndarray, norms: np.ndarray, row_pos: np.ndarray,
                    row_col: np.ndarray, z: np.ndarray, side: np.ndarray, tol: float) -> tuple[int, int]:
     """(row, side) of the constraint with the largest scaled violation above ``tol``; (-1, 0) if none.
 
-    ``side[r]`` is the bound row r holds in the working set (0: none); a
-    held row is not a candidate.  side -1: ``A_r z >= l_r``; +1: ``A_r z <= u_r``.
+    ``norms`` are the rows' ``row_norm`` (:func:`_row_norms`; 0: an inactive
+    or empty row, not a candidate).  ``side[r]`` is the bound row r holds in
+    the working set (0: none); a held row is not a candidate.  side -1:
+    ``A_r z >= l_r``; +1: ``A_r z <= u_r``.
     """
     worst, row, which = 0.0, -1, 0
     for r in range(l.shape[0]):
-        if not row_mask[r] or side[r] != 0:
-            continue
-        norm = row_norm(data, row_pos, r)
-        if norm == 0.0:
+        norm = norms[r]
+        if norm == 0.0 or side[r] != 0:
             continue
         az = row_dot(data, row_pos, row_col, r, z)
         if math.isfinite(l[r]):
@@ -354,19 +364,20 @@ def dual_active_set(P: np.ndarray, q: np.ndarray, data: np.ndarray, l: np.ndarra
     side = np.zeros(n_con, np.int8)        # the working set: which bound each row holds
     rows = np.empty(nz + 1, np.int64)      # working rows in order (at most nz independent ones)
     mult = np.zeros(nz + 1)                # their multipliers (>= 0, Goldfarb-Idnani's u)
-    normals = np.zeros((nz + 1, nz))       # their normals n = -side * A_r (constraint n.z >= b)
+    normals = np.empty((nz + 1, nz))       # their normals n = -side * A_r (constraint n.z >= b); row i set when added
     G = np.empty((nz + 1, nz + 1))
     r_vec = np.empty(nz + 1)
     n_p = np.empty(nz)
     step = np.empty(nz)
     for c in range(nz):
         z[c] = -p_inv[c] * q[c]
+    norms = _row_norms(data, row_pos, row_mask)
     m = 0
     factored = True                        # G holds the factor of the working set's N P^-1 N^T
     status = ActiveSetStatus.MAX_ITER
     iterations = 0
     while iterations < max_iter:
-        p, s_p = _most_violated(data, l, u, row_mask, row_pos, row_col, z, side, tol)
+        p, s_p = _most_violated(data, l, u, norms, row_pos, row_col, z, side, tol)
         if p < 0:
             status = ActiveSetStatus.OPTIMAL
             break

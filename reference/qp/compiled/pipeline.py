@@ -26,7 +26,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Sequence
+from types import MappingProxyType
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -34,11 +35,12 @@ from ..hot_start import ACTIVE_MULTIPLIER
 from ..kkt import KKTResiduals, KKTTolerances
 from ..osqp_assembly import Padding, QPBatch, pattern_for
 from ..problem import LocalProblem
+from ..step_solutions import StepSolutions
 from ._jit import jit
-from .assembly import COUNTS, _assemble_blocks, gather, pattern_arguments, raise_for_status
-from .step import MAX_ITERATIONS, VIOLATION_TOL, StepResult, _solve_blocks
+from .assembly import _assemble_blocks, assemble_compiled, gather, pattern_arguments, raise_for_status
+from .step import MAX_ITERATIONS, SETTLED_BY, VIOLATION_TOL, StepResult, _solve_blocks
 
-__all__ = ["PipelineResult", "solve_problems"]
+__all__ = ["PipelineResult", "SETTLED_BY", "solve_problems"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,8 +49,9 @@ class PipelineResult:
 
     Attributes
     ----------
-    batch : QPBatch
-        The padded blocks (for the caller's solver, where the kernel hands a block back).
+    problems : sequence of LocalProblem
+    padding : Padding
+        What the kernel solved (:attr:`batch` assembles them again).
     z : ndarray, shape (K, nz)
     y : ndarray, shape (K, n_con)
     held : ndarray of int8, shape (K, n_con)
@@ -69,7 +72,8 @@ class PipelineResult:
         How many blocks the kernel handed back (``Settled.NO``).
     """
 
-    batch: QPBatch
+    problems: Sequence[LocalProblem]
+    padding: Padding
     z: np.ndarray
     y: np.ndarray
     held: np.ndarray
@@ -83,11 +87,27 @@ class PipelineResult:
     unsettled: int
 
     @cached_property
+    def batch(self) -> QPBatch:
+        """The padded blocks the kernel solved (for the caller's solver, where the kernel hands a block
+        back): :func:`~reference.qp.compiled.assembly.assemble_compiled` of the problems, the kernel's own
+        assembly, made again only when asked for (the kernel does not hand its copy back: each array it
+        returns costs a Python object)."""
+        return assemble_compiled(self.problems, self.padding)
+
+    @cached_property
     def step(self) -> StepResult:
         """The kernel's padded answers and how it settled each block."""
         res = self.residuals
         residuals = KKTResiduals(primal=res[:, 0].copy(), dual=res[:, 1].copy(), complementarity=res[:, 2].copy())
         return StepResult(z=self.z, y=self.y, held=self.held, residuals=residuals, settled=self.settled)
+
+    def solutions(self, solve_time: float, notes: tuple[Mapping[str, Any], ...],
+                  tail: Mapping[str, Any] = MappingProxyType({})) -> StepSolutions:
+        """The answers as a :class:`~reference.qp.step_solutions.StepSolutions` (every block settled: see its
+        notes), with each answer's share of the call's time and its ``info`` but the residuals (``notes``, ``tail``)."""
+        return StepSolutions(z=self.spec_z, n_var=self.n_var, duals=self.spec_duals, n_dual=self.n_dual,
+                             objective=self.objective, residuals=self.residuals, solve_time=solve_time, notes=notes,
+                             tail=tail)
 
     def answers(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """(z, duals) of every block in the spec's order: views of ``spec_z`` and ``spec_duals``, shapes
@@ -153,7 +173,7 @@ def _pipeline(head, params, two, counts, points, curvature, nb_poses, nb_control
               row_local, row_count, row_pos, row_col, indptr, row_of, y_last, has_last, threshold,
               tol_primal, tol_dual, tol_comp, violation_tol, max_iter):
     """The kernel of :func:`solve_problems`: the arguments of ``_assemble_blocks``, the pattern's row
-    tables, the previous multipliers and the tolerances in; the blocks, the answers and their spec order out."""
+    tables, the previous multipliers and the tolerances in; the answers and their spec order out."""
     status, P, q, A, lo, hi, var_mask, row_mask = _assemble_blocks(
         head, params, two, counts, points, curvature, nb_poses, nb_controls, obstacle_active, agent_active,
         Mp, Np, Cp, alpha_bounds, template, pos_v, pos_w, pos_alpha, theta_rows, row_slot, row_sign, row_kind,
@@ -179,8 +199,7 @@ def _pipeline(head, params, two, counts, points, curvature, nb_poses, nb_control
     unsettled = 0
     for k in range(K):
         unsettled += settled[k] == 0
-    return (status, P, q, A, lo, hi, var_mask, row_mask, z, y, held, res, settled, terms, spec_z, n_var,
-            spec_duals, n_dual, unsettled)
+    return status, z, y, held, res, settled, terms, spec_z, n_var, spec_duals, n_dual, unsettled
 
 
 def solve_problems(problems: Sequence[LocalProblem], padding: Padding, y_last: np.ndarray, has_last: np.ndarray,
@@ -212,16 +231,12 @@ def solve_problems(problems: Sequence[LocalProblem], padding: Padding, y_last: n
         As ``assemble_compiled`` for problems that do not fit ``padding``.
     """
     pat = pattern_for(padding)
-    gathered = gather(problems)
-    (status, P, q, A, l, u, var_mask, row_mask, z, y, held, residuals, settled, terms, spec_z, n_var, spec_duals,
-     n_dual, unsettled) = _pipeline(*gathered, padding.obstacles, padding.neighbours, padding.connected, padding.alpha_bounds,
-                            *pattern_arguments(pat), pat.row_pos, pat.row_col, pat.A_indptr, pat.row_of,
-                            np.ascontiguousarray(y_last, np.float64), np.ascontiguousarray(has_last, np.bool_),
-                            threshold, tolerances.primal, tolerances.dual, tolerances.complementarity,
-                            violation_tol, max_iter)
+    (status, z, y, held, residuals, settled, terms, spec_z, n_var, spec_duals, n_dual, unsettled) = _pipeline(
+        *gather(problems), padding.obstacles, padding.neighbours, padding.connected, padding.alpha_bounds,
+        *pattern_arguments(pat), pat.row_pos, pat.row_col, pat.A_indptr, pat.row_of,
+        np.ascontiguousarray(y_last, np.float64), np.ascontiguousarray(has_last, np.bool_),
+        threshold, tolerances.primal, tolerances.dual, tolerances.complementarity, violation_tol, max_iter)
     raise_for_status(status, padding)
-    batch = QPBatch(pattern=pat, P=P, q=q, A=A, l=l, u=u, var_mask=var_mask, row_mask=row_mask,
-                    counts=gathered[COUNTS])
-    return PipelineResult(batch=batch, z=z, y=y, held=held, residuals=residuals, settled=settled,
-                          objective=terms.sum(axis=1), spec_z=spec_z, n_var=n_var, spec_duals=spec_duals, n_dual=n_dual,
-                          unsettled=int(unsettled))
+    return PipelineResult(problems=problems, padding=padding, z=z, y=y, held=held, residuals=residuals,
+                          settled=settled, objective=terms.sum(axis=1), spec_z=spec_z, n_var=n_var,
+                          spec_duals=spec_duals, n_dual=n_dual, unsettled=int(unsettled))
