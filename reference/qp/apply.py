@@ -105,9 +105,9 @@ def solve_all(
     agents, counts = problem_agents(problems), problem_counts(problems).tolist()
     if isinstance(solutions, StepSolutions):     # every answer OPTIMAL, read from the step's arrays
         controls = solutions.u.copy()
-        time = float(solutions.solve_time)
+        shared = float(solutions.solve_time)
         return controls, solutions, tuple(
-            _record(agent, c, OPTIMAL, f, time, z, applied, False)
+            _record(agent, c, OPTIMAL, f, shared, z, applied, False)
             for agent, c, f, z, applied in zip(agents, counts, solutions.objective.tolist(), solutions.z_rows(),
                                                controls.tolist()))
     controls = np.zeros((len(problems), 2))

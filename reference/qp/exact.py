@@ -1,8 +1,8 @@
 """The exact path on the compiled kernel: QP (3) solved to the arbiter's tolerances (solver ``"exact"``).
 
-Every problem of a step is assembled by the OSQP build's compiled assembly and solved
-by the compiled dual active-set method (:mod:`reference.qp.compiled`), in
-one compiled loop; an answer is OPTIMAL only when it passes the KKT check
+Every problem of a step is assembled by the OSQP build's compiled assembly, on
+the smallest padding that holds them all, and solved by the compiled dual
+active-set method (:mod:`reference.qp.compiled`), in one compiled loop; an answer is OPTIMAL only when it passes the KKT check
 at the arbiter's tolerances (:data:`reference.qp.arbiter.ARBITER_TOLERANCES`),
 so it is as exact as the arbiter's.  A problem the kernel does not settle
 (an empty feasible set, a near-degenerate working set) goes to the DAQP
@@ -26,7 +26,7 @@ import numpy as np
 
 from .arbiter import ARBITER_TOLERANCES, DAQPArbiter
 from .compiled import kernel
-from .osqp_assembly import padding_for
+from .osqp_assembly import Padding
 from .problem import LocalProblem, LocalSolution, SolveStatus
 from .step_problems import alpha_bounded, problem_counts
 
@@ -62,14 +62,17 @@ class ExactKernelSolver:
         -------
         sequence of LocalSolution
             A :class:`~reference.qp.step_solutions.StepSolutions` when the
-            kernel settled every problem, else a list.  As the arbiter's: ``z`` in ``VariableLayout`` order, ``duals`` in
-            the spec's row order (OSQP sign convention), ``info`` with the
-            ``method`` (``"kernel"`` or the arbiter's) and the KKT residuals.
+            kernel settled every problem, else a list.  As the arbiter's:
+            ``z`` in ``VariableLayout`` order, ``duals`` in the spec's row
+            order (OSQP sign convention), ``info`` with the ``method``
+            (``"kernel"`` or the arbiter's) and the KKT residuals.
         """
         if not problems:
             return []
         began = time.perf_counter()
-        padding = padding_for(*problem_counts(problems).max(axis=0).tolist(), alpha_bounded(problems))
+        # no headroom: a stateless solver never grows a padding, and padded slots only cost time (the
+        # answers do not depend on the padding; the objective's last bit does, through its sum's order)
+        padding = Padding(*problem_counts(problems).max(axis=0).tolist(), alpha_bounded(problems))
         K = len(problems)
         run = kernel().solve_problems(problems, padding, np.zeros((K, 0)), np.zeros(K, bool), ARBITER_TOLERANCES)
         shared = (time.perf_counter() - began) / K

@@ -171,7 +171,7 @@ class BlockPattern:
         return p_idx, p_ptr, a_idx, a_ptr
 
 
-@lru_cache(maxsize=64)
+@lru_cache(maxsize=256)
 def pattern_for(padding: Padding) -> BlockPattern:
     """The CSC pattern of a padded block (cached per padding)."""
     Mp, Np, Cp = padding.obstacles, padding.neighbours, padding.connected

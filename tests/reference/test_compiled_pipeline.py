@@ -104,3 +104,20 @@ def test_the_objective_rounds_as_the_batchs(n):
         batch = QPBatch(pattern=None, P=P, q=q, A=None, l=None, u=None, var_mask=var_mask, row_mask=None,
                         counts=None)
         _same(_objective_terms(P, q, z, var_mask).sum(axis=1), batch.objective(z))
+
+
+@given(problems=st.lists(PROBLEMS, min_size=1, max_size=4), extra=st.integers(1, 3))
+def test_the_answers_do_not_depend_on_the_padding(problems, extra):
+    """The kernel's answers on the smallest padding and on one with spare slots are the same bit for bit
+    (a spare slot adds +0.0 terms only); the objective differs in its last bits at most (its sum's order)."""
+    snug = Padding(max(p.n_obstacles for p in problems), max(p.n_neighbours for p in problems),
+                   max(p.n_connected for p in problems), _padding(problems).alpha_bounds)
+    roomy = _padding(problems, extra)
+    K = len(problems)
+    a, b = (solve_problems(problems, pad, np.zeros((K, 0)), np.zeros(K, bool), KKT_CHECK) for pad in (snug, roomy))
+    assert a.settled.tolist() == b.settled.tolist()
+    for k in np.flatnonzero(a.settled != Settled.NO):
+        (za, da), (zb, db) = a.answers()[k], b.answers()[k]
+        _same(za, zb)
+        _same(da, db)
+        assert a.objective[k] == pytest.approx(b.objective[k], rel=1e-14, abs=1e-14)
