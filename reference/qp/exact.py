@@ -25,7 +25,7 @@ from typing import Sequence
 import numpy as np
 
 from .arbiter import ARBITER_TOLERANCES, DAQPArbiter
-from .compiled import kernel
+from .compiled.lazy import kernel
 from .osqp_assembly import Padding
 from .problem import LocalProblem, LocalSolution, SolveStatus
 from .step_problems import alpha_bounded, problem_counts

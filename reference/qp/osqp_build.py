@@ -61,7 +61,7 @@ from typing import TYPE_CHECKING, Any, Sequence
 import numpy as np
 import scipy.sparse as sp
 
-from .compiled import kernel
+from .compiled.lazy import kernel
 from .hot_start import active_signs, solve_on_active_set
 from .kkt import kkt_residuals
 from .osqp_assembly import Padding, QPBatch, assemble, pattern_for

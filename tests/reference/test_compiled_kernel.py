@@ -4,6 +4,7 @@ arbiter, its KKT check against the NumPy one, and its hand-backs."""
 
 from __future__ import annotations
 
+import json
 import math
 import subprocess
 import sys
@@ -317,3 +318,35 @@ def test_the_kernels_run_when_loaded_from_the_on_disk_cache():
         out = subprocess.run([sys.executable, "-m", "reference.qp.compiled"], capture_output=True, text=True)
         assert out.returncode == 0, out.stderr[-2000:]
         assert out.stdout.startswith("compiled kernel ready in ")
+
+
+def test_warm_compiles_every_entry_point_the_solvers_call():
+    """After ``warm()`` a process solves with the OSQP build and the exact path -- settled steps, a block
+    the kernel hands back to OSQP, the block mode -- without compiling anything more: a solver's first
+    step never pays a compilation (the gate's step timeout counts on it)."""
+    code = """
+import json, math
+from reference.qp.compiled import warm
+from reference.qp.compiled import assembly, pipeline
+from reference.qp.exact import ExactKernelSolver
+from reference.qp.osqp_build import OSQPBuildSolver
+from reference.qp.problem import QPParams
+from tests.reference.qp_cases import connectivity_edge, free_path, head_on, make_problem
+warm()
+entry = {"pipeline": pipeline._pipeline, "assembly": assembly._assemble_blocks}
+before = {k: len(f.signatures) for k, f in entry.items()}
+empty = make_problem([0.0, 0.0, 0.0], [3.0, 0.0], neighbours=[[0.2, 0.0, math.pi]], controls=[[0.4, 0.0]],
+                     params=QPParams(alpha_min=0.0, alpha_max=5.0))
+step = [head_on(), connectivity_edge(1e-2), free_path()]
+for solver in (OSQPBuildSolver(), ExactKernelSolver()):
+    for _ in range(2):
+        solver.solve_many(step)
+    solver.solve_many([*step, empty])          # one block the kernel hands back
+OSQPBuildSolver(mode="block").solve_many(step)
+print(json.dumps({"before": before, "after": {k: len(f.signatures) for k, f in entry.items()}}))
+"""
+    for _ in range(2):                         # the second process loads every kernel from the on-disk cache
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+        assert out.returncode == 0, out.stderr[-2000:]
+        counts = json.loads(out.stdout.strip().splitlines()[-1])
+        assert counts["before"] == counts["after"] == {"pipeline": 1, "assembly": 1}

@@ -12,31 +12,29 @@ never use this package.
 from __future__ import annotations
 
 import time
-from functools import cache
-from types import ModuleType
 
-__all__ = ["kernel", "warm"]
-
-
-@cache
-def kernel() -> ModuleType:
-    """:mod:`reference.qp.compiled.pipeline`, imported on the first call (the first that imports numba)."""
-    from . import pipeline
-
-    return pipeline
+__all__ = ["warm"]
 
 
 def warm() -> float:
-    """Compile (or load from the cache) every kernel the OSQP build uses; the seconds it took.
+    """Compile (or load from the cache) every kernel the solvers call; the seconds it took.
 
-    One solve of a small step through the OSQP build: a process that calls
-    this first (``python -m reference.qp.compiled``, the README's set-up
-    commands) spares the processes it starts the compilation.
+    The two entry points, on a small step: the one-call pipeline
+    (:func:`~reference.qp.compiled.pipeline.solve_problems`, the OSQP build's
+    and the exact path's), first without and then with previous
+    multipliers, and the assembly alone
+    (:func:`~reference.qp.compiled.assembly.assemble_compiled`: the blocks
+    the pipeline hands back to OSQP, the OSQP build's block mode).  A process
+    that calls this first (``python -m reference.qp.compiled``, the README's
+    set-up commands) spares the processes it starts the compilation, and a
+    solver's ``warm()`` spares its first step.
     """
     import numpy as np
 
-    from ..osqp_build import OSQPBuildSolver
+    from ..osqp_assembly import padding_for
+    from ..osqp_settings import KKT_CHECK
     from ..problem import LocalProblem, QPParams
+    from .lazy import kernel
 
     began = time.perf_counter()
     problem = LocalProblem(
@@ -44,7 +42,11 @@ def warm() -> float:
         neighbour_ids=np.array([1]), neighbour_poses=np.array([[0.3, 0.0, np.pi]]),
         neighbour_controls=np.array([[0.3, 0.0]]), n_connected=1, obstacle_ids=np.array([0]),
         obstacle_points=np.array([[0.0, 0.5]]), obstacle_curvature=np.array([0.2]), params=QPParams())
-    solver = OSQPBuildSolver()
-    solver.solve_many([problem, problem])       # the dual active-set method
-    solver.solve_many([problem, problem])       # the hot start
+    step, padding = [problem, problem], padding_for(1, 1, 1)
+    pipeline = kernel()
+    cold = pipeline.solve_problems(step, padding, np.zeros((2, 0)), np.zeros(2, bool), KKT_CHECK)
+    pipeline.solve_problems(step, padding, cold.y, np.ones(2, bool), KKT_CHECK)
+    # the assembly as an entry point of its own: a process that loads the pipeline from the cache
+    # does not get it with the pipeline
+    cold.batch                                   # noqa: B018
     return time.perf_counter() - began
