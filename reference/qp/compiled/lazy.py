@@ -1,9 +1,9 @@
 """The kernel for the solvers that call it, imported on their first solve.
 
-Nothing of :mod:`reference.qp.compiled` but this module is imported with
-the solvers: :func:`kernel` imports the pipeline (and numba) on its first
-call, so that importing a solver, ``--help`` or ``falsify scenarios`` never
-loads numba.
+Of :mod:`reference.qp.compiled` the solvers import only this module (and
+the package's ``__init__``, which imports nothing heavy): :func:`kernel`
+imports the pipeline, and numba with it, on its first call, so that
+importing a solver, ``--help`` or ``falsify scenarios`` never loads numba.
 """
 
 from __future__ import annotations
