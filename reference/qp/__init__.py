@@ -5,11 +5,12 @@ from .build import NEIGHBOUR_VELOCITIES, NeighbourVelocity, local_problems, neig
 from .certificate import Certificate, DenseQP, certify, dense_qp, row_labels
 from .problem import LocalProblem, LocalQPSolver, LocalSolution, QPParams, SolveStatus, VariableLayout
 from .step_problems import StepProblems
+from .step_solutions import StepSolutions
 
 __all__ = [
     "FALLBACKS", "Fallback", "NEIGHBOUR_VELOCITIES", "NeighbourVelocity",
     "qp_record", "solve_all", "LocalProblem", "LocalQPSolver", "LocalSolution", "QPParams", "SolveStatus",
-    "StepProblems", "VariableLayout", "local_problems", "neighbour_sets", "obstacle_features",
+    "StepProblems", "StepSolutions", "VariableLayout", "local_problems", "neighbour_sets", "obstacle_features",
     "Certificate", "DenseQP", "certify", "dense_qp", "row_labels",
 ]
 # The cvxpy reference solver (reference.qp.cvxpy_ref.CvxpyReferenceSolver) is
