@@ -28,7 +28,7 @@ class Fallback(enum.StrEnum):
 FALLBACKS = tuple(f.value for f in Fallback)
 """The values of :class:`Fallback`, in its order."""
 
-OPTIMAL = SolveStatus.OPTIMAL.value
+_OPTIMAL = SolveStatus.OPTIMAL.value
 
 
 def qp_record(problem: LocalProblem, solution: LocalSolution, applied: np.ndarray, fallback: bool) -> dict[str, Any]:
@@ -107,7 +107,7 @@ def solve_all(
         controls = solutions.u.copy()
         shared = float(solutions.solve_time)
         return controls, solutions, tuple(
-            _record(agent, c, OPTIMAL, f, shared, z, applied, False)
+            _record(agent, c, _OPTIMAL, f, shared, z, applied, False)
             for agent, c, f, z, applied in zip(agents, counts, solutions.objective.tolist(), solutions.z_rows(),
                                                controls.tolist()))
     controls = np.zeros((len(problems), 2))

@@ -27,7 +27,7 @@ import numpy as np
 from .arbiter import ARBITER_TOLERANCES, DAQPArbiter
 from .compiled.lazy import kernel
 from .osqp_assembly import Padding
-from .problem import LocalProblem, LocalSolution, SolveStatus
+from .problem import LocalProblem, LocalSolution
 from .step_problems import alpha_bounded, problem_counts
 
 __all__ = ["ExactKernelSolver"]
@@ -76,20 +76,16 @@ class ExactKernelSolver:
         K = len(problems)
         run = kernel().solve_problems(problems, padding, np.zeros((K, 0)), np.zeros(K, bool), ARBITER_TOLERANCES)
         shared = (time.perf_counter() - began) / K
+        answers = run.solutions(shared, (_KERNEL_NOTE,) * K)
         if not run.unsettled:                          # the common case: one array of answers
             self.stats["kernel"] += K
-            return run.solutions(shared, (_KERNEL_NOTE,) * K)
-        objective = run.objective.tolist()
-        residuals = run.residuals.tolist()      # rows (primal, dual, complementarity)
+            return answers
         out: list[LocalSolution] = []
-        for k, (settled, f, (r_p, r_d, r_c), (z, duals)) in enumerate(zip(run.settled.tolist(), objective, residuals,
-                                                                          run.answers())):
-            if not settled:                            # Settled.NO
+        for k, settled in enumerate(run.settled.tolist()):
+            if settled:                                # an item is made only for a block the kernel settled
+                out.append(answers[k])
+                self.stats["kernel"] += 1
+            else:                                      # Settled.NO
                 out.append(self.fallback.solve(problems[k]))
                 self.stats["fallback"] += 1
-                continue
-            self.stats["kernel"] += 1
-            out.append(LocalSolution(u=z[:2].copy(), status=SolveStatus.OPTIMAL, objective=f, z=z, duals=duals,
-                                     solve_time=shared, info={**_KERNEL_NOTE, "prim_res": r_p, "dual_res": r_d,
-                                                              "comp_res": r_c}))
         return out

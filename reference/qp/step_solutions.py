@@ -52,7 +52,8 @@ class StepSolutions(MadeOnUse[LocalSolution]):
     Notes
     -----
     Every answer is OPTIMAL: a solver hands back a ``StepSolutions`` only
-    for a step its exact kernel settled in full, and a list otherwise.
+    for a step its exact kernel settled in full, and a list otherwise (into
+    which it may take the items of the answers the kernel did settle).
     Items hold views of the rows of ``z`` and ``duals``, as the solvers'
     lists did; ``u`` is a copy.
     """

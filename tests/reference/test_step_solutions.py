@@ -11,6 +11,7 @@ import pytest
 import reference
 from falsify.experiments.bench import TimingSolver
 from reference.qp.apply import solve_all
+from reference.qp.arbiter import ARBITER_TOLERANCES
 from reference.qp.certificate import certify, dense_qp
 from reference.qp.exact import ExactKernelSolver
 from reference.qp.osqp_build import OSQPBuildSolver
@@ -77,7 +78,9 @@ def test_a_step_the_kernel_does_not_settle_in_full_comes_back_as_a_list():
     answers = solver.solve_many([head_on(), empty, free_path()])
     assert type(answers) is list
     assert [s.status for s in answers] == [SolveStatus.OPTIMAL, SolveStatus.INFEASIBLE, SolveStatus.OPTIMAL]
-    assert [answers[0].info["method"], answers[2].info["method"]] == ["kernel", "kernel"]
+    for settled in (answers[0], answers[2]):
+        assert settled.info["method"] == "kernel" and settled.info["prim_res"] <= ARBITER_TOLERANCES.primal
+        assert settled.info["dual_res"] <= ARBITER_TOLERANCES.dual and settled.u.tolist() == settled.z[:2].tolist()
     assert solver.stats == {"kernel": 2, "fallback": 1}
 
 
