@@ -47,6 +47,15 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def prepare_report() -> None:
+    """Load the renderer of :func:`write_report` now (matplotlib among it, over a second), where
+    another command has a core to spare; an ImportError is left for :func:`write_report`."""
+    try:
+        import reports.render  # noqa: F401
+    except ImportError:  # pragma: no cover - the suite installs reports
+        pass
+
+
 def write_report(directory: Path) -> Path | None:
     """Render ``directory``'s reports at the end of another command; print the path.
 

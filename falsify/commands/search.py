@@ -112,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
     from ..durations import parse_duration
     from ..gate.external import command_spec
     from ..search.campaign import ENGINES, CampaignConfig, run_campaign
-    from .report import write_report
+    from .report import prepare_report, write_report
 
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     if workers < 1:
@@ -152,7 +152,7 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         summary = run_campaign(config, args.out, workers=workers, dask_address=args.dask, max_time=max_time,
-                               on_progress=on_progress)
+                               on_progress=on_progress, on_idle=prepare_report)
     finally:
         bar.close()
     print(campaign_summary_text(summary))

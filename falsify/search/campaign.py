@@ -125,6 +125,7 @@ def run_campaign(
     dask_address: str | None = None,
     max_time: float | None = None,
     on_progress: Callable[[CampaignProgress], None] | None = None,
+    on_idle: Callable[[], None] | None = None,
 ) -> dict[str, Any]:
     """Run (or resume) a campaign into ``out`` and return its summary.
 
@@ -140,6 +141,11 @@ def run_campaign(
     on_progress : callable(CampaignProgress), optional
         Called after each run (in this process), at least every second with
         a process pool while runs finish, and after each shard (Dask).
+    on_idle : callable(), optional
+        Called once, in this process, when a worker is left without a shard
+        to start (at once on Dask, whose workers are elsewhere; never with
+        one worker): the moment to prepare what follows the campaign on a
+        core that would otherwise wait for the last shards.
     """
     out = Path(out)
     _check_directory(out, config)
@@ -168,7 +174,7 @@ def run_campaign(
     config_json = config.to_json()
     try:
         if dask_address:
-            _run_dask(pending, config_json, dask_address, deadline, finish)
+            _run_dask(pending, config_json, dask_address, deadline, finish, on_idle)
         elif workers <= 1:
             for shard in pending:
                 if deadline is not None and time.time() >= deadline:
@@ -176,7 +182,7 @@ def run_campaign(
                 finish(run_shard(shard.to_json(), config_json, str(out), deadline,
                                  lambda run, i=shard.index: tally.add(i, run)))
         else:
-            _run_pool(pending, config_json, out, workers, deadline, finish, tally)
+            _run_pool(pending, config_json, out, workers, deadline, finish, tally, on_idle)
     except KeyboardInterrupt:
         aggregate(out, elapsed=time.perf_counter() - began, status=Status.INTERRUPTED,
                   stop_reason="interrupted (Ctrl-C); rerun the same command to resume")
@@ -197,7 +203,8 @@ def _poll_logs(out: Path, running: Mapping[Future, ShardSpec], tally: _Tally) ->
 
 
 def _run_pool(pending: Sequence[ShardSpec], config_json: Mapping[str, Any], out: Path, workers: int,
-              deadline: float | None, finish: Callable[[dict[str, Any]], None], tally: _Tally) -> None:
+              deadline: float | None, finish: Callable[[dict[str, Any]], None], tally: _Tally,
+              on_idle: Callable[[], None] | None) -> None:
     with one_blas_thread():  # workers are spawned on submit, so the whole loop runs inside
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
         try:
@@ -209,20 +216,23 @@ def _run_pool(pending: Sequence[ShardSpec], config_json: Mapping[str, Any], out:
                     running[pool.submit(run_shard, shard.to_json(), config_json, str(out), deadline)] = shard
                 if not running:
                     break  # the deadline has passed: start nothing more
+                if on_idle is not None and not queue and len(running) < workers:
+                    on_idle()
+                    on_idle = None
                 finished, _ = wait(running, timeout=_POLL_S, return_when=FIRST_COMPLETED)
                 for future in finished:
                     del running[future]
                     finish(future.result())
                 if not finished:
                     _poll_logs(out, running, tally)
-            pool.shutdown(wait=True)
+            pool.shutdown(wait=False)  # every shard is in: the workers exit while the caller goes on
         except BaseException:
             pool.shutdown(wait=False, cancel_futures=True)
             raise
 
 
 def _run_dask(pending: Sequence[ShardSpec], config_json: Mapping[str, Any], address: str, deadline: float | None,
-              finish: Callable[[dict[str, Any]], None]) -> None:
+              finish: Callable[[dict[str, Any]], None], on_idle: Callable[[], None] | None) -> None:
     try:
         from distributed import Client, as_completed
     except ImportError:
@@ -234,6 +244,8 @@ def _run_dask(pending: Sequence[ShardSpec], config_json: Mapping[str, Any], addr
     try:
         futures = client.map(run_shard, [s.to_json() for s in pending], config_json=config_json, out=None,
                              deadline=deadline, pure=False)
+        if on_idle is not None:
+            on_idle()
         for future in as_completed(futures):
             finish(future.result())
     finally:

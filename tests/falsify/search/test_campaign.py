@@ -12,6 +12,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Callable
 
 import pytest
 
@@ -161,11 +162,23 @@ def test_nominal_controller_is_caught_and_shrunk_to_two_agents(tmp_path) -> None
     assert cex.witness["agents"] == [0, 1]
 
 
+def _finished_shards_at_idle(out: Path) -> tuple[list[int], Callable[[], None]]:
+    """A callback for ``on_idle`` that notes how many shards had finished when it was called."""
+    seen: list[int] = []
+    return seen, lambda: seen.append(len(list((out / "shards").glob("*.json"))))
+
+
 def test_one_and_two_workers_find_the_same_counterexamples(tmp_path) -> None:
-    one = run_campaign(_config(), tmp_path / "one", workers=1)
-    two = run_campaign(_config(), tmp_path / "two", workers=2)
+    idle_one, on_idle_one = _finished_shards_at_idle(tmp_path / "one")
+    idle_two, on_idle_two = _finished_shards_at_idle(tmp_path / "two")
+    one = run_campaign(_config(), tmp_path / "one", workers=1, on_idle=on_idle_one)
+    two = run_campaign(_config(), tmp_path / "two", workers=2, on_idle=on_idle_two)
     assert _cex_set(tmp_path / "one") and _cex_set(tmp_path / "one") == _cex_set(tmp_path / "two")
     assert _counts(one) == _counts(two)
+    # on_idle: never in-process; once with a pool, when no shard was left to start and a worker had
+    # nothing to do, so at most one shard (the other worker's) was still running
+    assert idle_one == []
+    assert len(idle_two) == 1 and len(_config().shards()) - 1 <= idle_two[0] < len(_config().shards())
 
 
 def test_restart_with_other_options_is_refused(tmp_path) -> None:
@@ -334,9 +347,11 @@ def test_dask_local_cluster_runs_the_same_campaign(tmp_path) -> None:
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address=None) as cluster:
-        run_campaign(_config(), tmp_path / "dask", dask_address=cluster.scheduler_address)
+        idle, on_idle = _finished_shards_at_idle(tmp_path / "dask")
+        run_campaign(_config(), tmp_path / "dask", dask_address=cluster.scheduler_address, on_idle=on_idle)
     run_campaign(_config(), tmp_path / "local")
     assert _cex_set(tmp_path / "dask") == _cex_set(tmp_path / "local")
+    assert idle == [0]  # the cluster's workers are elsewhere: this process is idle from the start
 
 
 # -- the commands --------------------------------------------------------------------------
