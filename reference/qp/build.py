@@ -153,9 +153,10 @@ def local_problems(
     return StepProblems(
         poses=np.array(poses, dtype=float), goals=np.array(goals, dtype=float), u_prev=np.array(u_prev, dtype=float),
         neighbour_ids=nb_ids, neighbour_poses=poses[nb_ids], neighbour_controls=velocities[nb_ids],
-        agent_heading_active=nb_heading, neighbour_bounds=tuple(np.searchsorted(nb_agent, np.arange(n + 1)).tolist()),
-        n_connected=n_connected, obstacle_ids=ob_id, obstacle_points=ob_points, obstacle_curvature=ob_curv,
-        obstacle_heading_active=obs_heading, obstacle_bounds=tuple(np.searchsorted(ob_agent, np.arange(n + 1)).tolist()),
+        agent_heading_active=nb_heading, obstacle_ids=ob_id, obstacle_points=ob_points, obstacle_curvature=ob_curv,
+        obstacle_heading_active=obs_heading,
+        counts=np.column_stack((np.bincount(ob_agent, minlength=n), np.bincount(nb_agent, minlength=n),
+                                n_connected)).astype(np.int64, copy=False),
         params=qp,
     )
 

@@ -19,6 +19,7 @@ nothing with the kernel.
 from __future__ import annotations
 
 import time
+from functools import lru_cache
 from types import MappingProxyType
 from typing import Sequence
 
@@ -34,6 +35,22 @@ __all__ = ["ExactKernelSolver"]
 
 _KERNEL_NOTE = MappingProxyType({"method": "kernel"})
 """The ``info`` of an answer the kernel settled, but its residuals."""
+
+
+@lru_cache(maxsize=256)
+def _exact_fit(m: int, n: int, c: int, alpha_bounds: bool) -> Padding:
+    """The smallest padding that holds a step whose largest counts are (m, n, c).
+
+    No headroom: a stateless solver never grows a padding, and padded slots only cost time (the
+    answers do not depend on the padding; the objective's last bit does, through its sum's order).
+    """
+    return Padding(m, n, c, alpha_bounds)
+
+
+@lru_cache(maxsize=64)
+def _no_previous(K: int) -> tuple[np.ndarray, np.ndarray]:
+    """The kernel's previous multipliers and their flags for K blocks without any: shapes (K, 0), (K,)."""
+    return np.zeros((K, 0)), np.zeros(K, bool)
 
 
 class ExactKernelSolver:
@@ -70,11 +87,10 @@ class ExactKernelSolver:
         if not problems:
             return []
         began = time.perf_counter()
-        # no headroom: a stateless solver never grows a padding, and padded slots only cost time (the
-        # answers do not depend on the padding; the objective's last bit does, through its sum's order)
-        padding = Padding(*problem_counts(problems).max(axis=0).tolist(), alpha_bounded(problems))
         K = len(problems)
-        run = kernel().solve_problems(problems, padding, np.zeros((K, 0)), np.zeros(K, bool), ARBITER_TOLERANCES)
+        most = map(max, zip(*problem_counts(problems).tolist()))      # (K, 3) rows: faster than NumPy's max
+        run = kernel().solve_problems(problems, _exact_fit(*most, alpha_bounded(problems)), *_no_previous(K),
+                                      ARBITER_TOLERANCES)
         shared = (time.perf_counter() - began) / K
         answers = run.solutions(shared, (_KERNEL_NOTE,) * K)
         if not run.unsettled:                          # the common case: one array of answers

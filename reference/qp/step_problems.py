@@ -44,16 +44,15 @@ class StepProblems(MadeOnUse[LocalProblem]):
         (v_j, omega_j) of each row's neighbour (A11).
     agent_heading_active : ndarray of bool, shape (J,)
         Which heading rows (3e) are imposed (A38).
-    neighbour_bounds : tuple of int, length N + 1
-    n_connected : ndarray of int, shape (N,)
-        |N~_i|.
     obstacle_ids : ndarray of int, shape (R,)
         Every agent's M_i as rows, agent by agent (``obstacle_bounds``).
     obstacle_points : ndarray, shape (R, 2)
     obstacle_curvature : ndarray, shape (R,)
     obstacle_heading_active : ndarray of bool, shape (R,)
         Which heading rows (3c) are imposed (A38).
-    obstacle_bounds : tuple of int, length N + 1
+    counts : ndarray of int64, shape (N, 3)
+        (m, n, c) of every agent: |M_i|, |N_i|, |N~_i|.  The rows of agent i
+        follow from them (``obstacle_bounds``, ``neighbour_bounds``).
     params : QPParams
         Shared by every agent.
 
@@ -70,13 +69,11 @@ class StepProblems(MadeOnUse[LocalProblem]):
     neighbour_poses: np.ndarray
     neighbour_controls: np.ndarray
     agent_heading_active: np.ndarray
-    neighbour_bounds: tuple[int, ...]
-    n_connected: np.ndarray
     obstacle_ids: np.ndarray
     obstacle_points: np.ndarray
     obstacle_curvature: np.ndarray
     obstacle_heading_active: np.ndarray
-    obstacle_bounds: tuple[int, ...]
+    counts: np.ndarray
     params: QPParams
     _made: dict[int, LocalProblem] = field(default_factory=dict, repr=False)
 
@@ -94,7 +91,7 @@ class StepProblems(MadeOnUse[LocalProblem]):
             neighbour_ids=self.neighbour_ids[nb],
             neighbour_poses=self.neighbour_poses[nb],
             neighbour_controls=self.neighbour_controls[nb],
-            n_connected=int(self.n_connected[i]),
+            n_connected=int(self.counts[i, 2]),
             obstacle_ids=self.obstacle_ids[ob],
             obstacle_points=self.obstacle_points[ob],
             obstacle_curvature=self.obstacle_curvature[ob],
@@ -104,13 +101,14 @@ class StepProblems(MadeOnUse[LocalProblem]):
         )
 
     @cached_property
-    def counts(self) -> np.ndarray:
-        """(m, n, c) of every agent: |M_i|, |N_i|, |N~_i|, shape (N, 3), int."""
-        bounds = np.array((self.obstacle_bounds, self.neighbour_bounds))
-        counts = np.empty((len(self), 3), int)
-        counts[:, :2] = (bounds[:, 1:] - bounds[:, :-1]).T
-        counts[:, 2] = self.n_connected
-        return counts
+    def obstacle_bounds(self) -> tuple[int, ...]:
+        """Agent i's obstacle rows are ``obstacle_bounds[i]:obstacle_bounds[i + 1]``, length N + 1."""
+        return (0, *np.cumsum(self.counts[:, 0]).tolist())
+
+    @cached_property
+    def neighbour_bounds(self) -> tuple[int, ...]:
+        """Agent i's neighbour rows are ``neighbour_bounds[i]:neighbour_bounds[i + 1]``, length N + 1."""
+        return (0, *np.cumsum(self.counts[:, 1]).tolist())
 
     def with_goals(self, goals: np.ndarray) -> "StepProblems":
         """The same instances driving toward ``goals`` (N, 2) (:meth:`LocalProblem.with_goal` of each)."""

@@ -390,6 +390,19 @@ def test_the_parameter_columns_are_the_qp_params():
     assert sorted(PARAM_COLUMNS) == sorted(f.name for f in dataclasses.fields(QPParams))
 
 
+def test_the_parameter_array_of_an_instance_is_made_once_and_is_that_instance_s():
+    from reference.qp.compiled.assembly import _PARAM_ARRAYS, _param_array
+
+    base = QPParams()
+    assert _param_array(base) is _param_array(base)
+    for k in range(100):  # more instances than the cache holds, each dropped at once, so that ids are reused
+        params = dataclasses.replace(base, alpha_max=1.0 + k, weight_v=0.5 * k)
+        expected = [getattr(params, name) for name in PARAM_COLUMNS]
+        assert _param_array(params).tolist() == [expected]
+        assert len(_PARAM_ARRAYS) <= 64
+        del params
+
+
 def test_numba_is_not_imported_by_the_rest_of_the_project():
     code = ("import sys, reference, reference.qp.osqp_assembly, reference.qp.osqp_build, reference.qp.compiled; "
             "assert 'numba' not in sys.modules, 'numba imported'")

@@ -42,7 +42,7 @@ import numpy as np
 
 from ..osqp_assembly import Padding, QPBatch, pattern_for
 from ..osqp_pattern import BlockPattern
-from ..problem import LocalProblem
+from ..problem import LocalProblem, QPParams
 from ..step_problems import StepProblems, problem_counts
 from ._jit import jit
 from .slots import AV, AW, BB, LO, block_slots
@@ -58,6 +58,19 @@ PARAM_COLUMNS = (
 (_D_M, _R_C, _V_MAX, _OMEGA_MAX, _V_MIN, _LAMBDA_P, _LAMBDA_THETA, _THR, _THR_GOAL, _THR_CONNECT,
  _W_V, _W_OMEGA, _W_ALPHA, _W_DELTA, _ALPHA_MIN, _ALPHA_MAX) = range(len(PARAM_COLUMNS))
 _param_row = attrgetter(*PARAM_COLUMNS)
+_PARAM_ARRAYS: dict[int, tuple[QPParams, np.ndarray]] = {}
+"""The kernel's parameter array of a QPParams, by identity: a run hands every step the same instance."""
+
+
+def _param_array(params: QPParams) -> np.ndarray:
+    """``params`` as the kernel's (1, len(PARAM_COLUMNS)) parameter array, made once per instance."""
+    held = _PARAM_ARRAYS.get(id(params))
+    if held is None:          # an id in the cache is that of the live instance the cache keeps
+        if len(_PARAM_ARRAYS) >= 64:
+            _PARAM_ARRAYS.pop(next(iter(_PARAM_ARRAYS)))
+        held = _PARAM_ARRAYS[id(params)] = (params, np.array([_param_row(params)], dtype=np.float64))
+    return held[1]
+
 
 # Status codes of the kernel.
 _OK, _DOES_NOT_FIT, _RAGGED, _NO_SLOT = 0, 1, 2, 3
@@ -201,7 +214,7 @@ def _objective(P_k, q_k, prm, var_mask_k, v_prev, omega_prev, R):
 
 
 @jit
-def _assemble_blocks(head, params, two, counts, points, curvature, nb_poses, nb_controls,
+def _assemble_blocks(poses, goals, u_prev, params, two, counts, points, curvature, nb_poses, nb_controls,
                      obstacle_active, agent_active, Mp, Np, Cp, alpha_bounds,
                      template, pos_v, pos_w, pos_alpha, theta_rows, row_slot, row_sign, row_kind, row_local,
                      row_count):
@@ -209,7 +222,7 @@ def _assemble_blocks(head, params, two, counts, points, curvature, nb_poses, nb_
 
     Parameters
     ----------
-    head : ndarray, shape (K, 7)
+    poses, goals, u_prev : ndarray, shape (K, 3), (K, 2), (K, 2)
         Pose x_i (m, m, rad), goal p_g (m) and u_prev (m/s, rad/s) per problem.
     params : ndarray, shape (1, 16) or (K, 16)
         QPParams (``PARAM_COLUMNS``): one row shared by all problems, or one
@@ -243,7 +256,7 @@ def _assemble_blocks(head, params, two, counts, points, curvature, nb_poses, nb_
     l, u : ndarray, shape (K, n_con)
     var_mask, row_mask : ndarray of bool, shape (K, nz), (K, n_con)
     """
-    K = head.shape[0]
+    K = poses.shape[0]
     S = Mp + Np + 1
     R = 2 * (Mp + Np + Cp) + 2          # rows (3b)-(3i)
     nc = R - 2                          # CBF rows (3b)-(3g), one alpha each
@@ -271,7 +284,7 @@ def _assemble_blocks(head, params, two, counts, points, curvature, nb_poses, nb_
         row = k if params.shape[0] > 1 else 0
         prm, consts = params[row], constants[row]
         m, n = counts[k, 0], counts[k, 1]
-        qq_goal, eps_goal = block_slots(terms, head[k, 0], head[k, 1], head[k, 2], head[k, 3], head[k, 4],
+        qq_goal, eps_goal = block_slots(terms, poses[k, 0], poses[k, 1], poses[k, 2], goals[k, 0], goals[k, 1],
                                         points, curvature, o0, m, nb_poses, nb_controls, n0, n,
                                         counts[k, 2], Mp, Np)
         A[k, :] = template               # box (3j), alpha bound and delta entries
@@ -283,7 +296,7 @@ def _assemble_blocks(head, params, two, counts, points, curvature, nb_poses, nb_
         # input box (3j) (A10)
         lo[k, R], hi[k, R] = prm[_V_MIN], prm[_V_MAX]
         lo[k, R + 1], hi[k, R + 1] = -prm[_OMEGA_MAX], prm[_OMEGA_MAX]
-        _objective(P[k], q[k], prm, var_mask[k], head[k, 5], head[k, 6], R)
+        _objective(P[k], q[k], prm, var_mask[k], u_prev[k, 0], u_prev[k, 1], R)
         o0 += m
         n0 += n
     return status, P, q, A, lo, hi, var_mask, row_mask
@@ -338,12 +351,12 @@ def assemble_compiled(problems: Sequence[LocalProblem], padding: Padding) -> QPB
                    counts=gathered[COUNTS])
 
 
-COUNTS = 3
+COUNTS = 5
 """The position of the (K, 3) counts (m, n, c) in :func:`gather`'s tuple."""
 
 
 def gather(problems: Sequence[LocalProblem]) -> tuple:
-    """The problems' data as the first ten arguments of :func:`_assemble_blocks` (head .. agent_active).
+    """The problems' data as the first twelve arguments of :func:`_assemble_blocks` (poses .. agent_active).
 
     A whole step (:class:`~reference.qp.step_problems.StepProblems`) hands over its row arrays as they
     are: they are the concatenation of its problems' arrays, agent by agent.
@@ -356,22 +369,23 @@ def gather(problems: Sequence[LocalProblem]) -> tuple:
     rows = [_param_row(first)] if shared else [_param_row(p.params) for p in problems]
     params = np.array(rows, dtype=np.float64)
     counts = problem_counts(problems)
-    head = np.concatenate([a for p in problems for a in (p.pose, p.goal, p.u_prev)],
-                          dtype=np.float64).reshape(K, 7)
+    poses = np.concatenate([p.pose for p in problems], dtype=np.float64).reshape(K, 3)
+    goals = np.concatenate([p.goal for p in problems], dtype=np.float64).reshape(K, 2)
+    u_prev = np.concatenate([p.u_prev for p in problems], dtype=np.float64).reshape(K, 2)
     points = np.concatenate([p.obstacle_points for p in problems], dtype=np.float64).reshape(-1, 2)
     curvature = np.concatenate([p.obstacle_curvature for p in problems], dtype=np.float64).reshape(-1)
     nb_poses = np.concatenate([p.neighbour_poses for p in problems], dtype=np.float64).reshape(-1, 3)
     nb_controls = np.concatenate([p.neighbour_controls for p in problems], dtype=np.float64).reshape(-1, 2)
     obstacle_active = np.concatenate([p.obstacle_heading_active for p in problems], dtype=np.bool_)
     agent_active = np.concatenate([p.agent_heading_active for p in problems], dtype=np.bool_)
-    return head, params, 2.0, counts, points, curvature, nb_poses, nb_controls, obstacle_active, agent_active
+    return (poses, goals, u_prev, params, 2.0, counts, points, curvature, nb_poses, nb_controls, obstacle_active,
+            agent_active)
 
 
 def _gather_step(step: StepProblems) -> tuple:
     """:func:`gather` of a whole step, from its row arrays."""
-    K = len(step)
-    head = np.concatenate((step.poses, step.goals, step.u_prev), axis=1, dtype=np.float64).reshape(K, 7)
-    return (head, np.array([_param_row(step.params)], dtype=np.float64), 2.0, problem_counts(step),
+    return (np.asarray(step.poses, np.float64), np.asarray(step.goals, np.float64),
+            np.asarray(step.u_prev, np.float64), _param_array(step.params), 2.0, step.counts,
             np.asarray(step.obstacle_points, np.float64).reshape(-1, 2),
             np.asarray(step.obstacle_curvature, np.float64).reshape(-1),
             np.asarray(step.neighbour_poses, np.float64).reshape(-1, 3),

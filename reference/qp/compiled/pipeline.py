@@ -168,16 +168,16 @@ def _spec_order(z, y, l, u, var_mask, row_mask, n_rows, alpha_bounds, spec_z, n_
 
 
 @jit
-def _pipeline(head, params, two, counts, points, curvature, nb_poses, nb_controls, obstacle_active, agent_active,
-              Mp, Np, Cp, alpha_bounds, template, pos_v, pos_w, pos_alpha, theta_rows, row_slot, row_sign, row_kind,
-              row_local, row_count, row_pos, row_col, indptr, row_of, y_last, has_last, threshold,
-              tol_primal, tol_dual, tol_comp, violation_tol, max_iter):
+def _pipeline(poses, goals, u_prev, params, two, counts, points, curvature, nb_poses, nb_controls, obstacle_active,
+              agent_active, Mp, Np, Cp, alpha_bounds, template, pos_v, pos_w, pos_alpha, theta_rows, row_slot,
+              row_sign, row_kind, row_local, row_count, row_pos, row_col, indptr, row_of, y_last, has_last,
+              threshold, tol_primal, tol_dual, tol_comp, violation_tol, max_iter):
     """The kernel of :func:`solve_problems`: the arguments of ``_assemble_blocks``, the pattern's row
     tables, the previous multipliers and the tolerances in; the answers and their spec order out."""
     status, P, q, A, lo, hi, var_mask, row_mask = _assemble_blocks(
-        head, params, two, counts, points, curvature, nb_poses, nb_controls, obstacle_active, agent_active,
-        Mp, Np, Cp, alpha_bounds, template, pos_v, pos_w, pos_alpha, theta_rows, row_slot, row_sign, row_kind,
-        row_local, row_count)
+        poses, goals, u_prev, params, two, counts, points, curvature, nb_poses, nb_controls, obstacle_active,
+        agent_active, Mp, Np, Cp, alpha_bounds, template, pos_v, pos_w, pos_alpha, theta_rows, row_slot, row_sign,
+        row_kind, row_local, row_count)
     K, nz, n_con = P.shape[0], P.shape[1], lo.shape[1]
     z = np.empty((K, nz))
     y = np.empty((K, n_con))
