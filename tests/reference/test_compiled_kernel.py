@@ -270,6 +270,9 @@ def test_the_compiled_kkt_check_is_the_numpy_one(problems, seed):
                                   held[k])
             scales = _rounding_scales(batch, k, z[k], y[k])
             for g, w, scale in zip(got, (want.primal[k], want.dual[k], want.complementarity[k]), scales):
+                if math.isnan(w):      # a block the cold solve did not settle (an empty feasible set): z is NaN
+                    assert math.isnan(g), (g, w)
+                    continue
                 assert abs(g - w) <= 1e-12 * abs(w) + 8 * eps * scale, (g, w, scale)
 
 
