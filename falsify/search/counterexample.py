@@ -44,7 +44,8 @@ from ..controllers import ControllerSpec
 from ..errors import FalsifyError
 from ..evaluate import Evaluation, evaluate
 
-__all__ = ["SCHEMA", "Label", "Counterexample", "tool_versions", "confirm", "REFERENCE_SOLVER"]
+__all__ = ["SCHEMA", "Label", "Counterexample", "tool_versions", "confirm", "REFERENCE_SOLVER", "ConfirmPart",
+           "CONFIRM_PARTS", "needs_reference", "conformance_part", "closed_loop_part", "with_reference"]
 
 SCHEMA = schemas.COUNTEREXAMPLE
 REFERENCE_SOLVER = "cvxpy"
@@ -274,37 +275,106 @@ def _checked_steps(cex: Counterexample) -> int | None:
     return step + 1
 
 
-def confirm(cex: Counterexample, *, closed_loop: bool = True) -> Counterexample:
-    """Label ``cex`` by step-wise conformance to the cvxpy reference (module docstring).
+class ConfirmPart(enum.Enum):
+    """The two independent runs of a confirmation (:func:`confirm`)."""
+
+    CONFORMANCE = "conformance"
+    """The controller re-run, its trajectory checked step by step against the reference: the label."""
+    CLOSED_LOOP = "closed-loop"
+    """The reference's own closed loop, re-run as information."""
+
+
+def needs_reference(cex: Counterexample) -> bool:
+    """Whether confirming ``cex`` runs anything: not for a plug-in controller or solver (``unchecked``)."""
+    spec = cex.controller
+    return not (spec.is_plugin or (spec.solver is not None and ":" in spec.solver))
+
+
+def _reference_spec(spec: ControllerSpec) -> ControllerSpec:
+    """The same controller with the cvxpy reference solver (a controller without a QP is its own reference)."""
+    return spec.with_solver(REFERENCE_SOLVER) if spec.uses_solver else spec
+
+
+def _watched(cex: Counterexample) -> list[str]:
+    """The property a re-run checks (none for a controller fault, which the run itself shows)."""
+    return [cex.property] if not cex.property.startswith("controller.") else []
+
+
+def conformance_part(cex_json: Mapping[str, Any]) -> dict[str, Any]:
+    """The first part of :func:`confirm`, on a counterexample's JSON: its label.
 
     The run is repeated (deterministically) to get its trajectory, which is
-    checked step by step against the same controller with the cvxpy
-    reference solver, up to the violation's step.  With ``closed_loop`` the
-    reference's own closed loop is also re-run, as information.  A built-in
-    controller without a QP is its own reference; a plug-in is ``unchecked``.
+    checked step by step against the reference up to the violation's step.
+
+    Returns
+    -------
+    dict
+        ``{"reproduced": false}`` when the run no longer violates the property,
+        else ``reproduced``, ``label``, the reference ``solver`` and the
+        ``conformance`` report.
     """
     from ..conformance import ConformanceStatus, check_conformance
 
-    spec = cex.controller
-    if spec.is_plugin or (spec.solver is not None and ":" in spec.solver):
-        return replace(cex, label=Label.UNCHECKED, reference=None)
-    ref_spec = spec.with_solver(REFERENCE_SOLVER) if spec.uses_solver else spec
-    pid = [cex.property] if not cex.property.startswith("controller.") else []
-    run = evaluate(cex.scenario, spec, property_ids=pid, steps=cex.steps, seed=cex.seed, keep_trace=True)
+    cex = Counterexample.from_json(cex_json)
+    pid = _watched(cex)
+    run = evaluate(cex.scenario, cex.controller, property_ids=pid, steps=cex.steps, seed=cex.seed, keep_trace=True)
     if pid and cex.property not in run.violated:
-        # nothing to label: the run no longer violates the property (a fixed defect)
-        return replace(cex, reference={**dict(cex.reference or {}), "reproduced": False})
-    record: dict[str, Any] = {"solver": ref_spec.solver}
+        return {"reproduced": False}  # nothing to label: a fixed defect
+    ref_spec = _reference_spec(cex.controller)
     if run.trace is None:
-        label = Label.INCONCLUSIVE
-        record["conformance"] = {"status": "inconclusive", "summary": f"the run did not complete: {run.error}"}
-    else:
-        report = check_conformance(run.trace, ref_spec, steps=_checked_steps(cex))
-        record["conformance"] = report.to_json()
-        label = {ConformanceStatus.CONFORMS: Label.CONFIRMED, ConformanceStatus.NONCONFORMING: Label.DIVERGENCE,
-                 ConformanceStatus.INCONCLUSIVE: Label.INCONCLUSIVE}[report.status]
-    if closed_loop:
-        own = evaluate(cex.scenario, ref_spec, property_ids=pid, steps=cex.steps, seed=cex.seed)
-        record.update({"margin": json_number(own.margins.get(cex.property, math.nan)),
-                       "violated": cex.property in own.violated, "error": own.error})
-    return replace(cex, label=label, reference=record)
+        return {"reproduced": True, "label": Label.INCONCLUSIVE.value, "solver": ref_spec.solver,
+                "conformance": {"status": "inconclusive", "summary": f"the run did not complete: {run.error}"}}
+    report = check_conformance(run.trace, ref_spec, steps=_checked_steps(cex))
+    label = {ConformanceStatus.CONFORMS: Label.CONFIRMED, ConformanceStatus.NONCONFORMING: Label.DIVERGENCE,
+             ConformanceStatus.INCONCLUSIVE: Label.INCONCLUSIVE}[report.status]
+    return {"reproduced": True, "label": label.value, "solver": ref_spec.solver, "conformance": report.to_json()}
+
+
+def closed_loop_part(cex_json: Mapping[str, Any]) -> dict[str, Any]:
+    """The second part of :func:`confirm`, on a counterexample's JSON: the
+    reference's own closed loop, its ``margin``, whether it ``violated`` the
+    property, and its ``error``."""
+    cex = Counterexample.from_json(cex_json)
+    own = evaluate(cex.scenario, _reference_spec(cex.controller), property_ids=_watched(cex), steps=cex.steps,
+                   seed=cex.seed)
+    return {"margin": json_number(own.margins.get(cex.property, math.nan)), "violated": cex.property in own.violated,
+            "error": own.error}
+
+
+CONFIRM_PARTS = {ConfirmPart.CONFORMANCE: conformance_part, ConfirmPart.CLOSED_LOOP: closed_loop_part}
+
+
+def with_reference(cex: Counterexample, conformance: Mapping[str, Any],
+                   closed_loop: Mapping[str, Any] | None = None) -> Counterexample:
+    """``cex`` labelled by the answers of the parts of :func:`confirm`.
+
+    Parameters
+    ----------
+    conformance : mapping
+        What :func:`conformance_part` returned.
+    closed_loop : mapping, optional
+        What :func:`closed_loop_part` returned; ignored when the run was not reproduced.
+    """
+    if not conformance["reproduced"]:
+        return replace(cex, reference={**dict(cex.reference or {}), "reproduced": False})
+    record: dict[str, Any] = {"solver": conformance["solver"], "conformance": conformance["conformance"]}
+    if closed_loop is not None:
+        record.update(closed_loop)
+    return replace(cex, label=Label(conformance["label"]), reference=record)
+
+
+def confirm(cex: Counterexample, *, closed_loop: bool = True) -> Counterexample:
+    """Label ``cex`` by step-wise conformance to the cvxpy reference (module docstring).
+
+    The composition of :func:`conformance_part` and, with ``closed_loop``
+    (and only if the run still violates the property), :func:`closed_loop_part`;
+    a campaign's process pool runs the two as tasks of their own.  A
+    built-in controller without a QP is its own reference; a plug-in is
+    ``unchecked``, with no run.
+    """
+    if not needs_reference(cex):
+        return replace(cex, label=Label.UNCHECKED, reference=None)
+    data = cex.to_json()  # what a pool worker gets, so that both ways run the same
+    checked = conformance_part(data)
+    own = closed_loop_part(data) if closed_loop and checked["reproduced"] else None
+    return with_reference(cex, checked, own)

@@ -8,6 +8,14 @@ distinct scenario of the shard once, appends the run to the shard's log
 after a kill replaying the runs of its log -- from memory.  Because the
 engines are deterministic given the answers, a resumed shard takes exactly
 the path of an uninterrupted one and records the same runs.
+
+The failures found, each shrunk, become counterexamples, and each is
+confirmed by the reference (``falsify.search.counterexample.confirm``):
+here, one after the other, in one process or on Dask; by the caller on a
+local process pool, where the shard returns them unconfirmed
+(``defer_confirmations``) and their parts run as tasks of their own
+(``falsify.search.confirmations``).  A confirmation is a run of the log
+like the others either way, and a resumed shard does not redo one the log holds.
 """
 
 from __future__ import annotations
@@ -25,10 +33,11 @@ from ..horizon import bounded_violations, cut_short
 from ..threads import default_one_blas_thread
 from .campaign_config import CampaignConfig, ShardSpec
 from .checkpoint import RunLog, log_path
-from .counterexample import Counterexample, confirm
+from .counterexample import Counterexample, confirm, needs_reference
 from .engines.result import Failure, RunPhase, RunRecord, SearchResult, scenario_key
 
-__all__ = ["StopRequested", "ShardRunner", "draw_example", "family_example", "run_shard"]
+__all__ = ["StopRequested", "ShardRunner", "draw_example", "family_example", "run_shard", "confirmation_run",
+           "confirmation_entry", "UNCONFIRMED"]
 
 
 class StopRequested(BaseException):
@@ -36,6 +45,19 @@ class StopRequested(BaseException):
 
     A BaseException, so that neither hypothesis nor SciPy takes it for a failure of the run.
     """
+
+
+def confirmation_run(family: str, confirmed: Counterexample, wall_time: float) -> RunRecord:
+    """The record of the confirmation run of ``confirmed`` (found in a shard of ``family``)."""
+    ref = confirmed.reference or {}
+    return RunRecord(family, RunPhase.CONFIRM, confirmed.key, confirmed.scenario.n_agents,
+                     len(confirmed.scenario.obstacles), {}, (confirmed.property,) if ref.get("violated") else (),
+                     wall_time=wall_time, error=ref.get("error"))
+
+
+def confirmation_entry(confirmed: Counterexample) -> dict[str, Any]:
+    """What a shard's log keeps of a confirmation beside its run: the confirmed counterexample."""
+    return {"counterexample": confirmed.to_json()}
 
 
 def draw_example(strategy, seed_value: int) -> reference.Scenario:
@@ -144,20 +166,22 @@ class ShardRunner:
             self._kept[key] = full
         return answer
 
+    def awaits_reference(self, cex: Counterexample) -> bool:
+        """Whether confirming ``cex`` has a run still to make (not checkpointed, not a plug-in)."""
+        return cex.key not in self._confirmed and needs_reference(cex)
+
     def confirm(self, cex: Counterexample) -> Counterexample:
         """``cex`` re-run with the cvxpy reference, or its checkpointed confirmation."""
         if cex.key in self._confirmed:
             return Counterexample.from_json(self._confirmed[cex.key], "checkpoint")
+        if not needs_reference(cex):
+            return confirm(cex)  # unchecked, without a run
         self._before_run()
         began = time.perf_counter()
         confirmed = confirm(cex)
-        if confirmed.reference is not None:  # a reference run took place (not for plug-ins)
-            ref = confirmed.reference
-            run = RunRecord(self.shard.family, RunPhase.CONFIRM, cex.key, cex.scenario.n_agents,
-                            len(cex.scenario.obstacles), {}, (cex.property,) if ref.get("violated") else (),
-                            wall_time=time.perf_counter() - began, error=ref.get("error"))
-            self._record(run, counterexample=confirmed.to_json())
-            self._confirmed[cex.key] = confirmed.to_json()
+        run = confirmation_run(self.shard.family, confirmed, time.perf_counter() - began)
+        self._record(run, **confirmation_entry(confirmed))
+        self._confirmed[cex.key] = confirmed.to_json()
         return confirmed
 
     def trace_files(self, failure: Failure) -> dict[str, str] | None:
@@ -192,8 +216,13 @@ def _shrunk(result: SearchResult, runner: ShardRunner, shrink: bool) -> list[Fai
     return [shrink_by_deletion(f, runner).failure if shrink else f for f in result.failures]
 
 
+UNCONFIRMED = "unconfirmed"
+"""The key of a shard result that lists the counterexamples left to confirm (``defer_confirmations``)."""
+
+
 def run_shard(shard_json: Mapping[str, Any], config_json: Mapping[str, Any], out: str | None = None,
-              deadline: float | None = None, on_run: Callable[[RunRecord], None] | None = None) -> dict[str, Any]:
+              deadline: float | None = None, on_run: Callable[[RunRecord], None] | None = None, *,
+              defer_confirmations: bool = False) -> dict[str, Any]:
     """Run (or resume) one shard and return its JSON result.
 
     A top-level function of plain data, so that process pools and Dask
@@ -201,6 +230,12 @@ def run_shard(shard_json: Mapping[str, Any], config_json: Mapping[str, Any], out
     machine) every run is checkpointed in ``out/shards/NNNNN.log.jsonl``.
     A result with ``"stopped": true`` holds the runs made before the
     deadline; the shard is not finished (its log is its state).
+
+    With ``defer_confirmations`` the counterexamples whose confirmation has
+    a run still to make are returned unconfirmed, their positions in the
+    result's ``"unconfirmed"`` list: the caller confirms them and checkpoints
+    each in the shard's log (``falsify.search.confirmations``) before the
+    shard is finished.  Without it they are confirmed here, one after the other.
     """
     default_one_blas_thread()
     shard = ShardSpec.from_json(shard_json)
@@ -213,20 +248,23 @@ def run_shard(shard_json: Mapping[str, Any], config_json: Mapping[str, Any], out
     runner = ShardRunner(config, shard, log, deadline=deadline, on_run=on_run)
     try:
         result = _search(config, shard, runner)
-        counterexamples = []
+        counterexamples, unconfirmed = [], []
         for failure in _shrunk(result, runner, config.shrink):
             cex = Counterexample.from_evaluation(failure.property, failure.scenario, config.controller,
                                                  failure.evaluation, steps=config.steps, seed=shard.seed,
                                                  family=shard.family, engine=shard.engine)
-            if config.confirm:
+            if config.confirm and defer_confirmations and runner.awaits_reference(cex):
+                unconfirmed.append(len(counterexamples))
+            elif config.confirm:
                 cex = runner.confirm(cex)
             counterexamples.append({**cex.to_json(), "trace_files": runner.trace_files(failure)})
     except StopRequested:
         return {"shard": shard.to_json(), "stopped": True, "runs": [r.to_json() for r in runner.records]}
-    return {
+    found = {
         "shard": shard.to_json(),
         "runs": [r.to_json() for r in runner.records],
         "counterexamples": counterexamples,
         "note": result.note,
         "wall_time": sum(r.wall_time for r in runner.records),
     }
+    return {**found, UNCONFIRMED: unconfirmed} if defer_confirmations else found
