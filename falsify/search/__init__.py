@@ -2,7 +2,8 @@
 
 A campaign (:mod:`.campaign`, configured by :mod:`.campaign_config`) deals
 its budget over the cells family x engine, runs them in shards
-(:mod:`.shard`, checkpointed by :mod:`.checkpoint`) with the engines
+(:mod:`.shard`, checkpointed by :mod:`.checkpoint`, their confirmations
+tasks of their own on a process pool, :mod:`.confirmations`) with the engines
 (:mod:`.engines`) drawing scenarios from the strategies (:mod:`.strategies`),
 and summarizes them (:mod:`.campaign_summary`).  What it finds is a
 :class:`Counterexample` file (:mod:`.counterexample`), assessed by

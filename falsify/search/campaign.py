@@ -17,6 +17,23 @@ with the same command replays the checkpointed runs of its unfinished
 shards from their logs and runs only what is missing.  On a Dask cluster
 the workers need not share this directory: there a shard is checkpointed
 when it finishes.
+
+On a local process pool of two workers or more, a shard's task ends with
+its search and shrinking, and the confirmations of its counterexamples
+(a third of a campaign's time) run as tasks of their own, each split into
+its two independent parts, the step-wise conformance check and the
+reference's closed loop (``falsify.search.confirmations``).  The parts
+start ahead of the shards still waiting, and no more tasks are submitted
+than there are workers, so that the pool cannot start a waiting shard
+first: the confirmations of a shard that finds its counterexamples late
+are shared by both workers instead of keeping one busy while the other
+has nothing left to do.  This process appends each confirmation whose
+parts are both in to the shard's log (the shard's task has returned: one
+writer per log) and finishes the shard with its last; after the deadline
+no part starts and a shard with confirmations left stays unfinished.  In
+this process (one worker) and on Dask a shard confirms its counterexamples
+itself, one after the other, with the same two parts: the files are the
+same either way.
 """
 
 from __future__ import annotations
@@ -37,7 +54,8 @@ from .campaign_config import CONFIG_SCHEMA, ENGINES, OPTIMIZER_TARGETS, Campaign
 from .campaign_summary import Status, aggregate, phase_counts, read_results, unfinished_runs
 from .checkpoint import RunLog, log_path, remove_leftovers, result_path
 from .engines.result import RunPhase, RunRecord
-from .shard import draw_example, run_shard
+from .confirmations import AwaitingShard, PartTask, run_part
+from .shard import UNCONFIRMED, draw_example, run_shard
 
 __all__ = ["CampaignConfig", "Cell", "ShardSpec", "CampaignProgress", "run_shard", "run_campaign", "aggregate",
            "draw_example", "ENGINES", "OPTIMIZER_TARGETS"]
@@ -132,7 +150,8 @@ def run_campaign(
     Parameters
     ----------
     workers : int
-        Local worker processes (1 runs in this process).
+        Local worker processes (1 runs in this process); with 2 or more the
+        confirmations are tasks of the pool of their own (module docstring).
     dask_address : str, optional
         A Dask scheduler address (``tcp://host:port``); overrides ``workers``.
     max_time : float, optional
@@ -194,12 +213,80 @@ def run_campaign(
                      status=Status.STOPPED if max_time is not None else None, stop_reason=reason)
 
 
-def _poll_logs(out: Path, running: Mapping[Future, ShardSpec], tally: _Tally) -> None:
-    for shard in running.values():
+def _poll_logs(out: Path, shards: Sequence[ShardSpec], tally: _Tally) -> None:
+    for shard in shards:
         path = log_path(out, shard.index)
         if path.exists():
             tally.set(shard.index, [r["run"] for r in RunLog(path, shard.to_json()).read(repair=False)])
     tally.report()
+
+
+def _past(deadline: float | None) -> bool:
+    return deadline is not None and time.time() >= deadline
+
+
+class _PoolCampaign:
+    """The shards of a campaign and the parts of their confirmations on a process pool (module docstring)."""
+
+    def __init__(self, pool: ProcessPoolExecutor, workers: int, pending: Sequence[ShardSpec],
+                 config_json: Mapping[str, Any], out: Path, deadline: float | None,
+                 finish: Callable[[dict[str, Any]], None], tally: _Tally) -> None:
+        self.pool, self.workers, self.config_json, self.out = pool, workers, config_json, out
+        self.deadline, self.finish, self.tally = deadline, finish, tally
+        self.queue = list(pending)
+        self.parts: list[PartTask] = []  # ready to start, ahead of every shard of the queue
+        self.awaiting: dict[int, AwaitingShard] = {}
+        self.running: dict[Future, ShardSpec | PartTask] = {}
+
+    def start(self) -> None:
+        # No more tasks than workers: the pool would start a queued shard before a part submitted after it.
+        while len(self.running) < self.workers and (self.parts or self.queue) and not _past(self.deadline):
+            if self.parts:
+                task = self.parts.pop(0)
+                future = self.pool.submit(run_part, task.part.value, dict(task.counterexample), self.deadline)
+            else:
+                task = self.queue.pop(0)
+                future = self.pool.submit(run_shard, task.to_json(), self.config_json, str(self.out), self.deadline,
+                                          defer_confirmations=True)
+            self.running[future] = task
+
+    def idle(self) -> bool:
+        """Whether a worker is left without anything to start."""
+        return not self.queue and not self.parts and len(self.running) < self.workers
+
+    def take(self, future: Future) -> None:
+        task = self.running.pop(future)
+        if isinstance(task, PartTask):
+            self._take_part(task, future.result())
+        else:
+            self._take_shard(future.result())
+
+    def _take_shard(self, result: dict[str, Any]) -> None:
+        if not result.get(UNCONFIRMED):
+            self.finish({k: v for k, v in result.items() if k != UNCONFIRMED})
+            return
+        shard = AwaitingShard(result, self.out)
+        self.awaiting[shard.index] = shard
+        self.parts.extend(shard.tasks())
+        self.tally.set(shard.index, shard.runs())
+        self.tally.report()
+
+    def _take_part(self, task: PartTask, answer: dict[str, Any] | None) -> None:
+        shard = self.awaiting[task.shard]
+        run = shard.settle(task, answer)
+        if run is not None:
+            self.tally.add(task.shard, run)
+        if shard.complete:
+            self.finish(self.awaiting.pop(task.shard).result())
+
+    def poll(self) -> None:
+        _poll_logs(self.out, [t for t in self.running.values() if isinstance(t, ShardSpec)], self.tally)
+
+    def stop(self) -> None:
+        """Leave the shards whose confirmations the deadline cut short unfinished (their logs are their state)."""
+        for shard in self.awaiting.values():
+            self.finish(shard.result())
+        self.awaiting.clear()
 
 
 def _run_pool(pending: Sequence[ShardSpec], config_json: Mapping[str, Any], out: Path, workers: int,
@@ -208,23 +295,20 @@ def _run_pool(pending: Sequence[ShardSpec], config_json: Mapping[str, Any], out:
     with one_blas_thread():  # workers are spawned on submit, so the whole loop runs inside
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
         try:
-            queue = list(pending)
-            running: dict[Future, ShardSpec] = {}
-            while queue or running:
-                while queue and len(running) < 2 * workers and (deadline is None or time.time() < deadline):
-                    shard = queue.pop(0)
-                    running[pool.submit(run_shard, shard.to_json(), config_json, str(out), deadline)] = shard
-                if not running:
+            campaign = _PoolCampaign(pool, workers, pending, config_json, out, deadline, finish, tally)
+            while campaign.queue or campaign.parts or campaign.running:
+                campaign.start()
+                if not campaign.running:
                     break  # the deadline has passed: start nothing more
-                if on_idle is not None and not queue and len(running) < workers:
+                if on_idle is not None and campaign.idle():
                     on_idle()
                     on_idle = None
-                finished, _ = wait(running, timeout=_POLL_S, return_when=FIRST_COMPLETED)
+                finished, _ = wait(campaign.running, timeout=_POLL_S, return_when=FIRST_COMPLETED)
                 for future in finished:
-                    del running[future]
-                    finish(future.result())
+                    campaign.take(future)
                 if not finished:
-                    _poll_logs(out, running, tally)
+                    campaign.poll()
+            campaign.stop()
             pool.shutdown(wait=False)  # every shard is in: the workers exit while the caller goes on
         except BaseException:
             pool.shutdown(wait=False, cancel_futures=True)
@@ -233,6 +317,8 @@ def _run_pool(pending: Sequence[ShardSpec], config_json: Mapping[str, Any], out:
 
 def _run_dask(pending: Sequence[ShardSpec], config_json: Mapping[str, Any], address: str, deadline: float | None,
               finish: Callable[[dict[str, Any]], None], on_idle: Callable[[], None] | None) -> None:
+    """The shards on a Dask cluster, each confirming its counterexamples itself (its workers may not
+    share the campaign directory, so no log is written there for a confirmation to be appended to)."""
     try:
         from distributed import Client, as_completed
     except ImportError:

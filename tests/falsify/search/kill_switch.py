@@ -8,7 +8,8 @@ the worker processes of a pool count together); builds from ticket
 next controller only after its previous run is checkpointed, the campaign
 then holds exactly ``KILL_SWITCH_AT`` finished runs and every worker is in
 flight: the test reads the FIFO and kills the process group, with nothing
-left to chance.
+left to chance.  ``confirm_switch`` puts the same switch in front of the
+runs that confirm counterexamples instead (:func:`block_if_due`).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from pathlib import Path
 
 import reference
 
-__all__ = ["nominal"]
+__all__ = ["nominal", "block_if_due"]
 
 
 def _ticket(directory: Path, prefix: str) -> int:
@@ -33,7 +34,8 @@ def _ticket(directory: Path, prefix: str) -> int:
     raise AssertionError("unreachable")
 
 
-def _block_if_due() -> None:
+def block_if_due() -> None:
+    """Take a ticket, and block for good from ticket ``KILL_SWITCH_AT`` on (module docstring)."""
     directory = os.environ.get("KILL_SWITCH_DIR")
     if not directory:
         return
@@ -48,5 +50,5 @@ def _block_if_due() -> None:
 
 def nominal(scenario: reference.Scenario) -> reference.Controller:
     """The nominal controller (after the kill switch, when armed)."""
-    _block_if_due()
+    block_if_due()
     return reference.make_controller("nominal", scenario)

@@ -19,7 +19,7 @@ import pytest
 from falsify.controllers import ControllerSpec
 from falsify.search.campaign import CampaignConfig, run_campaign
 from falsify.search.campaign_summary import Status
-from falsify.search.checkpoint import LOG_SCHEMA, log_path
+from falsify.search.checkpoint import LOG_SCHEMA, RunLog, log_path
 from falsify.search.counterexample import Counterexample, Label
 from falsify.search.shard import StopRequested, run_shard
 
@@ -175,6 +175,7 @@ def test_one_and_two_workers_find_the_same_counterexamples(tmp_path) -> None:
     two = run_campaign(_config(), tmp_path / "two", workers=2, on_idle=on_idle_two)
     assert _cex_set(tmp_path / "one") and _cex_set(tmp_path / "one") == _cex_set(tmp_path / "two")
     assert _counts(one) == _counts(two)
+    assert two["confirmation_runs"] > 0  # confirmations ran as tasks of the pool
     # on_idle: never in-process; once with a pool, when no shard was left to start and a worker had
     # nothing to do, so at most one shard (the other worker's) was still running
     assert idle_one == []
@@ -239,6 +240,63 @@ def test_max_time_stops_before_any_new_run_with_a_valid_summary(tmp_path) -> Non
     assert _cex_set(out) == _cex_set(tmp_path / "whole") and _counts(resumed) == _counts(whole)
 
 
+def test_a_campaign_cut_between_a_shard_search_and_its_confirmations_resumes_exactly(tmp_path) -> None:
+    out = tmp_path / "cut"
+    run_campaign(_config(), out, max_time=0.0)  # the campaign directory, nothing run
+    shard = _config().shards()[0]
+    searched = run_shard(shard.to_json(), _config().to_json(), str(out), defer_confirmations=True)
+    # what a kill leaves once the shard's task has returned, before any part of its confirmations
+    assert searched["unconfirmed"] and not (out / "shards" / "00000.json").exists()
+    assert {r["run"]["phase"] for r in RunLog(log_path(out, 0), shard.to_json()).read()} <= {"generate", "shrink"}
+    progress = []
+    resumed = run_campaign(_config(), out, workers=2, on_progress=progress.append)
+    whole = run_campaign(_config(), tmp_path / "whole", workers=1)
+    assert _cex_set(out) and _cex_set(out) == _cex_set(tmp_path / "whole")
+    assert _counts(resumed) == _counts(whole) and resumed["confirmation_runs"] > 0
+    assert progress[-1].confirmation_runs == whole["confirmation_runs"]
+
+
+class _Clock:
+    """The campaign's clock, set an hour ahead by ``jump`` (a pool's workers keep theirs)."""
+
+    def __init__(self) -> None:
+        self.ahead = 0.0
+
+    def time(self) -> float:
+        return time.time() + self.ahead
+
+    def perf_counter(self) -> float:
+        return time.perf_counter()
+
+    def jump(self) -> None:
+        self.ahead = 3600.0
+
+
+def test_the_deadline_stops_a_pool_before_any_part_of_a_confirmation_starts(tmp_path, monkeypatch) -> None:
+    import falsify.search.campaign as campaign
+
+    config = _config(families=("head-on",), engines=("hypothesis",), budget=3)  # one shard
+    clock = _Clock()
+    monkeypatch.setattr(campaign, "time", clock)
+
+    def on_progress(p) -> None:
+        if p.scenarios_generated == config.budget:  # the search is done: its confirmations are next
+            clock.jump()
+
+    out = tmp_path / "c"
+    stopped = run_campaign(config, out, workers=2, max_time=1800.0, on_progress=on_progress)
+    assert stopped["status"] == Status.STOPPED and stopped["shards"]["done"] == 0
+    assert stopped["scenarios_generated"] == 3 and stopped["confirmation_runs"] == 0
+    assert stopped["unshrunk_violations"] > 0 and not _cex_set(out)
+    logged = RunLog(log_path(out, 0), config.shards()[0].to_json()).read()
+    assert logged and all(r["run"]["phase"] != "confirm" for r in logged)
+    monkeypatch.undo()
+    resumed = run_campaign(config, out, workers=2)
+    whole = run_campaign(config, tmp_path / "whole")
+    assert resumed["status"] == Status.COMPLETE and resumed["confirmation_runs"] > 0
+    assert _cex_set(out) and _cex_set(out) == _cex_set(tmp_path / "whole") and _counts(resumed) == _counts(whole)
+
+
 def test_progress_lines_go_to_a_non_terminal_stderr(tmp_path, capsys, monkeypatch) -> None:
     import falsify.progress
     from falsify.cli import main
@@ -291,6 +349,21 @@ def _wait_for_pause(fifo: Path, victim: subprocess.Popen, timeout: float = 600.0
         os.close(fd)
 
 
+def _kill_at_the_switch(args: list[str], switch: Path, kill_at: int) -> None:
+    """Run ``args`` with the kill switch armed at ticket ``kill_at`` on two workers, and SIGKILL
+    its process group once both are paused."""
+    switch.mkdir()
+    os.mkfifo(switch / "fifo")
+    victim = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+                              cwd=ROOT, env=_env(KILL_SWITCH_DIR=str(switch), KILL_SWITCH_AT=str(kill_at),
+                                                 KILL_SWITCH_WORKERS="2"))
+    try:
+        _wait_for_pause(switch / "fifo", victim)
+    finally:
+        os.killpg(victim.pid, signal.SIGKILL)
+        victim.wait()
+
+
 def _checkpointed_runs(out: Path) -> int:
     shards = out / "shards"
     logged = sum(len(p.read_text().splitlines()) - 1 for p in shards.glob("*.log.jsonl"))
@@ -302,19 +375,8 @@ def test_sigkill_mid_campaign_then_restart_gives_the_same_counterexamples(tmp_pa
     whole = subprocess.run(_search_args(tmp_path / "whole"), capture_output=True, text=True, timeout=900, cwd=ROOT,
                            env=_env())
     assert whole.returncode == 1, whole.stderr
-    switch = tmp_path / "switch"
-    switch.mkdir()
-    os.mkfifo(switch / "fifo")
     kill_at = 5
-    victim = subprocess.Popen(_search_args(tmp_path / "killed"), stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL, start_new_session=True, cwd=ROOT,
-                              env=_env(KILL_SWITCH_DIR=str(switch), KILL_SWITCH_AT=str(kill_at),
-                                       KILL_SWITCH_WORKERS="2"))
-    try:
-        _wait_for_pause(switch / "fifo", victim)
-    finally:
-        os.killpg(victim.pid, signal.SIGKILL)
-        victim.wait()
+    _kill_at_the_switch(_search_args(tmp_path / "killed"), tmp_path / "switch", kill_at)
     shards = tmp_path / "killed" / "shards"
     # every run before the switch is checkpointed, the two in flight are lost
     assert _checkpointed_runs(tmp_path / "killed") == kill_at
@@ -340,6 +402,34 @@ def test_sigkill_mid_campaign_then_restart_gives_the_same_counterexamples(tmp_pa
     summary = json.loads((tmp_path / "killed" / "summary.json").read_text())
     assert summary["shards"] == {"total": len(plan), "done": len(plan)}
     assert _counts(summary) == _counts(json.loads((tmp_path / "whole" / "summary.json").read_text()))
+
+
+def _confirm_switch_args(out: Path) -> list[str]:
+    """One shard of the nominal controller that finds two counterexamples, on a pool of two workers."""
+    return [sys.executable, "-m", "tests.falsify.search.confirm_switch", "search", "--controller", "nominal",
+            "--family", "open-field", "--properties", "safety.agents,connectivity.proximity", "--budget", "3",
+            "--shard-size", "3", "--seed", "8", "--steps", "120", "--engine", "hypothesis", "--workers", "2",
+            "--out", str(out), "--quiet"]
+
+
+@pytest.mark.slow
+def test_sigkill_between_a_shard_search_and_its_confirmations_then_restart(tmp_path) -> None:
+    whole = subprocess.run(_confirm_switch_args(tmp_path / "whole"), capture_output=True, text=True, timeout=900,
+                           cwd=ROOT, env=_env())
+    assert whole.returncode == 1, whole.stderr
+    expected = json.loads((tmp_path / "whole" / "summary.json").read_text())
+    assert expected["confirmation_runs"] == len(expected["counterexamples"]) == 2
+    # the two parts of the first confirmation block, one on each worker: nothing of it is in yet
+    _kill_at_the_switch(_confirm_switch_args(tmp_path / "killed"), tmp_path / "switch", 0)
+    shards = tmp_path / "killed" / "shards"
+    assert not (shards / "00000.json").exists()
+    phases = [json.loads(line)["run"]["phase"] for line in log_path(tmp_path / "killed", 0).read_text().splitlines()[1:]]
+    assert len(phases) == expected["scenarios_generated"] + expected["shrink_runs"] and "confirm" not in phases
+    resumed = subprocess.run(_confirm_switch_args(tmp_path / "killed"), capture_output=True, text=True, timeout=900,
+                             cwd=ROOT, env=_env())
+    assert resumed.returncode == 1, resumed.stderr
+    assert _cex_set(tmp_path / "killed") == _cex_set(tmp_path / "whole")
+    assert _counts(json.loads((tmp_path / "killed" / "summary.json").read_text())) == _counts(expected)
 
 
 @pytest.mark.slow
