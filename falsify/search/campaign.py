@@ -162,7 +162,7 @@ def run_campaign(
         a process pool while runs finish, and after each shard (Dask).
     on_idle : callable(), optional
         Called once, in this process, when a worker is left without a shard
-        to start (at once on Dask, whose workers are elsewhere; never with
+        or a part of a confirmation to start (at once on Dask, whose workers are elsewhere; never with
         one worker): the moment to prepare what follows the campaign on a
         core that would otherwise wait for the last shards.
     """
@@ -239,6 +239,7 @@ class _PoolCampaign:
         self.running: dict[Future, ShardSpec | PartTask] = {}
 
     def start(self) -> None:
+        """Submit what is ready, parts first, while a worker is free and the deadline has not passed."""
         # No more tasks than workers: the pool would start a queued shard before a part submitted after it.
         while len(self.running) < self.workers and (self.parts or self.queue) and not _past(self.deadline):
             if self.parts:
@@ -255,6 +256,7 @@ class _PoolCampaign:
         return not self.queue and not self.parts and len(self.running) < self.workers
 
     def take(self, future: Future) -> None:
+        """Take the answer of a finished task: a shard's result, or one part of a confirmation."""
         task = self.running.pop(future)
         if isinstance(task, PartTask):
             self._take_part(task, future.result())
@@ -280,6 +282,7 @@ class _PoolCampaign:
             self.finish(self.awaiting.pop(task.shard).result())
 
     def poll(self) -> None:
+        """Count the runs the running shards have checkpointed so far."""
         _poll_logs(self.out, [t for t in self.running.values() if isinstance(t, ShardSpec)], self.tally)
 
     def stop(self) -> None:
