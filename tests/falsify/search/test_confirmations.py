@@ -12,7 +12,7 @@ from falsify.controllers import ControllerSpec
 from falsify.search.campaign_config import CampaignConfig
 from falsify.search.checkpoint import RunLog, log_path
 from falsify.search.confirmations import AwaitingShard, PartTask, run_part
-from falsify.search.counterexample import ConfirmPart
+from falsify.search.counterexample import CONFIRM_PARTS, ConfirmPart
 from falsify.search.shard import UNCONFIRMED, run_shard
 
 # one shard of the nominal controller that finds two counterexamples (safety.agents, connectivity.proximity)
@@ -86,13 +86,13 @@ def test_a_resumed_shard_does_not_redo_a_checkpointed_confirmation(tmp_path, inl
     assert _steady(_run(tmp_path)) == _steady(inline)  # the in-process path takes both from the log
 
 
-def test_a_part_past_the_deadline_does_not_start_and_the_shard_stays_unfinished(tmp_path) -> None:
+def test_a_part_past_the_deadline_does_not_start_and_the_shard_stays_unfinished(tmp_path, monkeypatch) -> None:
     deferred = _run(tmp_path, defer_confirmations=True)
     shard = AwaitingShard(deferred, tmp_path)
     task = shard.tasks()[0]
-    began = time.perf_counter()
+    for part in ConfirmPart:
+        monkeypatch.setitem(CONFIRM_PARTS, part, lambda cex_json: pytest.fail("a part ran after the deadline"))
     assert run_part(task.part.value, dict(task.counterexample), deadline=time.time() - 1.0) is None
-    assert time.perf_counter() - began < 0.5  # nothing was simulated
     assert shard.settle(task, None) is None and not shard.complete
     stopped = shard.result()
     assert stopped["stopped"] and stopped["runs"] == deferred["runs"]
