@@ -162,9 +162,10 @@ def run_campaign(
         a process pool while runs finish, and after each shard (Dask).
     on_idle : callable(), optional
         Called once, in this process, when a worker is left without a shard
-        or a part of a confirmation to start (at once on Dask, whose workers are elsewhere; never with
-        one worker): the moment to prepare what follows the campaign on a
-        core that would otherwise wait for the last shards.
+        or a part of a confirmation to start (at once on Dask, whose workers
+        are elsewhere; never with one worker): the moment to prepare what
+        follows the campaign on a core that would otherwise wait for the
+        last shards.
     """
     out = Path(out)
     _check_directory(out, config)

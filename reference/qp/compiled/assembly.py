@@ -366,8 +366,8 @@ def gather(problems: Sequence[LocalProblem]) -> tuple:
     K = len(problems)
     first = problems[0].params
     shared = all(p.params is first for p in problems) or all(p.params == first for p in problems)
-    rows = [_param_row(first)] if shared else [_param_row(p.params) for p in problems]
-    params = np.array(rows, dtype=np.float64)
+    params = (_param_array(first) if shared
+              else np.array([_param_row(p.params) for p in problems], dtype=np.float64))
     counts = problem_counts(problems)
     poses = np.concatenate([p.pose for p in problems], dtype=np.float64).reshape(K, 3)
     goals = np.concatenate([p.goal for p in problems], dtype=np.float64).reshape(K, 2)
