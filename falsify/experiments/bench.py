@@ -131,9 +131,6 @@ class TimingController:
     """Wraps a controller and records the wall and CPU time of every step."""
 
     def __init__(self, inner: Any) -> None:
-        from reference.qp.step_solutions import StepSolutions, solution_sequence   # not at `bench --help`
-
-        self._arrays, self._sequence = StepSolutions, solution_sequence
         self.inner = inner
         self.times: list[float] = []
         self.cpu: list[float] = []

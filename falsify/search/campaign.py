@@ -197,7 +197,7 @@ def run_campaign(
             _run_dask(pending, config_json, dask_address, deadline, finish, on_idle)
         elif workers <= 1:
             for shard in pending:
-                if deadline is not None and time.time() >= deadline:
+                if _past(deadline):
                     break
                 finish(run_shard(shard.to_json(), config_json, str(out), deadline,
                                  lambda run, i=shard.index: tally.add(i, run)))
@@ -223,6 +223,7 @@ def _poll_logs(out: Path, shards: Sequence[ShardSpec], tally: _Tally) -> None:
 
 
 def _past(deadline: float | None) -> bool:
+    """Whether the campaign's deadline (``time.time()``, None: none) has passed."""
     return deadline is not None and time.time() >= deadline
 
 

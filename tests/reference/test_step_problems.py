@@ -63,11 +63,10 @@ def test_counts_agents_and_bounds_of_a_step_are_those_of_its_problems(step):
     assert problem_counts(step).tolist() == problem_counts(problems).tolist() == \
         [[p.n_obstacles, p.n_neighbours, p.n_connected] for p in problems]
     assert step.counts.dtype == np.int64                      # the kernel's signature
+    # the rows the items are cut from (their concatenation is the step's: the gather test above)
     ob, nb = step.obstacle_bounds, step.neighbour_bounds
     assert ob[0] == nb[0] == 0 and ob[-1] == len(step.obstacle_ids) and nb[-1] == len(step.neighbour_ids)
-    assert all(p.obstacle_ids.tolist() == step.obstacle_ids[ob[i]:ob[i + 1]].tolist()
-               and p.neighbour_ids.tolist() == step.neighbour_ids[nb[i]:nb[i + 1]].tolist()
-               for i, p in enumerate(problems))
+    assert len(ob) == len(nb) == len(step) + 1
     assert problem_agents(step) == problem_agents(problems) == list(range(len(step)))
     assert alpha_bounded(step) is alpha_bounded(problems) is False
     bounded = dataclasses.replace(step, params=dataclasses.replace(step.params, alpha_max=4.0), _made={})
